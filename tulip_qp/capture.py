@@ -1,0 +1,52 @@
+"""Capture-point quantities: CoM, ICP and CoP in the sagittal plane (thesis chapter 3).
+
+All positions are along x in the foot frame (m), velocities in m/s. The CoM
+comes from Pinocchio; the rest are the closed forms of the LIPM.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.model import Robot
+
+
+def com_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CoM position (m) and velocity (m/s) in the foot frame, from Pinocchio."""
+    pin.centerOfMass(robot.model, data, q, v)
+    return np.array(data.com[0]), np.array(data.vcom[0])
+
+
+def omega(com_height: float, gravity: float) -> float:
+    """LIPM natural frequency omega_0 = sqrt(g / z_G) (1/s), eq. (3-1)."""
+    return math.sqrt(gravity / com_height)
+
+
+def icp(com_x: float, com_velocity_x: float, omega0: float) -> float:
+    """Instantaneous Capture Point x_ICP = x_G + xdot_G / omega_0 (m), eq. (3-9) / (6-3)."""
+    return com_x + com_velocity_x / omega0
+
+
+def desired_cop(icp_x: float, icp_desired: float, gain: float, heel_x: float, toe_x: float) -> float:
+    """ICP control law (eq. 6-4), projected into the foot.
+
+    x_CoP_des = x_ICP - K_p,ICP (x_ICP_des - x_ICP), clipped to [heel, toe]
+    as the thesis does when the desired CoP lies outside the support polygon.
+    """
+    return float(np.clip(icp_x - gain * (icp_desired - icp_x), heel_x, toe_x))
+
+
+def cop_from_wrench(wrench: np.ndarray, sole_z: float) -> float:
+    """CoP along x (m) of a ground wrench ``[F_x, F_z, M_y]`` taken about the foot-frame origin.
+
+    ``M_y`` is the moment about +y. The moment about the sole point
+    p = (x, sole_z) vanishes where M_y - (sole_z F_x - x F_z) = 0, so
+    x_CoP = (sole_z F_x - M_y) / F_z. Returns NaN when F_z <= 0 (no contact).
+    """
+    force_x, force_z, moment_y = wrench
+    if force_z <= 0.0:
+        return math.nan
+    return (sole_z * force_x - moment_y) / force_z

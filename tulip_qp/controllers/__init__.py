@@ -1,0 +1,27 @@
+"""Balance controllers, each one file; :func:`make_controller` builds one by name."""
+
+from __future__ import annotations
+
+from tulip_qp.controllers.base import MODES, Controller, ControllerStatus
+from tulip_qp.controllers.vmc import VmcController
+from tulip_qp.model import Robot
+
+CONTROLLERS = ("vmc-ankle", "vmc-hip-ankle", "qp-ankle", "qp")
+
+
+def make_controller(name: str, robot: Robot, **options) -> Controller:
+    """Controller by name (see :data:`CONTROLLERS`); ``options`` go to its constructor.
+
+    VMC options: ``gains`` (preset name or :class:`VmcGains`), ``dt``,
+    ``icp_desired``, ``body_point``. QP options: see :mod:`tulip_qp.controllers.qp`.
+    """
+    if name in ("vmc-ankle", "vmc-hip-ankle"):
+        return VmcController(robot, lunging=(name == "vmc-hip-ankle"), **options)
+    if name in ("qp", "qp-ankle"):
+        from tulip_qp.controllers.qp import QpController
+
+        return QpController(robot, hip_locked=(name == "qp-ankle"), **options)
+    raise ValueError(f"unknown controller '{name}' (known: {', '.join(CONTROLLERS)})")
+
+
+__all__ = ["CONTROLLERS", "MODES", "Controller", "ControllerStatus", "VmcController", "make_controller"]

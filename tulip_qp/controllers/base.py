@@ -1,0 +1,47 @@
+"""What every balance controller shares: the call interface and its per-step status."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+#: Controller modes logged per step (integers in the log, names in plots).
+MODES = ("ankle", "lunge", "transition", "fallback")
+
+
+@dataclass
+class ControllerStatus:
+    """What a controller reports about its last step (nothing about the push).
+
+    Attributes
+    ----------
+    mode : str
+        One of :data:`MODES`.
+    desired_cop : float
+        Desired CoP along x (m, foot frame), NaN if the controller has none.
+    icp : float
+        The ICP the controller estimated (m).
+    solver_failed : bool
+        True when an optimisation failed and a fallback action was used.
+    """
+
+    mode: str = "ankle"
+    desired_cop: float = math.nan
+    icp: float = math.nan
+    solver_failed: bool = False
+
+
+class Controller(Protocol):
+    """A balance controller: torques from the robot's state only (q, v), as on the robot."""
+
+    name: str
+    status: ControllerStatus
+
+    def reset(self) -> None:
+        """Forget internal state (mode, clocks, warm starts) before a new run."""
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Joint torques (N m) for joint positions q (rad) and velocities v (rad/s)."""

@@ -1,0 +1,96 @@
+"""Rigid-body dynamics through Pinocchio: forward dynamics, external pushes, ground wrench.
+
+Frames and units: world = foot frame (x forward, z up), SI units. Planar
+wrenches are ``[F_x, F_z, M_y]`` with ``M_y`` about +y at the foot-frame
+origin (the ankle's projection on the ground in the packaged models).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.model import Robot
+
+
+def push_forces(robot: Robot, data: pin.Data, frame_id: int, force_world: np.ndarray) -> list:
+    """External forces for Pinocchio (one ``pin.Force`` per joint, local frames).
+
+    A pure force ``force_world`` (N, world frame) acts at the origin of frame
+    ``frame_id``. ``data`` must hold the forward kinematics of the current q.
+    """
+    model = robot.model
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    frame = model.frames[frame_id]
+    point = (data.oMi[frame.parentJoint] * frame.placement).translation
+    world = pin.Force(force_world, np.cross(point, force_world))
+    fext[frame.parentJoint] = data.oMi[frame.parentJoint].actInv(world)
+    return fext
+
+
+def point_jacobian_x(robot: Robot, data: pin.Data, q: np.ndarray, frame_id: int, point_local: np.ndarray) -> np.ndarray:
+    """Row d x / d q (m/rad) of a point fixed in the parent body of frame ``frame_id``.
+
+    ``point_local`` is given in that frame. Used for generalised forces.
+    """
+    model = robot.model
+    pin.computeJointJacobians(model, data, q)
+    frame = model.frames[frame_id]
+    joint = frame.parentJoint
+    placement = data.oMi[joint] * frame.placement
+    jacobian = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    lever = placement.act(point_local) - data.oMi[joint].translation
+    # velocity of the point = v_joint_origin + omega x lever
+    return jacobian[0] + jacobian[4] * lever[2] - jacobian[5] * lever[1]
+
+
+def forward_dynamics(
+    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, tau: np.ndarray, fext: list | None = None
+) -> np.ndarray:
+    """Joint accelerations (rad/s^2) by Pinocchio's ABA."""
+    if fext is None:
+        return np.array(pin.aba(robot.model, data, q, v, tau))
+    return np.array(pin.aba(robot.model, data, q, v, tau, fext))
+
+
+def ground_wrench(
+    robot: Robot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    fext: list | None = None,
+    ankle_torque_correction: float = 0.0,
+) -> np.ndarray:
+    """Ground-reaction wrench ``[F_x, F_z, M_y]`` on the (massless) foot, by RNEA.
+
+    The foot is massless, so the ground's wrench on it equals the wrench the
+    ankle joint transmits into the leg, ``data.f`` of the ankle after RNEA with
+    the realised accelerations ``a`` and the external forces ``fext``.
+
+    ``ankle_torque_correction`` (N m) removes a generalised torque that acts
+    on the ankle without passing through the foot; only the thesis's printed
+    push model (``tulip_qp.push``) needs it.
+    """
+    model = robot.model
+    if fext is None:
+        pin.rnea(model, data, q, v, a)
+    else:
+        pin.rnea(model, data, q, v, a, fext)
+    ankle_id = model.getJointId("ankle_pitch")
+    local = pin.Force(data.f[ankle_id])
+    if ankle_torque_correction:
+        # the joint torque is axis . moment: remove the correction along the axis
+        local.angular = local.angular - ankle_torque_correction * _joint_axis(robot, robot.ankle)
+    world = data.oMi[ankle_id].act(local)
+    return np.array([world.linear[0], world.linear[2], world.angular[1]])
+
+
+def _joint_axis(robot: Robot, index: int) -> np.ndarray:
+    """Unit axis of joint ``index`` in its local frame (planar pitch: +-y)."""
+    return np.array([0.0, -robot.pitch_sign(index), 0.0])
+
+
+def gravity_torque(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Static joint torques (N m) that hold configuration q against gravity."""
+    return np.array(pin.computeGeneralizedGravity(robot.model, data, q))

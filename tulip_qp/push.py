@@ -1,0 +1,163 @@
+"""Gaussian pushes (thesis eq. 4-3) and how they enter the dynamics.
+
+F_d(t) = a exp(-(t - c)^2 / (2 sigma^2)), horizontal, in N. Its impulse over
+all time is a sigma sqrt(2 pi) (N s). Defaults: centre c = 0.1 s, sigma =
+0.08 / 6 s, so that +-3 sigma spans the thesis's 0.08 s push.
+
+Two push models:
+
+- ``"force"`` (correct physics): a horizontal force at the origin of a named
+  frame, passed to Pinocchio as an external force.
+- ``"thesis-printed"``: the generalised force of thesis Appendix B-7d as
+  printed, Q = [-P l1 cos(phi_a), -P (l2 / 2) cos(phi_a + phi_h)]. Its first
+  row is the moment of P about the ankle with the lever of the *hip* (l1 cos
+  phi_a) instead of the lever of the trunk CoM (l1 cos phi_a + l2/2 cos(phi_a
+  + phi_h)), so the push turns the robot less about the ankle than a force at
+  the trunk CoM would. Generalised to any chain: joints below the hip see the
+  push with the hip's lever, the hip and above with the push point's lever.
+  It exists only to explain the thesis's numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.dynamics import point_jacobian_x, push_forces
+from tulip_qp.model import ModelError, Robot
+
+PUSH_MODELS = ("force", "thesis-printed")
+DEFAULT_SIGMA = 0.08 / 6.0
+DEFAULT_CENTRE = 0.1
+
+
+@dataclass(frozen=True)
+class GaussianPush:
+    """A horizontal Gaussian push.
+
+    Attributes
+    ----------
+    peak : float
+        Amplitude a (N), >= 0; the direction is given by ``direction``.
+    centre : float
+        Time of the peak c (s).
+    sigma : float
+        Width sigma (s).
+    direction : int
+        +1 pushes forward (towards the toe, +x), -1 backward.
+    frame : str
+        Frame at which the push acts (``"push"`` by default).
+    model : str
+        ``"force"`` or ``"thesis-printed"`` (see module docstring).
+    """
+
+    peak: float
+    centre: float = DEFAULT_CENTRE
+    sigma: float = DEFAULT_SIGMA
+    direction: int = 1
+    frame: str = "push"
+    model: str = "force"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.peak) and self.peak >= 0.0):
+            raise ValueError(f"push peak force must be finite and >= 0 N, got {self.peak}")
+        if not (math.isfinite(self.sigma) and self.sigma > 0.0):
+            raise ValueError(f"push sigma must be > 0 s, got {self.sigma}")
+        if self.direction not in (1, -1):
+            raise ValueError(f"push direction must be +1 or -1, got {self.direction}")
+        if self.model not in PUSH_MODELS:
+            raise ValueError(f"push model must be one of {PUSH_MODELS}, got '{self.model}'")
+
+    @classmethod
+    def from_impulse(cls, impulse: float, **kwargs) -> GaussianPush:
+        """Push whose total impulse is ``impulse`` (N s): a = I / (sigma sqrt(2 pi))."""
+        if not (math.isfinite(impulse) and impulse >= 0.0):
+            raise ValueError(f"push impulse must be finite and >= 0 N s, got {impulse}")
+        sigma = kwargs.get("sigma", DEFAULT_SIGMA)
+        return cls(peak=impulse / (sigma * math.sqrt(2.0 * math.pi)), **kwargs)
+
+    @property
+    def impulse(self) -> float:
+        """Total impulse a sigma sqrt(2 pi) (N s)."""
+        return self.peak * self.sigma * math.sqrt(2.0 * math.pi)
+
+    @property
+    def end_time(self) -> float:
+        """c + 3 sigma (s): the push is over for practical purposes."""
+        return self.centre + 3.0 * self.sigma
+
+    def force(self, t: float) -> float:
+        """Signed horizontal force F_d(t) (N)."""
+        return self.direction * self.peak * math.exp(-((t - self.centre) ** 2) / (2.0 * self.sigma**2))
+
+
+class PushApplicator:
+    """Turns a push force into Pinocchio inputs for one robot (external forces or a generalised force)."""
+
+    def __init__(self, robot: Robot, push: GaussianPush) -> None:
+        model = robot.model
+        names = [frame.name for frame in model.frames]
+        if push.frame == "trunk_com":
+            self.frame_id = _body_frame(robot)
+            self.point = robot.trunk_com_offset
+        elif push.frame in names:
+            self.frame_id = model.getFrameId(push.frame)
+            self.point = np.zeros(3)
+        else:
+            raise ModelError(f"{robot.path}: push frame '{push.frame}' not found")
+        self.robot = robot
+        self.push = push
+
+    def generalised_force(self, data: pin.Data, q: np.ndarray, force_x: float) -> np.ndarray:
+        """Generalised force of the push (N m per joint) for the chosen push model.
+
+        For ``"force"`` this is J_x^T F (the same as the external force); for
+        ``"thesis-printed"`` it is eq. B-7d as printed (see module docstring).
+        """
+        robot = self.robot
+        row = point_jacobian_x(robot, data, q, self.frame_id, self.point)
+        if self.push.model == "force":
+            return row * force_x
+        hip_frame = _hip_frame(robot)
+        hip_row = point_jacobian_x(robot, data, q, hip_frame, np.zeros(3))
+        row = row.copy()
+        row[: robot.hip] = hip_row[: robot.hip]
+        return row * force_x
+
+    def generalised_force_physical(self, data: pin.Data, q: np.ndarray, force_x: float) -> np.ndarray:
+        """Generalised force J_x^T F of the horizontal force at the push point (N m per joint)."""
+        return point_jacobian_x(self.robot, data, q, self.frame_id, self.point) * force_x
+
+    def external_forces(self, data: pin.Data, force_x: float) -> list:
+        """Pinocchio external forces of a horizontal force at the push point (needs forward kinematics)."""
+        model = self.robot.model
+        frame = model.frames[self.frame_id]
+        fext = push_forces(self.robot, data, self.frame_id, np.array([force_x, 0.0, 0.0]))
+        if np.any(self.point):
+            joint = frame.parentJoint
+            point = (data.oMi[joint] * frame.placement).act(self.point)
+            world = pin.Force(np.array([force_x, 0.0, 0.0]), np.cross(point, [force_x, 0.0, 0.0]))
+            fext[joint] = data.oMi[joint].actInv(world)
+        return fext
+
+    def point_world(self, data: pin.Data) -> np.ndarray:
+        """World position of the push point (needs forward kinematics)."""
+        frame = self.robot.model.frames[self.frame_id]
+        return (data.oMi[frame.parentJoint] * frame.placement).act(self.point)
+
+
+def _body_frame(robot: Robot) -> int:
+    """Frame id of the trunk body (the child link of ``hip_pitch``)."""
+    model = robot.model
+    for frame_id, frame in enumerate(model.frames):
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == robot.trunk_joint:
+            return frame_id
+    raise ModelError(f"{robot.path}: no body frame attached to 'hip_pitch'")
+
+
+def _hip_frame(robot: Robot) -> int:
+    """Frame id of the hip joint."""
+    return robot.model.getFrameId("hip_pitch")
