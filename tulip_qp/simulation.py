@@ -42,7 +42,6 @@ from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.push import GaussianPush, PushApplicator
 
-
 COP_LIMITS = ("true-fz", "thesis-mg")
 
 
@@ -164,7 +163,10 @@ class RunLog:
             "slipping_steps": int(self.slipping.sum()),
             "solver_failed_steps": int(self.solver_failed.sum()),
             "max_icp_m": float(np.nanmax(self.icp)),
-            "hip_range_rad": [float(self.q[:, self.meta["hip_index"]].min()), float(self.q[:, self.meta["hip_index"]].max())],
+            "hip_range_rad": [
+                float(self.q[:, self.meta["hip_index"]].min()),
+                float(self.q[:, self.meta["hip_index"]].max()),
+            ],
         }
 
     def save(self, path: str | Path) -> Path:
@@ -196,9 +198,7 @@ class Simulator:
         self.robot = robot
         self.config = config or SimulationConfig()
         self.data = robot.data()
-        self.stop_indices = [
-            index for index, name in enumerate(robot.joint_names) if name in self.config.stop_joints
-        ]
+        self.stop_indices = [index for index, name in enumerate(robot.joint_names) if name in self.config.stop_joints]
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Torque of the mechanical stops (N m): k (limit - q) - d v beyond a limit, never pulling."""
@@ -265,7 +265,7 @@ class Simulator:
 
         base, rate = margins(wrench), margins(slope + wrench) - margins(wrench)
         low, high = -np.inf, np.inf
-        for value, derivative in zip(base, rate):
+        for value, derivative in zip(base, rate, strict=True):
             if abs(derivative) < 1e-12:
                 continue
             bound = ankle - value / derivative
@@ -279,7 +279,14 @@ class Simulator:
         limited[robot.ankle] = float(np.clip(ankle, low, high))
         return limited, wrench + slope * (limited[robot.ankle] - ankle), True
 
-    def run(self, controller, push: GaussianPush, q0: np.ndarray, v0: np.ndarray | None = None, duration: float | None = None) -> RunLog:
+    def run(
+        self,
+        controller,
+        push: GaussianPush,
+        q0: np.ndarray,
+        v0: np.ndarray | None = None,
+        duration: float | None = None,
+    ) -> RunLog:
         """Simulate one push from (q0, v0) and return the log (see :class:`RunLog`).
 
         Raises ``ValueError`` if the initial state is not finite or has the
@@ -348,7 +355,7 @@ class Simulator:
         count = k + 1
         if outcome is None:
             error = abs(log["icp"][count - 1] - icp_desired)
-            recovered = error <= config.icp_tolerance
+            recovered = bool(error <= config.icp_tolerance)
             reason = (
                 f"ICP {error * 100:.1f} cm from desired at t = {log['t'][count - 1]:.2f} s"
                 if recovered
@@ -370,7 +377,7 @@ class Simulator:
             "effort": robot.effort_limit.tolist(),
             "toe_x": robot.toe_x,
             "heel_x": robot.heel_x,
-            "icp_desired": icp_desired,
+            "icp_desired": float(icp_desired),
         }
         return RunLog(meta=meta, **trimmed)
 
@@ -434,12 +441,16 @@ def simulate(
     push: GaussianPush,
     config: SimulationConfig | None = None,
     q0: np.ndarray | None = None,
+    duration: float | None = None,
 ) -> RunLog:
-    """Run one push from the controller's equilibrium posture (:mod:`tulip_qp.posture`)."""
+    """Run one push from the controller's equilibrium posture (:mod:`tulip_qp.posture`).
+
+    ``duration`` (s) defaults to the push's end plus ``config.settle_time``.
+    """
     from tulip_qp.posture import equilibrium_posture
 
     robot = model if isinstance(model, Robot) else load_robot(model)
     simulator = Simulator(robot, config)
     if q0 is None:
         q0 = equilibrium_posture(robot, controller, getattr(controller, "icp_desired", None), simulator.stop_torque)
-    return simulator.run(controller, push, q0)
+    return simulator.run(controller, push, q0, duration=duration)

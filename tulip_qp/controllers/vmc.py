@@ -121,7 +121,9 @@ class VmcController:
         lunge = gains.lunging_gain * (self.icp_desired - icp_x)
         if self.mode == "lunge":
             back_inside = (
-                icp_x < robot.toe_x - gains.stop_inset if self.lunge_side > 0 else icp_x > robot.heel_x + gains.stop_inset
+                icp_x < robot.toe_x - gains.stop_inset
+                if self.lunge_side > 0
+                else icp_x > robot.heel_x + gains.stop_inset
             )
             if not back_inside:
                 return lunge
@@ -154,7 +156,9 @@ class VmcController:
         tau = jacobian.T @ wrench  # eq. (6-13)
         if robot.knee is not None:
             gains = self.gains
-            tau[robot.knee] += gains.knee_stiffness * (self.knee_desired - q[robot.knee]) - gains.knee_damping * v[robot.knee]
+            tau[robot.knee] += (
+                gains.knee_stiffness * (self.knee_desired - q[robot.knee]) - gains.knee_damping * v[robot.knee]
+            )
         self.last_wrench = wrench
         self.status = ControllerStatus(mode=self.mode, desired_cop=cop_des, icp=icp_x)
         return tau
@@ -176,4 +180,3 @@ class VmcController:
         linear_x = full[0] + full[4] * lever[2] - full[5] * lever[1]
         linear_z = full[2] + full[3] * lever[1] - full[4] * lever[0]
         return np.vstack([linear_x, linear_z, -full[4]]), point
-

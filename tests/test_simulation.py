@@ -1,0 +1,189 @@
+"""The simulator: energy, impulse, ground wrench signs, CoP saturation, outcomes, logs, bad input."""
+
+import json
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tulip_qp.capture import cop_from_wrench, icp, omega
+from tulip_qp.controllers import make_controller
+from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.dynamics import ground_wrench
+from tulip_qp.model import load_robot
+from tulip_qp.posture import equilibrium_posture, nominal_posture
+from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.simulation import RunLog, SimulationConfig, Simulator, simulate
+
+
+class ConstantTorque:
+    """Test controller: the same torques whatever the state."""
+
+    name = "constant"
+
+    def __init__(self, tau):
+        self.tau = np.asarray(tau, float)
+        self.status = ControllerStatus()
+
+    def reset(self):
+        pass
+
+    def __call__(self, q, v):
+        return self.tau.copy()
+
+
+def energy(robot, data, q, v):
+    return pin.computeKineticEnergy(robot.model, data, q, v) + pin.computePotentialEnergy(robot.model, data, q)
+
+
+def test_zero_torque_conserves_energy(dipm):
+    simulator = Simulator(dipm, SimulationConfig(substeps=4))
+    q0 = np.array([-0.05, 0.1])
+    log = simulator.run(ConstantTorque([0.0, 0.0]), GaussianPush(0.0), q0, duration=1.0)
+    assert log.t[-1] == pytest.approx(1.0) or not log.outcome.recovered
+    data = dipm.data()
+    energies = np.array([energy(dipm, data, q, v) for q, v in zip(log.q, log.v, strict=True)])
+    kinetic_end = pin.computeKineticEnergy(dipm.model, data, log.q[-1], log.v[-1])
+    assert kinetic_end > 1.0  # it really fell and moved
+    assert np.max(np.abs(energies - energies[0])) / abs(energies[0]) < 1e-6
+    assert not log.ankle_saturated.any()  # zero ankle torque: CoP at the ankle, inside the foot
+
+
+def test_push_impulse_equals_analytic_value(dipm):
+    push = GaussianPush.from_impulse(6.0)
+    assert push.peak * push.sigma * math.sqrt(2 * math.pi) == pytest.approx(6.0)
+    times = np.arange(0.0, 0.3, 1e-4)
+    assert np.trapezoid([push.force(t) for t in times], times) == pytest.approx(6.0, rel=1e-9)
+    log = simulate(dipm, make_controller("vmc-ankle", dipm), GaussianPush.from_impulse(3.0), duration=0.3)
+    assert np.trapezoid(log.push_force, log.t) == pytest.approx(3.0, rel=1e-6)
+    assert push.end_time == pytest.approx(0.1 + 0.04)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_ground_wrench_sign_convention_by_centroidal_dynamics(name):
+    """RNEA's ankle wrench equals the centroidal momentum rate minus gravity and the push (Newton-Euler)."""
+    robot = load_robot(name)
+    model, data = robot.model, robot.data()
+    q = nominal_posture(robot)
+    q[robot.hip] += 0.3
+    v = np.linspace(0.4, -0.8, robot.nq)
+    tau = np.full(robot.nq, 5.0)
+    applicator = PushApplicator(robot, GaussianPush(1.0))
+    pin.forwardKinematics(model, data, q)
+    push = np.array([40.0, 0.0, 0.0])
+    fext = applicator.external_forces(data, push[0])
+    point = applicator.point_world(data)
+    a = pin.aba(model, data, q, v, tau, fext).copy()
+    wrench = ground_wrench(robot, data, q, v, a, fext)
+    # momentum about the foot-frame origin: dh/dt = sum of external wrenches
+    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+    com = data.com[0].copy()
+    momentum_rate = data.dhg.copy()  # about the CoM
+    force_rate = momentum_rate.linear
+    moment_rate_origin = momentum_rate.angular + np.cross(com, force_rate)
+    weight = np.array([0.0, 0.0, -robot.mass * robot.gravity])
+    force = force_rate - weight - push
+    moment = moment_rate_origin - np.cross(com, weight) - np.cross(point, push)
+    assert wrench == pytest.approx([force[0], force[2], moment[1]], abs=1e-8)
+    # at rest, upright: F_z = m g and the CoP under the CoM
+    q_rest = nominal_posture(robot)
+    static = ground_wrench(robot, data, q_rest, np.zeros(robot.nq), np.zeros(robot.nq))
+    assert static[1] == pytest.approx(robot.mass * robot.gravity)
+    assert cop_from_wrench(static, robot.sole_z) == pytest.approx(robot.foot_middle_x, abs=1e-9)
+
+
+def recompute_cop(robot, log, k):
+    """CoP of step k rebuilt from the logged state, applied torque and push force (not the logged CoP)."""
+    model, data = robot.model, robot.data()
+    push = GaussianPush(
+        **{key: log.meta["push"][key] for key in ("peak", "centre", "sigma", "direction", "frame", "model")}
+    )
+    applicator = PushApplicator(robot, push)
+    q, v, tau = log.q[k], log.v[k], log.tau_applied[k]
+    pin.forwardKinematics(model, data, q)
+    fext = applicator.external_forces(data, push.force(log.t[k]))
+    a = pin.aba(model, data, q, v, tau, fext).copy()
+    stop = Simulator(robot).stop_torque(q, v)
+    a = pin.aba(model, data, q, v, tau + stop, fext).copy()
+    return cop_from_wrench(ground_wrench(robot, data, q, v, a, fext), robot.sole_z)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_simulator_keeps_the_cop_in_the_foot(name):
+    robot = load_robot(name)
+    tau = np.zeros(robot.nq)
+    tau[robot.ankle] = 24.0  # far more than m g x_toe allows once the robot moves
+    q0 = nominal_posture(robot)
+    log = Simulator(robot).run(ConstantTorque(tau), GaussianPush.from_impulse(4.0), q0, duration=0.4)
+    assert log.ankle_saturated.any()
+    for k in range(0, len(log.t), 7):
+        cop = recompute_cop(robot, log, k)
+        assert robot.heel_x - 1e-9 <= cop <= robot.toe_x + 1e-9
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+@pytest.mark.parametrize("controller_name", ["vmc-ankle", "vmc-hip-ankle"])
+def test_small_push_recovered_huge_push_not(name, controller_name):
+    robot = load_robot(name)
+    controller = make_controller(controller_name, robot)
+    small = simulate(robot, controller, GaussianPush.from_impulse(2.0))
+    assert small.outcome.recovered, small.outcome.reason
+    assert abs(small.icp[-1] - robot.foot_middle_x) < 0.02
+    huge = simulate(robot, controller, GaussianPush.from_impulse(15.0))
+    assert not huge.outcome.recovered
+    assert huge.t[-1] < 1.5  # stopped early on the fall
+
+
+def test_initial_posture_is_held_without_drift(tulip):
+    controller = make_controller("vmc-hip-ankle", tulip)
+    simulator = Simulator(tulip)
+    q0 = equilibrium_posture(tulip, controller, None, simulator.stop_torque)
+    log = simulator.run(controller, GaussianPush(0.0), q0, duration=1.0)
+    assert np.max(np.abs(log.q - q0)) < 1e-6
+    assert log.com[0, 0] == pytest.approx(tulip.foot_middle_x, abs=1e-9)
+
+
+def test_log_icp_is_the_lipm_formula(dipm):
+    log = simulate(dipm, make_controller("vmc-ankle", dipm), GaussianPush.from_impulse(3.0), duration=0.3)
+    k = 150
+    expected = icp(log.com[k, 0], log.com_velocity[k, 0], omega(log.com[k, 1], 9.81))
+    assert log.icp[k] == pytest.approx(expected)
+    assert log.icp[k] == pytest.approx(log.com[k, 0] + log.com_velocity[k, 0] / math.sqrt(9.81 / log.com[k, 1]))
+
+
+def test_log_round_trip(tmp_path, dipm):
+    log = simulate(dipm, make_controller("vmc-ankle", dipm), GaussianPush.from_impulse(1.0), duration=0.2)
+    path = log.save(tmp_path / "run.npz")
+    again = RunLog.load(path)
+    assert np.array_equal(again.q, log.q) and again.meta == json.loads(json.dumps(log.meta))
+    (tmp_path / "bad.npz").write_bytes(b"not a log")
+    with pytest.raises(ValueError, match="bad.npz"):
+        RunLog.load(tmp_path / "bad.npz")
+
+
+def test_bad_state_and_push_are_caught(dipm):
+    simulator = Simulator(dipm)
+    controller = make_controller("vmc-ankle", dipm)
+    with pytest.raises(ValueError, match="q0 is not finite"):
+        simulator.run(controller, GaussianPush(0.0), np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match="q0 must have 2 entries"):
+        simulator.run(controller, GaussianPush(0.0), np.zeros(3))
+    with pytest.raises(ValueError, match="impulse must be finite and >= 0"):
+        GaussianPush.from_impulse(-1.0)
+    with pytest.raises(ValueError, match="push model"):
+        GaussianPush(1.0, model="magic")
+    with pytest.raises(ValueError, match="substeps"):
+        SimulationConfig(substeps=0)
+    with pytest.raises(ValueError, match="push frame 'nose' not found"):
+        simulator.run(controller, GaussianPush(1.0, frame="nose"), np.zeros(2))
+
+
+def test_a_controller_that_fails_is_logged_not_raised(dipm):
+    class Broken(ConstantTorque):
+        def __call__(self, q, v):
+            return np.array([np.nan, 0.0])
+
+    log = Simulator(dipm).run(Broken([0.0, 0.0]), GaussianPush(0.0), nominal_posture(dipm), duration=0.05)
+    assert log.solver_failed.all()
+    assert np.all(log.tau_applied == 0.0)

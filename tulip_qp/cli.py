@@ -1,0 +1,234 @@
+"""Command line: ``tulip-qp SUBCOMMAND`` (also ``python -m tulip_qp``).
+
+Subcommands: ``simulate`` (one push, saves its log), ``sweep`` (largest
+allowable push per controller), ``info`` (what the URDF says), plus those
+registered by other modules: ``simple-models``, ``view``, ``plot``. Every
+subcommand has ``--help`` and ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+
+from tulip_qp.controllers import CONTROLLERS, make_controller
+from tulip_qp.controllers.gains import PRESETS
+from tulip_qp.model import ModelError, load_robot
+from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.simulation import COP_LIMITS, SimulationConfig, simulate
+
+#: Modules that add their own subcommands through ``register(subparsers)``.
+PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli")
+
+
+def _controller_options(args: argparse.Namespace, controller: str) -> dict:
+    """Constructor options for a controller from the parsed arguments."""
+    if controller.startswith("vmc"):
+        options = {"gains": args.gains}
+        if getattr(args, "body_point", None) is not None:
+            options["body_point"] = (0.0, 0.0, args.body_point)
+        return options
+    return {"solver": args.solver}
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", default="dipm", help="dipm, tulip (packaged URDFs) or a URDF path (default: dipm)")
+    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
+    parser.add_argument(
+        "--push-model",
+        default="force",
+        choices=PUSH_MODELS,
+        help="force: correct physics; thesis-printed: Appendix B-7d as printed (default: force)",
+    )
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
+    parser.add_argument("--direction", type=int, default=1, choices=(1, -1), help="+1 forward, -1 backward push")
+    parser.add_argument("--gains", default="table-7-2", choices=sorted(PRESETS), help="VMC gain preset")
+    parser.add_argument(
+        "--body-point",
+        type=float,
+        default=None,
+        help="VMC frame {B} height above the hip in m (default: trunk CoM from the URDF)",
+    )
+    parser.add_argument("--solver", default="proxqp", help="QP backend for qp controllers (default: proxqp)")
+    parser.add_argument(
+        "--cop-limit",
+        default="true-fz",
+        choices=COP_LIMITS,
+        help="true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g",
+    )
+    parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per 1 ms control step")
+
+
+def _config(args: argparse.Namespace) -> SimulationConfig:
+    return SimulationConfig(substeps=args.substeps, cop_limit=args.cop_limit)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run one push and save its log."""
+    robot = load_robot(args.model)
+    controller = make_controller(args.controller, robot, **_controller_options(args, args.controller))
+    if args.impulse is not None:
+        push = GaussianPush.from_impulse(
+            args.impulse, sigma=args.sigma, direction=args.direction, frame=args.push_frame, model=args.push_model
+        )
+    else:
+        push = GaussianPush(
+            args.peak, sigma=args.sigma, direction=args.direction, frame=args.push_frame, model=args.push_model
+        )
+    log = simulate(robot, controller, push, _config(args))
+    summary = log.summary()
+    if args.out:
+        summary["log"] = str(log.save(args.out))
+    if args.json:
+        text = json.dumps(summary, indent=2)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).write_text(text)
+    status = "recovered" if summary["recovered"] else "fell"
+    print(
+        f"{args.controller} on {args.model}, {push.impulse:.2f} N s at '{push.frame}' ({push.model}): {status} "
+        f"- {summary['reason']}"
+    )
+    print(
+        f"  ankle-saturated steps {summary['ankle_saturated_steps']}, torque-saturated steps "
+        f"{summary['torque_saturated_steps']}, solver fallbacks {summary['solver_failed_steps']}, "
+        f"hip range {summary['hip_range_rad'][0]:.3f} .. {summary['hip_range_rad'][1]:.3f} rad"
+    )
+    if args.out:
+        print(f"  log written to {summary['log']}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Largest allowable impulse for each (model, controller)."""
+    from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_csv, write_json
+
+    jobs = []
+    for model in args.model_list:
+        load_robot(model)  # fail early with a clear message
+        for controller in args.controller:
+            jobs.append(
+                SweepJob(
+                    model=model,
+                    controller=controller,
+                    push_frame=args.push_frame,
+                    push_model=args.push_model,
+                    sigma=args.sigma,
+                    direction=args.direction,
+                    controller_options=tuple(sorted(_controller_options(args, controller).items())),
+                    step=args.step,
+                    maximum=args.max_impulse,
+                    config=_config(args),
+                )
+            )
+    results = run_sweep(jobs, workers=args.workers, show_progress=not args.quiet)
+    print(format_table(results))
+    if args.json:
+        write_json(results, args.json)
+    if args.csv:
+        write_csv(results, args.csv)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """Print what the URDF gives: masses, limits, foot edges, CoM height."""
+    from tulip_qp.posture import nominal_posture
+
+    robot = load_robot(args.model)
+    data = robot.data()
+    import pinocchio as pin
+
+    q0 = nominal_posture(robot)
+    com = pin.centerOfMass(robot.model, data, q0)
+    info = {
+        "name": robot.name,
+        "urdf": str(robot.path),
+        "mass_kg": robot.mass,
+        "joints": robot.joint_names,
+        "lower_rad": robot.lower.tolist(),
+        "upper_rad": robot.upper.tolist(),
+        "effort_Nm": robot.effort_limit.tolist(),
+        "velocity_rad_s": robot.velocity_limit.tolist(),
+        "toe_x_m": robot.toe_x,
+        "heel_x_m": robot.heel_x,
+        "standing_com_m": [float(com[0]), float(com[2])],
+        "standing_q_rad": q0.tolist(),
+    }
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        for key, value in info.items():
+            print(f"{key:>16}: {value}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(prog="tulip-qp", description=__doc__.split("\n")[0])
+    subparsers = parser.add_subparsers(dest="command", required=True)
+
+    simulate_parser = subparsers.add_parser("simulate", help="simulate one push and save its log")
+    _add_common(simulate_parser)
+    simulate_parser.add_argument("--controller", default="vmc-hip-ankle", choices=CONTROLLERS)
+    size = simulate_parser.add_mutually_exclusive_group()
+    size.add_argument("--impulse", type=float, default=None, help="push impulse in N s (default 5)")
+    size.add_argument("--peak", type=float, default=None, help="push peak force in N")
+    simulate_parser.add_argument("--out", default=None, help="write the run log to this .npz file")
+    simulate_parser.add_argument("--json", default=None, help="write the run summary as JSON (- for stdout)")
+    simulate_parser.set_defaults(func=cmd_simulate)
+
+    sweep_parser = subparsers.add_parser("sweep", help="largest allowable push per controller")
+    _add_common(sweep_parser)
+    sweep_parser.set_defaults(model=None)
+    sweep_parser.add_argument(
+        "--models", dest="model_list", nargs="+", default=None, help="several models (default: the --model value)"
+    )
+    sweep_parser.add_argument("--controller", nargs="+", default=["vmc-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
+    sweep_parser.add_argument("--step", type=float, default=0.5, help="coarse scan step in N s (default 0.5)")
+    sweep_parser.add_argument("--max-impulse", type=float, default=20.0, help="largest impulse scanned in N s")
+    sweep_parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sweep_parser.add_argument("--json", default=None, help="write results as a JSON list")
+    sweep_parser.add_argument("--csv", default=None, help="write results as CSV")
+    sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep_parser.set_defaults(func=cmd_sweep)
+
+    info_parser = subparsers.add_parser("info", help="what the URDF gives (masses, limits, foot)")
+    info_parser.add_argument("--model", default="dipm", help="dipm, tulip or a URDF path")
+    info_parser.add_argument("--json", action="store_true", help="print JSON")
+    info_parser.set_defaults(func=cmd_info)
+
+    for name in PLUGINS:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as error:
+            if error.name != name:
+                raise
+            continue
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; bad input ends with a one-line error and exit code 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "sweep":
+        args.model_list = args.model_list or [args.model or "dipm"]
+    if args.command == "simulate" and args.impulse is None and args.peak is None:
+        args.impulse = 5.0
+    try:
+        return int(args.func(args) or 0)
+    except (ModelError, ValueError, FileNotFoundError) as error:
+        print(f"tulip-qp {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["build_parser", "main"]
