@@ -165,7 +165,8 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
 def format_table(results: list[SweepResult]) -> str:
     """Plain-text table of results with the thesis's numbers where they exist."""
     lines = [
-        f"{'model':<8} {'controller':<15} {'push':<10} {'push model':<15} {'max impulse':>12} {'thesis':>8}  first fall",
+        f"{'model':<8} {'controller':<15} {'push':<10} {'push model':<15} {'max impulse':>12} {'thesis':>8}"
+        "  first fall",
     ]
     for result in results:
         thesis = f"{result.thesis_Ns:.2f}" if result.thesis_Ns is not None else "-"
