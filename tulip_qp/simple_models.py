@@ -1,0 +1,489 @@
+"""Thesis chapter 5 and Appendix A: push limits of the simple models.
+
+Four models of a robot standing on one rigid foot, sagittal plane, world frame =
+foot frame (x forward, z up, origin at the ankle on the sole), SI units:
+
+- LIPM (eqs. 5-1 to 5-7): point mass m at constant height z_Gc with ankle torque
+  tau_a. Balance is possible iff the ICP x_G + xdot_G / omega_0 lies on the foot,
+  l_r < x_ICP < l_f (:func:`lipm_band`, figure 5-2).
+- LIPFM (eqs. 5-11 to 5-17): the point mass is a flywheel of inertia I_Gy driven
+  by a torque |tau_f| <= tau_max whose angle is limited to theta_max. A bang-bang
+  torque of duration T_max each way widens the band by P (:func:`lipfm_margin`,
+  :func:`lipfm_band`, figure 5-8).
+- IPM (eqs. 5-8 to 5-10): a rigid massless rod of length l = z_Gc from the ankle
+  to a point mass m, the ankle torque set by the ICP law
+  x_CoP_des = x_ICP - K_p,ICP (x_ICP_des - x_ICP), tau_a = m g x_CoP_des, clipped
+  to m g [l_r, l_f].
+- IPFM (section 5-2-2): the IPM whose point mass is the flywheel, with the
+  bang-bang flywheel torque of eq. 5-13 (see :class:`FlywheelSwitch`).
+
+Equations of motion of the nonlinear models (theta: rod angle from the vertical,
+positive forward so that x_G = l sin(theta), z_G = l cos(theta); phi: absolute
+flywheel angle; F: horizontal push at the CoM)::
+
+    m l^2 theta'' = m g l sin(theta) - tau_a + tau_f + F l cos(theta)
+    I_Gy phi''    = -tau_f
+
+Linearised, the first is eq. 5-11b, xddot_G = omega_0^2 x_G - tau_a / (m z_Gc) +
+tau_f / (m z_Gc): a positive tau_f accelerates the CoM forward (the reaction of
+the flywheel on the rod). Both are integrated with fixed-step RK4 (1 ms). The
+controls (tau_a and tau_f) are sampled at the start of each step and held for the
+step (a 1 kHz controller, like :mod:`tulip_qp.simulation`); the push force is
+evaluated inside the RK4 stages. The ICP used by the controllers is the
+LIPM's, x_G + xdot_G / omega_0 with omega_0 = sqrt(g / l), as in the thesis.
+
+Recovery criterion (:func:`simulate` and friends): a run *falls* as soon as
+|theta| >= ``fall_angle`` (0.5 rad by default: the CoM is then 0.34 m ahead of
+the ankle for l = 0.7 m, where gravity's moment is over twice the largest ankle
+torque m g l_f, so no state there can be recovered); it *recovers* if at the end
+of the horizon (push end + ``settle_time``, 3 s by default) the ICP lies within
+1 mm of x_ICP_des, the CoM speed is below 1 cm/s and the flywheel is at rest. A
+run that does neither (it sits on a foot edge) counts as not recovered.
+
+The push is a horizontal Gaussian force at the CoM (:class:`tulip_qp.push.GaussianPush`,
+thesis eq. 4-3, centre 0.1 s), from rest with the CoM above x_ICP_des, as in the
+thesis's figures 5-4 and 5-10.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
+
+#: The thesis's results: Table 5-5 (IPM, IPFM) and Appendix A (eq. A-6), N s.
+THESIS_IPM_NS = 6.58
+THESIS_IPFM_NS = 8.79
+THESIS_IMPROVEMENT_PCT = 33.6
+THESIS_LOCKED_JOINT_NS = 6.23
+
+STEP = 1e-3
+FALL_ANGLE = 0.5
+SETTLE_TIME = 3.0
+SETTLED_ICP = 1e-3
+SETTLED_SPEED = 1e-2
+MODELS = ("ipm", "ipfm")
+
+_IDLE, _ACCELERATE, _DECELERATE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class SimpleModelParams:
+    """Parameters of the LIPM/IPM and LIPFM/IPFM (thesis Tables 5-1 to 5-4).
+
+    Attributes
+    ----------
+    mass : float
+        Total mass m (kg).
+    com_height : float
+        CoM height above the sole z_Gc (m), also the pendulum length l of the IPM/IPFM.
+    toe_x, heel_x : float
+        Foot edges l_f and l_r along x (m, foot frame, ankle at 0).
+    icp_desired : float
+        Desired ICP x_ICP_des (m); the CoM starts above it at rest.
+    icp_gain : float
+        K_p,ICP of the ICP law (eq. 5-8), dimensionless.
+    tau_max : float
+        Largest flywheel torque (N m).
+    theta_max : float
+        Largest flywheel angle from its start (rad).
+    flywheel_inertia : float
+        Flywheel inertia I_Gy (kg m^2).
+    gravity : float
+        g (m/s^2).
+    """
+
+    mass: float
+    com_height: float
+    toe_x: float
+    heel_x: float
+    icp_desired: float
+    icp_gain: float
+    tau_max: float
+    theta_max: float
+    flywheel_inertia: float
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "com_height", "tau_max", "theta_max", "flywheel_inertia", "gravity"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {value}")
+        if not self.heel_x < self.icp_desired < self.toe_x:
+            raise ValueError(f"need heel_x < icp_desired < toe_x, got {self.heel_x}, {self.icp_desired}, {self.toe_x}")
+        if not self.icp_gain >= 0.0:
+            raise ValueError(f"icp_gain must be >= 0, got {self.icp_gain}")
+
+    @property
+    def omega(self) -> float:
+        """omega_0 = sqrt(g / z_Gc) (1/s)."""
+        return math.sqrt(self.gravity / self.com_height)
+
+    @classmethod
+    def thesis(cls) -> SimpleModelParams:
+        """Tables 5-1 to 5-4: 0.7 m, 17.94 kg, foot 0.138 / -0.048 m, ICP 0.045 m, K 3, 24 N m, 1.05 rad, 0.680."""
+        return cls(mass=17.94, com_height=0.7, toe_x=0.138, heel_x=-0.048, icp_desired=0.045, icp_gain=3.0,
+                   tau_max=24.0, theta_max=1.05, flywheel_inertia=0.680, gravity=9.81)
+
+    @classmethod
+    def from_robot(cls, robot, icp_desired: float | None = None, icp_gain: float = 3.0) -> SimpleModelParams:
+        """Simple-model parameters of a loaded URDF robot (:class:`tulip_qp.model.Robot`).
+
+        - ``mass``: total mass of the URDF;
+        - ``com_height``: Pinocchio CoM height above the sole at the standing
+          posture :func:`tulip_qp.posture.nominal_posture` (hip straight, CoM
+          above ``icp_desired``);
+        - ``toe_x``, ``heel_x``: the URDF's ``toe`` and ``heel`` frames;
+        - ``icp_desired``: the foot middle unless given; ``icp_gain``: Table 5-2's 3;
+        - ``tau_max``: the hip's URDF effort limit;
+        - ``theta_max``: the smaller magnitude of the hip's URDF range
+          (the trunk starts at 0 and may have to lean either way);
+        - ``flywheel_inertia``: the trunk's pitch inertia **about the hip axis**,
+          I_yy,c + m_tr (c_x^2 + c_z^2) from the URDF inertial (Pinocchio).
+
+        Why the inertia about the hip: the flywheel stands for the trunk turned
+        by the hip motor. With the legs held, the hip torque tau_h turns the
+        trunk about the hip axis, phi'' = tau_h / I_hip, so the angle budget
+        theta_max is used up at the rate set by I_hip (eq. 5-17's T_max). The
+        inertia about the trunk's own CoM would be right only for a trunk
+        spinning about its CoM, which the hip cannot do. For Table 2-1 (trunk
+        11.46 kg, CoM 0.225 m above the hip, I_yy 0.20518 kg m^2 about its CoM)
+        this gives 0.20518 + 11.46 * 0.225^2 = 0.785 kg m^2 (tulip.urdf); with
+        Table 7-1's 0.250 m offset (dipm.urdf) 0.921 kg m^2. The thesis's
+        0.680 kg m^2 is neither these nor the 0.205 kg m^2 about the CoM, nor the
+        trunk's inertia about the whole-body CoM at the standing posture (0.57
+        for tulip.urdf, 0.65 for dipm.urdf); it would need a CoM offset of
+        0.204 m. :meth:`thesis` keeps 0.680 to reproduce Table 5-5.
+        """
+        import pinocchio as pin
+
+        from tulip_qp.posture import nominal_posture
+
+        icp_desired = robot.foot_middle_x if icp_desired is None else float(icp_desired)
+        q = nominal_posture(robot, icp_desired)
+        com = pin.centerOfMass(robot.model, robot.data(), q)
+        trunk = robot.model.inertias[robot.trunk_joint]
+        lever = np.asarray(trunk.lever)
+        inertia_hip = float(trunk.inertia[1, 1] + trunk.mass * (lever[0] ** 2 + lever[2] ** 2))
+        hip = robot.hip
+        return cls(mass=float(robot.mass), com_height=float(com[2] - robot.sole_z), toe_x=float(robot.toe_x),
+                   heel_x=float(robot.heel_x), icp_desired=icp_desired, icp_gain=float(icp_gain),
+                   tau_max=float(robot.effort_limit[hip]),
+                   theta_max=float(min(abs(robot.lower[hip]), abs(robot.upper[hip]))),
+                   flywheel_inertia=inertia_hip, gravity=float(robot.gravity))
+
+
+# --------------------------------------------------------------------------- analytic regions
+
+
+def lipm_band(params: SimpleModelParams) -> tuple[float, float]:
+    """Bounds (m) on the ICP x_G + xdot_G / omega_0 for the ankle strategy, eq. 5-7: (l_r, l_f)."""
+    return params.heel_x, params.toe_x
+
+
+def lipfm_margin(params: SimpleModelParams) -> tuple[float, float]:
+    """(P, T_max): the LIPFM band widening P (m, eq. 5-16) and the one-way torque time T_max (s, eq. 5-17).
+
+    T_max = sqrt(I_Gy theta_max / tau_max) (flywheel from rest at angle 0, full
+    torque for T_max then full reverse torque for T_max ends at rest at
+    theta_max); P = tau_max / (m g) (1 - exp(-omega_0 T_max))^2.
+    """
+    t_max = math.sqrt(params.flywheel_inertia * params.theta_max / params.tau_max)
+    shift = params.tau_max / (params.mass * params.gravity)
+    growth = math.exp(params.omega * t_max)
+    return shift * (growth - 1.0) ** 2 / growth**2, t_max
+
+
+def lipfm_band(params: SimpleModelParams) -> tuple[float, float]:
+    """Bounds (m) on the ICP for the hip-ankle strategy, eq. 5-15: (l_r - P, l_f + P)."""
+    margin, _ = lipfm_margin(params)
+    return params.heel_x - margin, params.toe_x + margin
+
+
+def locked_joint_impulse(params: SimpleModelParams) -> float:
+    """Appendix A eq. A-6: impulse (N s) that tips the locked robot over the toe.
+
+    I = m sqrt(2 g (sqrt(b^2 + h_1^2) - h_1)) with h_1 = z_Gc and b = l_f - x_ICP_des
+    (the CoM starts above the desired ICP): 6.23 N s for the thesis's numbers
+    (b = 0.093 m).
+    """
+    b = params.toe_x - params.icp_desired
+    h1 = params.com_height
+    return params.mass * math.sqrt(2.0 * params.gravity * (math.hypot(b, h1) - h1))
+
+
+# --------------------------------------------------------------------------- nonlinear models
+
+
+@dataclass
+class SimpleTrajectory:
+    """One simulated IPM/IPFM run, sampled at the start of every 1 ms step (arrays of length n).
+
+    Attributes
+    ----------
+    t : ndarray
+        Time (s).
+    com_x, com_velocity_x : ndarray
+        CoM position (m) and velocity (m/s) along x.
+    icp, cop : ndarray
+        LIPM ICP (m) and CoP tau_a / (m g) (m).
+    flywheel_angle, flywheel_velocity : ndarray
+        Absolute flywheel angle phi (rad) and rate (rad/s); zero for the IPM.
+    flywheel_torque, ankle_torque, push_force : ndarray
+        tau_f (N m), tau_a (N m) and the push force (N) held over each step.
+    recovered : bool
+        Outcome under the criterion of the module docstring.
+    reason : str
+        ``"recovered"``, ``"fell"`` or ``"not settled"``.
+    model : str
+        ``"ipm"`` or ``"ipfm"``.
+    """
+
+    t: np.ndarray
+    com_x: np.ndarray
+    com_velocity_x: np.ndarray
+    icp: np.ndarray
+    cop: np.ndarray
+    flywheel_angle: np.ndarray
+    flywheel_velocity: np.ndarray
+    flywheel_torque: np.ndarray
+    ankle_torque: np.ndarray
+    push_force: np.ndarray
+    recovered: bool
+    reason: str
+    model: str
+
+
+class FlywheelSwitch:
+    """Bang-bang flywheel torque of section 5-2-2 (eq. 5-13) for a batch of runs.
+
+    Idle until the ICP leaves the foot; then full torque tau_max pushing the
+    CoM back towards the foot (tau_f = -tau_max beyond the toe, +tau_max behind
+    the heel) until the ICP is back at x_ICP_des (the thesis's "far enough inside
+    the foot") or the one-way time allowed by the angle budget is used up;
+    then reverse torque for as many steps as the torque was applied, then zero
+    (idle again). The allowed one-way time is sqrt(I_Gy (theta_max - s phi) /
+    tau_max) for a flywheel at rest at phi turning in direction s, rounded down
+    to whole steps, so that the flywheel stops at |phi| <= theta_max (T_max of
+    eq. 5-17 for the first bang-bang from phi = 0).
+    """
+
+    def __init__(self, params: SimpleModelParams, size: int, step: float) -> None:
+        self.params = params
+        self.step = step
+        self.phase = np.full(size, _IDLE)
+        self.sign = np.zeros(size)
+        self.allowed = np.zeros(size, dtype=int)
+        self.count = np.zeros(size, dtype=int)
+
+    def __call__(self, icp: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        """Flywheel torque tau_f (N m) for this step; advances the switching state by one step."""
+        p = self.params
+        idle = self.phase == _IDLE
+        ahead, behind = idle & (icp > p.toe_x), idle & (icp < p.heel_x)
+        start = ahead | behind
+        if np.any(start):
+            sign = np.where(ahead, -1.0, 1.0)
+            budget = np.maximum(p.theta_max + sign * phi, 0.0)  # phi turns by -sign
+            allowed = np.floor(np.sqrt(p.flywheel_inertia * budget / p.tau_max) / self.step + 1e-9).astype(int)
+            go = start & (allowed >= 1)
+            self.phase[go] = _ACCELERATE
+            self.sign[go] = sign[go]
+            self.allowed[go] = allowed[go]
+            self.count[go] = 0
+        accelerating = self.phase == _ACCELERATE
+        back = np.where(self.sign < 0, icp <= p.icp_desired, icp >= p.icp_desired)
+        release = accelerating & ((self.count >= self.allowed) | back)
+        self.phase[release] = _DECELERATE
+        decelerating = self.phase == _DECELERATE
+        done = decelerating & (self.count <= 0)
+        self.phase[done] = _IDLE
+        accelerating = self.phase == _ACCELERATE
+        decelerating = self.phase == _DECELERATE
+        torque = p.tau_max * self.sign * (accelerating.astype(float) - decelerating.astype(float))
+        self.count[accelerating] += 1
+        self.count[decelerating] -= 1
+        return torque
+
+    @property
+    def idle(self) -> np.ndarray:
+        """True where no bang-bang is in progress."""
+        return self.phase == _IDLE
+
+
+def ankle_torque(params: SimpleModelParams, icp: np.ndarray) -> np.ndarray:
+    """ICP control (eqs. 5-8 to 5-10): tau_a = m g x_CoP_des (N m), x_CoP_des clipped to [l_r, l_f]."""
+    cop = icp - params.icp_gain * (params.icp_desired - icp)
+    return params.mass * params.gravity * np.clip(cop, params.heel_x, params.toe_x)
+
+
+def _accelerations(params: SimpleModelParams, theta, tau_a, tau_f, force):
+    """theta'' (rad/s^2) of the rod; see module docstring."""
+    m, g, l = params.mass, params.gravity, params.com_height
+    return (m * g * l * np.sin(theta) - tau_a + tau_f + force * l * np.cos(theta)) / (m * l * l)
+
+
+def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=0.0, impulse=0.0,
+                   sigma: float = DEFAULT_SIGMA, centre: float = DEFAULT_CENTRE, settle_time: float = SETTLE_TIME,
+                   step: float = STEP, fall_angle: float = FALL_ANGLE, record: bool = False):
+    """Simulate a batch of IPM or IPFM runs at once (vectorised RK4).
+
+    Parameters
+    ----------
+    params : SimpleModelParams
+    model : str
+        ``"ipm"`` or ``"ipfm"``.
+    com_x0, com_velocity0 : float or array_like
+        Initial CoM position (m) and velocity (m/s) along x (broadcast together with ``impulse``).
+    impulse : float or array_like
+        Signed impulse (N s) of the horizontal Gaussian push at the CoM (0: no push).
+    sigma, centre : float
+        Gaussian width and centre (s).
+    settle_time : float
+        Horizon after the push end c + 3 sigma (s).
+    step : float
+        RK4 step (s).
+    fall_angle : float
+        |theta| (rad) at which a run has fallen.
+    record : bool
+        Keep the trajectories (n_steps x batch arrays) in the returned dict.
+
+    Returns
+    -------
+    dict
+        ``recovered``, ``fell`` (bool arrays), ``max_flywheel_angle`` (rad), and with
+        ``record`` the keys of :class:`SimpleTrajectory` as (n_steps, batch) arrays.
+    """
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got '{model}'")
+    p = params
+    x0, xd0, impulse = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
+                                             for a in (com_x0, com_velocity0, impulse)))
+    size = x0.size
+    l, omega0 = p.com_height, p.omega
+    theta = np.arcsin(np.clip(x0 / l, -1.0, 1.0)).astype(float)
+    dtheta = xd0 / (l * np.cos(theta))
+    phi, dphi = np.zeros(size), np.zeros(size)
+    shape = GaussianPush(peak=1.0, centre=centre, sigma=sigma)
+    peak = impulse / (sigma * math.sqrt(2.0 * math.pi))
+    switch = FlywheelSwitch(p, size, step) if model == "ipfm" else None
+    end_push = shape.end_time if np.any(impulse != 0.0) else 0.0
+    n_steps = int(round((end_push + settle_time) / step))
+    fell = np.zeros(size, dtype=bool)
+    max_phi = np.zeros(size)
+    keys = ("t", "com_x", "com_velocity_x", "icp", "cop", "flywheel_angle", "flywheel_velocity",
+            "flywheel_torque", "ankle_torque", "push_force")
+    log = {key: [] for key in keys} if record else None
+    settled = np.zeros(size, dtype=bool)
+    k = 0
+    for k in range(n_steps + 1):
+        t = k * step
+        x, xd = l * np.sin(theta), l * np.cos(theta) * dtheta
+        icp = x + xd / omega0
+        fell |= np.abs(theta) >= fall_angle
+        tau_a = ankle_torque(p, icp)
+        tau_f = switch(icp, phi) if switch is not None else np.zeros(size)
+        idle = switch.idle if switch is not None else np.ones(size, dtype=bool)
+        settled = (~fell) & (np.abs(icp - p.icp_desired) < SETTLED_ICP) & (np.abs(xd) < SETTLED_SPEED) & idle \
+            & (np.abs(dphi) < 1e-9)
+        if record:
+            for key, value in zip(keys, (np.full(size, t), x, xd, icp, tau_a / (p.mass * p.gravity), phi, dphi,
+                                         tau_f, tau_a, peak * shape.force(t)), strict=True):
+                log[key].append(np.array(value))
+        if k == n_steps or (t > end_push and not record and np.all(fell | settled)):
+            break
+        forces = [peak * shape.force(t + c * step) for c in (0.0, 0.5, 1.0)]
+        k1v = _accelerations(p, theta, tau_a, tau_f, forces[0])
+        k1x = dtheta
+        k2x = dtheta + 0.5 * step * k1v
+        k2v = _accelerations(p, theta + 0.5 * step * k1x, tau_a, tau_f, forces[1])
+        k3x = dtheta + 0.5 * step * k2v
+        k3v = _accelerations(p, theta + 0.5 * step * k2x, tau_a, tau_f, forces[1])
+        k4x = dtheta + step * k3v
+        k4v = _accelerations(p, theta + step * k3x, tau_a, tau_f, forces[2])
+        theta = theta + step / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        dtheta = dtheta + step / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        ddphi = -tau_f / p.flywheel_inertia  # constant over the step: RK4 is exact here
+        phi = phi + step * dphi + 0.5 * step**2 * ddphi
+        dphi = dphi + step * ddphi
+        max_phi = np.maximum(max_phi, np.abs(phi))
+        # frozen runs that fell: keep them from overflowing
+        theta = np.where(fell, np.sign(theta) * fall_angle, theta)
+        dtheta = np.where(fell, 0.0, dtheta)
+    result = {"recovered": settled & ~fell, "fell": fell, "max_flywheel_angle": max_phi}
+    if record:
+        result.update({key: np.array(values) for key, values in log.items()})
+    return result
+
+
+def simulate(params: SimpleModelParams, model: str = "ipm", com_x0: float | None = None,
+             com_velocity0: float = 0.0, push: GaussianPush | None = None, settle_time: float = SETTLE_TIME,
+             step: float = STEP) -> SimpleTrajectory:
+    """One IPM/IPFM run from an initial CoM state and/or a push at the CoM.
+
+    Parameters
+    ----------
+    params : SimpleModelParams
+    model : str
+        ``"ipm"`` (ankle strategy) or ``"ipfm"`` (hip-ankle strategy, bang-bang flywheel).
+    com_x0 : float, optional
+        Initial CoM position (m); default above the desired ICP.
+    com_velocity0 : float
+        Initial CoM velocity (m/s).
+    push : GaussianPush, optional
+        Horizontal push at the CoM (its ``frame`` and ``model`` fields are ignored: it acts at the point mass).
+    settle_time, step : float
+        Horizon after the push (s) and RK4 step (s).
+    """
+    com_x0 = params.icp_desired if com_x0 is None else com_x0
+    impulse = push.direction * push.impulse if push is not None else 0.0
+    sigma = push.sigma if push is not None else DEFAULT_SIGMA
+    centre = push.centre if push is not None else DEFAULT_CENTRE
+    out = simulate_batch(params, model, com_x0, com_velocity0, impulse, sigma, centre, settle_time, step,
+                         record=True)
+    fell = bool(out["fell"][0])
+    recovered = bool(out["recovered"][0])
+    reason = "recovered" if recovered else ("fell" if fell else "not settled")
+    fields = {key: out[key][:, 0] for key in ("t", "com_x", "com_velocity_x", "icp", "cop", "flywheel_angle",
+                                              "flywheel_velocity", "flywheel_torque", "ankle_torque", "push_force")}
+    return SimpleTrajectory(**fields, recovered=recovered, reason=reason, model=model)
+
+
+def largest_impulse(params: SimpleModelParams, model: str, sigma: float = DEFAULT_SIGMA, resolution: float = 0.01,
+                    scan_step: float = 0.25, upper: float = 40.0) -> float:
+    """Largest forward push impulse (N s) at the CoM that the model recovers from, to ``resolution``.
+
+    A vectorised scan 0, scan_step, ... finds the first failure; bisection
+    between the last success and it narrows the bracket to ``resolution``;
+    the lower end (a recovered impulse) is returned.
+    """
+    scan = np.arange(scan_step, upper + scan_step, scan_step)
+    recovered = simulate_batch(params, model, params.icp_desired, 0.0, scan, sigma)["recovered"]
+    failed = np.flatnonzero(~recovered)
+    if failed.size == 0:
+        raise ValueError(f"{model}: every impulse up to {upper} N s was recovered")
+    high = float(scan[failed[0]])
+    low = float(scan[failed[0] - 1]) if failed[0] > 0 else 0.0
+    while high - low > resolution:
+        middle = 0.5 * (low + high)
+        if simulate_batch(params, model, params.icp_desired, 0.0, middle, sigma)["recovered"][0]:
+            low = middle
+        else:
+            high = middle
+    return low
+
+
+def largest_impulse_ipm(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA) -> float:
+    """Largest forward push (N s) the IPM with ICP control recovers from (Table 5-5, ankle strategy)."""
+    return largest_impulse(params, "ipm", sigma)
+
+
+def largest_impulse_ipfm(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA) -> float:
+    """Largest forward push (N s) the IPFM with bang-bang flywheel recovers from (Table 5-5, hip-ankle)."""
+    return largest_impulse(params, "ipfm", sigma)
