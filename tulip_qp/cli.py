@@ -208,7 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
             if error.name != name:
                 raise
             continue
-        module.register(subparsers)
+        if hasattr(module, "register"):
+            module.register(subparsers)
     return parser
 
 

@@ -1,0 +1,71 @@
+"""The command line: help on every subcommand, JSON output, clear errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tulip_qp.cli import build_parser, main
+
+
+def subcommands():
+    parser = build_parser()
+    action = next(a for a in parser._actions if a.dest == "command")
+    return sorted(action.choices)
+
+
+@pytest.mark.parametrize("command", subcommands())
+def test_every_subcommand_has_help(command, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, "--help"])
+    assert exit_info.value.code == 0
+    assert "--json" in capsys.readouterr().out
+
+
+def test_simulate_writes_log_and_json(tmp_path, capsys):
+    out, summary = tmp_path / "run.npz", tmp_path / "run.json"
+    code = main(
+        [
+            "simulate",
+            "--model",
+            "dipm",
+            "--controller",
+            "vmc-ankle",
+            "--impulse",
+            "2",
+            "--out",
+            str(out),
+            "--json",
+            str(summary),
+        ]
+    )
+    assert code == 0 and out.exists()
+    data = json.loads(summary.read_text())
+    assert data["recovered"] is True and data["impulse_Ns"] == pytest.approx(2.0)
+    assert "recovered" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["simulate", "--model", "missing.urdf"], "missing.urdf"),
+        (["simulate", "--impulse", "-3"], "impulse must be finite"),
+        (["simulate", "--push-frame", "nose"], "push frame 'nose' not found"),
+        (["info", "--model", "nowhere/robot.urdf"], "nowhere/robot.urdf"),
+    ],
+)
+def test_bad_input_is_one_clear_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_python_dash_m_entry_point():
+    result = subprocess.run(
+        [sys.executable, "-m", "tulip_qp", "info", "--model", "tulip", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert json.loads(result.stdout)["mass_kg"] == pytest.approx(17.94)
