@@ -35,7 +35,9 @@ def main() -> None:
     for label, (model, push_model, cop_limit) in SETTINGS.items():
         for controller in ("vmc-ankle", "vmc-hip-ankle"):
             jobs.append(
-                SweepJob(model, controller, push_model=push_model, step=0.5, config=SimulationConfig(cop_limit=cop_limit))
+                SweepJob(
+                    model, controller, push_model=push_model, step=0.5, config=SimulationConfig(cop_limit=cop_limit)
+                )
             )
             labels.append(label)
     results = run_sweep(jobs, workers=args.workers)

@@ -1,0 +1,124 @@
+"""Main job: how hard can TULip be pushed, with the thesis's VMC and with the QP controller?
+
+With no arguments, on ``dipm.urdf`` and ``tulip.urdf``:
+
+1. finds the largest allowable impulse of ``vmc-ankle``, ``vmc-hip-ankle``,
+   ``qp-ankle`` and ``qp`` (push at the URDF's ``push`` frame: the trunk CoM
+   of the DIPM, 0.365 m above the hip on TULip; Gaussian, sigma = 0.08/6 s);
+2. prints the table with the thesis's numbers beside (Table 7-3);
+3. re-runs, on the first model, one push that the best VMC fails and the QP
+   survives, for every controller, and writes into the output folder the run
+   logs, the thesis-style plots and a self-contained meshcat HTML playback.
+
+Run ``python examples/compare_vmc_qp.py --help`` for the options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from tulip_qp.controllers import CONTROLLERS, make_controller
+from tulip_qp.model import load_robot
+from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.simulation import simulate
+from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
+
+
+def parse_arguments() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], help="dipm, tulip or URDF paths")
+    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    parser.add_argument("--solver", default="proxqp", help="QP backend (proxqp, osqp, daqp, quadprog, clarabel)")
+    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com")
+    parser.add_argument("--push-model", default="force", choices=PUSH_MODELS)
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width (s)")
+    parser.add_argument(
+        "--impulse",
+        type=float,
+        default=None,
+        help="impulse of the played-back push (default: between the VMC's and the QP's limits)",
+    )
+    parser.add_argument("--step", type=float, default=1.0, help="coarse scan step of the search (N s)")
+    parser.add_argument("--out", default="compare_output", help="output folder")
+    parser.add_argument("--json", default=None, help="write the table as JSON (the sweep's format)")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    parser.add_argument("--no-playback", action="store_true", help="skip the playback runs, plots and HTML")
+    return parser.parse_args()
+
+
+def controller_options(name: str, solver: str) -> tuple:
+    return (("solver", solver),) if name.startswith("qp") else ()
+
+
+def playback_impulse(results, model: str) -> tuple[float, str]:
+    """A push between the best VMC's limit and the QP's limit on ``model``, if there is one."""
+    limits = {r.controller: r.max_impulse_Ns for r in results if r.model == model}
+    vmc = max((limits[c] for c in limits if c.startswith("vmc")), default=None)
+    qp = limits.get("qp")
+    if vmc is None or qp is None:
+        return 1.05 * max(limits.values()), "5 % above the largest limit found"
+    if qp > vmc + 0.02:
+        return round(0.5 * (vmc + qp), 2), f"between the best VMC limit ({vmc:.2f}) and the QP limit ({qp:.2f})"
+    return round(vmc + 0.05, 2), f"no push separates them: the QP ({qp:.2f}) does not beat the VMC ({vmc:.2f})"
+
+
+def main() -> None:
+    args = parse_arguments()
+    start = time.perf_counter()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [
+        SweepJob(
+            model,
+            controller,
+            push_frame=args.push_frame,
+            push_model=args.push_model,
+            sigma=args.sigma,
+            controller_options=controller_options(controller, args.solver),
+            step=args.step,
+        )
+        for model in args.models
+        for controller in args.controllers
+    ]
+    results = run_sweep(jobs, workers=args.workers)
+    table = format_table(results)
+    print("\nLargest allowable impulse (thesis: Table 7-3, DIPM in Matlab with the printed push model B-7d)")
+    print(table)
+    write_json(results, out / "largest_impulse.json")
+    if args.json:
+        write_json(results, args.json)
+    (out / "largest_impulse.txt").write_text(table + "\n")
+
+    if not args.no_playback:
+        from tulip_qp.viz.meshcat_playback import write_html
+        from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
+
+        model = args.models[0]
+        impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(results, model)
+        robot = load_robot(model)
+        logs = []
+        for controller in args.controllers:
+            push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
+            log = simulate(
+                robot, make_controller(controller, robot, **dict(controller_options(controller, args.solver))), push
+            )
+            path = log.save(out / f"run_{model}_{controller}_{impulse:.2f}Ns.npz")
+            logs.append(log)
+            print(
+                f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}"
+                f" ({log.outcome.reason}) -> {path}"
+            )
+        print(f"playback push {impulse:.2f} N s on {model}: {why}")
+        figures = plot_runs(logs, out) + plot_largest_impulse(
+            [json.loads(json.dumps(r.__dict__, default=str)) for r in results], out
+        )
+        html = write_html(logs, out / "playback.html")
+        print(f"wrote {len(figures)} figure files and {html} ({Path(html).stat().st_size / 1e6:.1f} MB)")
+    print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
+
+
+if __name__ == "__main__":
+    main()
