@@ -325,8 +325,8 @@ def ankle_torque(params: SimpleModelParams, icp: np.ndarray) -> np.ndarray:
 
 def _accelerations(params: SimpleModelParams, theta, tau_a, tau_f, force):
     """theta'' (rad/s^2) of the rod; see module docstring."""
-    m, g, l = params.mass, params.gravity, params.com_height
-    return (m * g * l * np.sin(theta) - tau_a + tau_f + force * l * np.cos(theta)) / (m * l * l)
+    m, g, length = params.mass, params.gravity, params.com_height
+    return (m * g * length * np.sin(theta) - tau_a + tau_f + force * length * np.cos(theta)) / (m * length**2)
 
 
 def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=0.0, impulse=0.0,
@@ -366,9 +366,9 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
     x0, xd0, impulse = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
                                              for a in (com_x0, com_velocity0, impulse)))
     size = x0.size
-    l, omega0 = p.com_height, p.omega
-    theta = np.arcsin(np.clip(x0 / l, -1.0, 1.0)).astype(float)
-    dtheta = xd0 / (l * np.cos(theta))
+    length, omega0 = p.com_height, p.omega
+    theta = np.arcsin(np.clip(x0 / length, -1.0, 1.0)).astype(float)
+    dtheta = xd0 / (length * np.cos(theta))
     phi, dphi = np.zeros(size), np.zeros(size)
     shape = GaussianPush(peak=1.0, centre=centre, sigma=sigma)
     peak = impulse / (sigma * math.sqrt(2.0 * math.pi))
@@ -384,7 +384,7 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
     k = 0
     for k in range(n_steps + 1):
         t = k * step
-        x, xd = l * np.sin(theta), l * np.cos(theta) * dtheta
+        x, xd = length * np.sin(theta), length * np.cos(theta) * dtheta
         icp = x + xd / omega0
         fell |= np.abs(theta) >= fall_angle
         tau_a = ankle_torque(p, icp)
@@ -487,3 +487,182 @@ def largest_impulse_ipm(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA)
 def largest_impulse_ipfm(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA) -> float:
     """Largest forward push (N s) the IPFM with bang-bang flywheel recovers from (Table 5-5, hip-ankle)."""
     return largest_impulse(params, "ipfm", sigma)
+
+
+# --------------------------------------------------------------------------- figures
+
+_GREEN, _GREY, _RED = "#b9e4b0", "#cfcfcf", "#f4c0bd"
+
+
+def _band_patch(ax, params: SimpleModelParams, low: float, high: float, colour: str, x_range, zorder: float) -> None:
+    """Fill the state-space band low < x + xdot / omega_0 < high."""
+    x = np.linspace(*x_range, 200)
+    ax.fill_between(x, params.omega * (low - x), params.omega * (high - x), color=colour, zorder=zorder, lw=0)
+
+
+def plot_regions(ax, params: SimpleModelParams, flywheel: bool, x_range=(-0.15, 0.25), v_range=(-0.8, 0.8)) -> None:
+    """Draw the LIPM band (figure 5-2) and, with ``flywheel``, the LIPFM band (figure 5-8) on ``ax``.
+
+    Horizontal axis x_G (m), vertical xdot_G (m/s); green: ankle strategy, grey:
+    hip-ankle strategy only, red: a fall; the red cross is the desired ICP.
+    """
+    ax.set_facecolor(_RED)
+    heel, toe = lipm_band(params)
+    x = np.linspace(*x_range, 200)
+    if flywheel:
+        low, high = lipfm_band(params)
+        _band_patch(ax, params, low, high, _GREY, x_range, 0)
+        for edge in (low, high):
+            ax.plot(x, params.omega * (edge - x), "k:", lw=1.2)
+    _band_patch(ax, params, heel, toe, _GREEN, x_range, 1)
+    for edge in (heel, toe):
+        ax.plot(x, params.omega * (edge - x), "k--", lw=1.0)
+    ax.plot(params.icp_desired, 0.0, "rx", ms=9, mew=2, zorder=5)
+    ax.set_xlim(*x_range)
+    ax.set_ylim(*v_range)
+    ax.set_xlabel(r"CoM position $x_G$ [m]")
+    ax.set_ylabel(r"CoM velocity $\dot{x}_G$ [m/s]")
+
+
+def plot_grid_trajectories(ax, params: SimpleModelParams, model: str, com_x0, com_velocity0,
+                           settle_time: float = 1.5) -> np.ndarray:
+    """Simulate ``model`` from every initial state of the grid and draw the CoM phase portraits.
+
+    Blue: recovered, red: fell or not settled (criterion in the module
+    docstring, with horizon ``settle_time``). Returns the recovered flags.
+    """
+    x0, v0 = np.meshgrid(np.asarray(com_x0, float), np.asarray(com_velocity0, float))
+    out = simulate_batch(params, model, x0.ravel(), v0.ravel(), settle_time=settle_time, record=True)
+    edge = params.com_height * math.sin(FALL_ANGLE) - 1e-9
+    for j, ok in enumerate(out["recovered"]):
+        x, v = out["com_x"][:, j], out["com_velocity_x"][:, j]
+        fallen = np.flatnonzero(np.abs(x) >= edge)
+        stop = fallen[0] + 1 if fallen.size else x.size
+        ax.plot(x[:stop], v[:stop], color="tab:blue" if ok else "tab:red", lw=0.8, zorder=3)
+        ax.plot(x[0], v[0], "o", color="tab:blue" if ok else "tab:red", ms=2.5, zorder=4)
+    return out["recovered"]
+
+
+def _save(fig, out: Path, name: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.{ext}" for ext in ("png", "pdf")]
+    for path in paths:
+        fig.savefig(path, dpi=150, bbox_inches="tight")
+    return paths
+
+
+def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9) -> list[Path]:
+    """Write figures 5-2 (LIPM band), 5-8 (LIPFM band) and 5-9 (bands plus IPM / IPFM phase portraits).
+
+    PNG and PDF in ``out``; returns the paths written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    paths = []
+    margin, t_max = lipfm_margin(params)
+    for name, flywheel, title in (("fig5-2_lipm_band", False, "LIPM: ankle strategy region (eq. 5-7)"),
+                                  ("fig5-8_lipfm_band", True,
+                                   f"LIPFM: hip-ankle region (eq. 5-15), P = {margin * 1e3:.1f} mm, "
+                                   f"T_max = {t_max:.3f} s")):
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        plot_regions(ax, params, flywheel)
+        ax.set_title(title, fontsize=9)
+        paths += _save(fig, out, name)
+        plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
+    x0 = np.linspace(-0.12, 0.22, grid)
+    v0 = np.linspace(-0.6, 0.6, grid)
+    for ax, model, flywheel in ((axes[0], "ipm", False), (axes[1], "ipfm", True)):
+        plot_regions(ax, params, flywheel)
+        plot_grid_trajectories(ax, params, model, x0, v0)
+        ax.set_title(f"{model.upper()} from a grid of initial states (blue: recovered, red: fell)", fontsize=9)
+    axes[1].set_ylabel("")
+    paths += _save(fig, out, "fig5-9_phase_portraits")
+    plt.close(fig)
+    return paths
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def _params_for(model: str) -> SimpleModelParams:
+    if model == "thesis":
+        return SimpleModelParams.thesis()
+    from tulip_qp.model import load_robot
+
+    return SimpleModelParams.from_robot(load_robot(model))
+
+
+def results(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA) -> dict:
+    """Table 5-5 and Appendix A for ``params`` with the thesis's values, as a JSON-ready dict."""
+    margin, t_max = lipfm_margin(params)
+    ipm = largest_impulse_ipm(params, sigma)
+    ipfm = largest_impulse_ipfm(params, sigma)
+    return {
+        "locked_joint_Ns": locked_joint_impulse(params),
+        "ipm_Ns": ipm,
+        "ipfm_Ns": ipfm,
+        "improvement_pct": 100.0 * (ipfm / ipm - 1.0),
+        "lipfm_P_m": margin,
+        "T_max_s": t_max,
+        "sigma_s": sigma,
+        "resolution_Ns": 0.01,
+        "thesis_locked_joint_Ns": THESIS_LOCKED_JOINT_NS,
+        "thesis_ipm_Ns": THESIS_IPM_NS,
+        "thesis_ipfm_Ns": THESIS_IPFM_NS,
+        "thesis_improvement_pct": THESIS_IMPROVEMENT_PCT,
+        "params": asdict(params),
+    }
+
+
+def format_table(res: dict, model: str) -> str:
+    """Table 5-5 (and eq. A-6) beside the thesis's values."""
+    rows = [
+        f"Table 5-5, largest forward push at the CoM [N s]; model '{model}', Gaussian push sigma = "
+        f"{res['sigma_s']:.5f} s (+-3 sigma = {6 * res['sigma_s']:.3f} s), resolution {res['resolution_Ns']} N s",
+        f"{'':28s}{'this code':>12s}{'thesis':>10s}{'difference':>12s}",
+    ]
+    for label, key, thesis in (("Ankle strategy (IPM)", "ipm_Ns", THESIS_IPM_NS),
+                               ("Hip-ankle strategy (IPFM)", "ipfm_Ns", THESIS_IPFM_NS),
+                               ("Locked joints (eq. A-6)", "locked_joint_Ns", THESIS_LOCKED_JOINT_NS)):
+        rows.append(f"{label:28s}{res[key]:12.2f}{thesis:10.2f}{100 * (res[key] / thesis - 1):+11.1f}%")
+    rows.append(f"{'Improvement IPFM / IPM':28s}{res['improvement_pct']:+11.1f}%{THESIS_IMPROVEMENT_PCT:+9.1f}%")
+    rows.append(f"LIPFM: P = {res['lipfm_P_m'] * 1e3:.2f} mm (eq. 5-16), T_max = {res['T_max_s']:.4f} s (eq. 5-17)")
+    return "\n".join(rows)
+
+
+def cmd_simple_models(args: argparse.Namespace) -> int:
+    """Run ``tulip-qp simple-models``: print Table 5-5, optionally write JSON and figures."""
+    if not (math.isfinite(args.sigma) and args.sigma > 0.0):
+        raise ValueError(f"--sigma must be > 0 s, got {args.sigma}")
+    params = _params_for(args.model)
+    res = results(params, args.sigma)
+    res["model"] = args.model
+    print(format_table(res, args.model))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(res, indent=2))
+    if args.out:
+        for path in write_figures(params, args.out):
+            print(f"wrote {path}")
+    return 0
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``simple-models`` subcommand to an argparse subparsers object."""
+    parser = subparsers.add_parser(
+        "simple-models", help="thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
+        description="Largest forward push at the CoM of the IPM (ankle strategy) and IPFM (bang-bang flywheel), "
+                    "the LIPFM band and the locked-joint bound (eq. A-6), beside the thesis's Table 5-5.")
+    parser.add_argument("--model", default="thesis",
+                        help="thesis (Tables 5-1..5-4, default), dipm, tulip or a URDF path (parameters from the URDF)")
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
+                        help="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)")
+    parser.add_argument("--out", default=None, help="directory for figures 5-2, 5-8, 5-9 (PNG and PDF)")
+    parser.add_argument("--json", default=None, help="write the results as JSON to this path")
+    parser.set_defaults(func=cmd_simple_models)
+    return parser
