@@ -19,6 +19,7 @@ from tulip_qp.simple_models import (
     locked_joint_impulse,
     simulate,
     simulate_batch,
+    write_figures,
 )
 
 THESIS = SimpleModelParams.thesis()
@@ -179,3 +180,11 @@ def test_cli_help(capsys):
         build_parser().parse_args(["simple-models", "--help"])
     assert exit_info.value.code == 0
     assert "--sigma" in capsys.readouterr().out
+
+
+def test_figures_are_written(tmp_path):
+    paths = write_figures(THESIS, tmp_path, grid=3, limits=(5.0, 7.0))
+    names = {path.name for path in paths}
+    for stem in ("fig5-2_lipm_band", "fig5-8_lipfm_band", "fig5-9_phase_portraits", "fig5-5_5-11_push_responses"):
+        assert {f"{stem}.png", f"{stem}.pdf"} <= names
+    assert all(path.stat().st_size > 1000 for path in paths)

@@ -43,6 +43,17 @@ run that does neither (it sits on a foot edge) counts as not recovered.
 The push is a horizontal Gaussian force at the CoM (:class:`tulip_qp.push.GaussianPush`,
 thesis eq. 4-3, centre 0.1 s), from rest with the CoM above x_ICP_des, as in the
 thesis's figures 5-4 and 5-10.
+
+Measured with the thesis's parameters (``tulip-qp simple-models``, 0.01 N s
+resolution): with the default sigma = 0.08/6 s (+-3 sigma spans the thesis's
+~0.08 s pushes) the IPM recovers up to 6.66 N s (thesis 6.58, +1.3 %) and the
+IPFM up to 8.71 N s (thesis 8.79, -0.9 %), +30.7 % (thesis +33.6 %); eq. A-6
+gives 6.23 N s. sigma matters: the longer the push, the more the saturated
+ankle torque works against it while it lasts. sigma = 0.0106 s reproduces 6.58
+(IPFM then 8.63) and sigma = 0.0162 s reproduces 8.79 (IPM then 6.75); no single
+sigma gives both, and the gain stays between +30 % and +32.5 % for sigma in
+0.002..0.04 s. The thesis's +33.6 % is close to the ratio of the linear bands,
+(l_f - x_ICP_des + P) / (l_f - x_ICP_des) = 1.332.
 """
 
 from __future__ import annotations
@@ -525,7 +536,7 @@ def plot_regions(ax, params: SimpleModelParams, flywheel: bool, x_range=(-0.15, 
 
 
 def plot_grid_trajectories(ax, params: SimpleModelParams, model: str, com_x0, com_velocity0,
-                           settle_time: float = 1.5) -> np.ndarray:
+                           settle_time: float = SETTLE_TIME) -> np.ndarray:
     """Simulate ``model`` from every initial state of the grid and draw the CoM phase portraits.
 
     Blue: recovered, red: fell or not settled (criterion in the module
@@ -551,9 +562,26 @@ def _save(fig, out: Path, name: str) -> list[Path]:
     return paths
 
 
-def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9) -> list[Path]:
+def plot_push_responses(ax, params: SimpleModelParams, model: str, impulses, sigma: float = DEFAULT_SIGMA) -> None:
+    """Phase portraits of forward pushes of the given impulses (N s) from rest (figures 5-5, 5-11)."""
+    impulses = np.asarray(impulses, dtype=float)
+    out = simulate_batch(params, model, params.icp_desired, 0.0, impulses, sigma, record=True)
+    edge = params.com_height * math.sin(FALL_ANGLE) - 1e-9
+    for j, (ok, impulse) in enumerate(zip(out["recovered"], impulses, strict=True)):
+        x, v = out["com_x"][:, j], out["com_velocity_x"][:, j]
+        fallen = np.flatnonzero(np.abs(x) >= edge)
+        stop = fallen[0] + 1 if fallen.size else x.size
+        ax.plot(x[:stop], v[:stop], color="tab:blue" if ok else "tab:red", lw=1.0, zorder=3,
+                label=f"{impulse:.2f} N s ({'recovered' if ok else 'fell'})")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9, limits: tuple[float, float] | None = None,
+                  sigma: float = DEFAULT_SIGMA) -> list[Path]:
     """Write figures 5-2 (LIPM band), 5-8 (LIPFM band) and 5-9 (bands plus IPM / IPFM phase portraits).
 
+    With ``limits`` (largest IPM and IPFM impulses, N s) also the push responses
+    of figures 5-5 and 5-11 (pushes up to the limit and 2 % beyond, width ``sigma``).
     PNG and PDF in ``out``; returns the paths written.
     """
     import matplotlib
@@ -583,6 +611,17 @@ def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9) -> 
     axes[1].set_ylabel("")
     paths += _save(fig, out, "fig5-9_phase_portraits")
     plt.close(fig)
+    if limits is not None:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
+        for ax, model, flywheel, limit in ((axes[0], "ipm", False, limits[0]), (axes[1], "ipfm", True, limits[1])):
+            plot_regions(ax, params, flywheel, v_range=(-0.4, 0.6))
+            plot_push_responses(ax, params, model, [0.25 * limit, 0.5 * limit, 0.75 * limit, limit, 1.02 * limit],
+                                sigma)
+            ax.set_title(f"{model.upper()}: pushes at the CoM, sigma = {sigma:.4f} s; limit {limit:.2f} N s",
+                         fontsize=9)
+        axes[1].set_ylabel("")
+        paths += _save(fig, out, "fig5-5_5-11_push_responses")
+        plt.close(fig)
     return paths
 
 
@@ -647,7 +686,7 @@ def cmd_simple_models(args: argparse.Namespace) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(res, indent=2))
     if args.out:
-        for path in write_figures(params, args.out):
+        for path in write_figures(params, args.out, limits=(res["ipm_Ns"], res["ipfm_Ns"]), sigma=args.sigma):
             print(f"wrote {path}")
     return 0
 
