@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from tulip_qp.controllers import CONTROLLERS, make_controller
-from tulip_qp.controllers.gains import PRESETS
+from tulip_qp.controllers.gains import PRESETS, preset
 from tulip_qp.model import ModelError, load_robot
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.simulation import COP_LIMITS, SimulationConfig, simulate
@@ -28,6 +28,8 @@ def _controller_options(args: argparse.Namespace, controller: str) -> dict:
     """Constructor options for a controller from the parsed arguments."""
     if controller.startswith("vmc"):
         options = {"gains": args.gains}
+        if getattr(args, "transition_time", None) is not None:
+            options["gains"] = preset(args.gains).with_(transition_time=args.transition_time)
         if getattr(args, "body_point", None) is not None:
             options["body_point"] = (0.0, 0.0, args.body_point)
         return options
@@ -51,6 +53,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         help="VMC frame {B} height above the hip in m (default: trunk CoM from the URDF)",
+    )
+    parser.add_argument(
+        "--transition-time", type=float, default=None, help="VMC lunge-to-lock transition in s (default 0.5)"
     )
     parser.add_argument("--solver", default="proxqp", help="QP backend for qp controllers (default: proxqp)")
     parser.add_argument(
