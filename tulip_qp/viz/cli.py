@@ -1,0 +1,141 @@
+"""Subcommands ``view`` and ``plot`` of ``tulip-qp`` (registered by :func:`register`).
+
+``tulip-qp view RUN.npz [RUN2.npz ...] [--html FILE] [--serve] [--port N] [--json PATH]``
+    Side-by-side meshcat playback: ``--html`` writes a self-contained page,
+    ``--serve`` serves it live until Ctrl-C (both may be given; with neither,
+    ``--html view.html`` is assumed).
+``tulip-qp plot RUN.npz ... --out DIR [--results SWEEP.json] [--json PATH]``
+    Thesis-style figures (PNG and PDF) in DIR.
+
+``--json -`` prints a machine-readable summary on stdout, ``--json PATH``
+writes it to a file. Also runnable alone as ``python -m tulip_qp.viz.cli``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tulip_qp.simulation import RunLog
+
+EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
+
+
+def _load_logs(paths: list[str]) -> list[RunLog]:
+    return [RunLog.load(path) for path in paths]
+
+
+def _emit(summary: dict, target: str | None) -> None:
+    """Write ``summary`` as JSON to ``target`` (``-`` = stdout); nothing if None."""
+    if target is None:
+        return
+    text = json.dumps(summary, indent=2)
+    if target == "-":
+        print(text, flush=True)
+    else:
+        Path(target).parent.mkdir(parents=True, exist_ok=True)
+        Path(target).write_text(text + "\n", encoding="utf-8")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``view``: HTML export and/or live meshcat server for the given run logs."""
+    from tulip_qp.viz.meshcat_export import write_html
+    from tulip_qp.viz.meshcat_playback import PlaybackOptions
+    from tulip_qp.viz.meshcat_server import PortInUseError, serve
+
+    try:
+        logs = _load_logs(args.runs)
+        options = PlaybackOptions(
+            fps=args.fps, speed=args.speed, duration=args.duration, fall_time=args.fall_time, loop=not args.once
+        )
+    except ValueError as error:
+        print(f"tulip-qp view: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    html = args.html if args.html is not None or args.serve else "view.html"
+    summary: dict = {"command": "view", "runs": args.runs}
+    if html is not None:
+        written = write_html(logs, html, options)
+        summary.update(written)
+        if args.json != "-":
+            print(f"wrote {written['html']} ({written['bytes'] / 1e6:.2f} MB, {written['frames']} frames)")
+    if not args.serve:
+        _emit(summary, args.json)
+        return EXIT_OK
+
+    def announce(served: dict) -> None:
+        summary.update({key: served[key] for key in ("web_url", "zmq_url", "frames", "fps", "duration_s")})
+        if args.json is None:
+            print(f"meshcat viewer: {served['web_url']}  (ZMQ {served['zmq_url']}); Ctrl-C to stop", flush=True)
+        _emit(summary, args.json)
+
+    try:
+        serve(logs, port=args.port, options=options, announce=announce)
+    except PortInUseError as error:
+        print(f"tulip-qp view: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    return EXIT_OK
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """``plot``: thesis-style figures of the given run logs (and of a sweep's results) into ``--out``."""
+    from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
+
+    try:
+        logs = _load_logs(args.runs)
+        results = json.loads(Path(args.results).read_text(encoding="utf-8")) if args.results else None
+    except (ValueError, OSError) as error:
+        print(f"tulip-qp plot: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    files = [str(path) for path in plot_runs(logs, args.out)] if logs else []
+    if results is not None:
+        rows = results.get("results", results) if isinstance(results, dict) else results
+        files += [str(path) for path in plot_largest_impulse(rows, args.out)]
+    summary = {
+        "command": "plot",
+        "runs": args.runs,
+        "files": [{"path": path, "bytes": Path(path).stat().st_size} for path in files],
+    }
+    if args.json != "-":
+        for path in files:
+            print(f"wrote {path}")
+    _emit(summary, args.json)
+    return EXIT_OK
+
+
+def register(subparsers) -> None:
+    """Add the ``view`` and ``plot`` subcommands to an argparse ``subparsers`` object."""
+    view = subparsers.add_parser("view", help="side-by-side meshcat playback of run logs (HTML file or live server)")
+    view.add_argument("runs", nargs="+", help="run logs (.npz) written by 'tulip-qp simulate' or RunLog.save")
+    view.add_argument(
+        "--html", default=None, help="write a self-contained HTML file (default view.html without --serve)"
+    )
+    view.add_argument("--serve", action="store_true", help="serve the scene with a meshcat server until Ctrl-C")
+    view.add_argument("--port", type=int, default=7000, help="web port of the meshcat server (default 7000)")
+    view.add_argument("--fps", type=float, default=50.0, help="animation frames per second (default 50)")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
+    view.add_argument("--duration", type=float, default=None, help="simulated seconds shown (default: longest run)")
+    view.add_argument("--fall-time", type=float, default=2.0, help="seconds a fallen robot is shown tipping over")
+    view.add_argument("--once", action="store_true", help="play once instead of looping")
+    view.add_argument("--json", default=None, metavar="PATH", help="machine-readable summary to PATH ('-' = stdout)")
+    view.set_defaults(func=cmd_view)
+
+    plot = subparsers.add_parser("plot", help="thesis-style figures (PNG and PDF) of run logs")
+    plot.add_argument("runs", nargs="*", help="run logs (.npz)")
+    plot.add_argument("--out", required=True, help="output folder")
+    plot.add_argument("--results", default=None, help="sweep JSON (list of {model, controller, max_impulse_Ns, ...})")
+    plot.add_argument("--json", default=None, metavar="PATH", help="machine-readable summary to PATH ('-' = stdout)")
+    plot.set_defaults(func=cmd_plot)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``view`` / ``plot`` without the rest of the ``tulip-qp`` command line."""
+    parser = argparse.ArgumentParser(prog="python -m tulip_qp.viz.cli")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
