@@ -52,3 +52,11 @@ def test_real_sweep_and_files(tmp_path):
     assert {"model", "controller", "push_frame", "push_model", "max_impulse_Ns"} <= set(rows[0])
     write_csv([result], tmp_path / "r.csv")
     assert "max_impulse_Ns" in (tmp_path / "r.csv").read_text().splitlines()[0]
+
+
+def test_parallel_search_agrees_with_sequential():
+    job = SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.25)
+    sequential = largest_impulse(job)
+    (parallel,) = sweep.run_sweep([job], workers=2, show_progress=False)
+    assert parallel.max_impulse_Ns < parallel.first_fall_Ns <= parallel.max_impulse_Ns + 0.25
+    assert abs(parallel.max_impulse_Ns - sequential.max_impulse_Ns) <= 0.25

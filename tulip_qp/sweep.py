@@ -2,12 +2,13 @@
 
 For one (model, controller, push) the answer is the largest impulse I such
 that every scanned push up to I was recovered: the coarse scan runs impulses
-``step, 2 step, ...`` until the first fall F; bisection between the last
-recovered impulse F - step and F then narrows the edge to ``tolerance``.
-Pushes between scan points are assumed to fall if a smaller one falls
-(monotonic outcome); the coarse scan guards against the worst of it.
+``step, 2 step, ...`` until the first fall F; bisection (k-section when
+several cores are free) between the last recovered impulse F - step and F
+then narrows the edge to ``tolerance``. Pushes between scan points are
+assumed to fall if a smaller one falls (monotonic outcome); the coarse scan
+guards against the worst of it.
 
-Jobs run in parallel processes (one per core) and show a tqdm progress bar.
+Pushes run in parallel processes (one per core) and show a tqdm progress bar.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import csv
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -92,74 +93,156 @@ class _Evaluator:
         return log.outcome.recovered, log.outcome.reason
 
 
-def largest_impulse(job: SweepJob, progress: tqdm | None = None) -> SweepResult:
-    """Search one job sequentially (see module docstring)."""
-    evaluate = _Evaluator(job)
-    runs = 0
-    last_good, first_bad, reason = 0.0, math.inf, ""
-    impulse = job.step
-    while impulse <= job.maximum + 1e-9:
-        ok, why = evaluate(impulse)
-        runs += 1
-        if progress is not None:
-            progress.update(1)
-        if not ok:
-            first_bad, reason = impulse, why
-            break
-        last_good = impulse
-        impulse += job.step
-    if math.isfinite(first_bad):
-        low, high = last_good, first_bad
-        while high - low > job.tolerance:
-            middle = 0.5 * (low + high)
-            ok, why = evaluate(middle)
-            runs += 1
-            if progress is not None:
-                progress.update(1)
+class _Search:
+    """State of one job's search: the coarse scan, then k-section of the bracket (see module docstring)."""
+
+    def __init__(self, job: SweepJob) -> None:
+        self.job = job
+        self.results: dict[float, tuple[bool, str]] = {}
+        self.pending: set[float] = set()
+        self.next_scan = 1
+        self.low, self.high, self.reason = 0.0, math.inf, ""
+        self.scanning = True
+        self.round: list[float] = []
+
+    @property
+    def done(self) -> bool:
+        if self.scanning:
+            return False
+        return not self.pending and (not math.isfinite(self.high) or self.high - self.low <= self.job.tolerance)
+
+    def record(self, impulse: float, ok: bool, reason: str) -> None:
+        self.pending.discard(impulse)
+        self.results[impulse] = (ok, reason)
+        if self.scanning:
+            self._close_scan()
+        elif not self.pending:
+            self._narrow()
+
+    def _close_scan(self) -> None:
+        """The scan ends at the first fall once every smaller scan point is known, or at the maximum."""
+        job = self.job
+        index = 1
+        while True:
+            impulse = round(index * job.step, 10)
+            if impulse > job.maximum + 1e-9:
+                self.low, self.scanning = (index - 1) * job.step, False
+                return
+            if impulse not in self.results:
+                return
+            ok, reason = self.results[impulse]
+            if not ok:
+                self.low, self.high, self.reason, self.scanning = (index - 1) * job.step, impulse, reason, False
+                self.pending.clear()  # later scan points still running are ignored
+                return
+            index += 1
+
+    def _narrow(self) -> None:
+        for impulse in sorted(self.round):
+            ok, reason = self.results[impulse]
             if ok:
-                low = middle
+                self.low = max(self.low, impulse)
             else:
-                high, reason = middle, why
-        last_good, first_bad = low, high
-    thesis = THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None
-    return SweepResult(
-        model=job.model,
-        controller=job.controller,
-        push_frame=job.push_frame,
-        push_model=job.push_model,
-        sigma_s=job.sigma,
-        direction=job.direction,
-        max_impulse_Ns=round(last_good, 4),
-        first_fall_Ns=round(first_bad, 4) if math.isfinite(first_bad) else math.inf,
-        runs=runs,
-        fall_reason=reason,
-        thesis_Ns=thesis,
-        options=dict(job.controller_options),
-    )
+                self.high, self.reason = impulse, reason
+                break
+        self.round = []
+
+    def next_points(self, count: int) -> list[float]:
+        """Up to ``count`` impulses to run now."""
+        job = self.job
+        if self.scanning:
+            points = []
+            while len(points) < count and self.next_scan * job.step <= job.maximum + 1e-9:
+                points.append(round(self.next_scan * job.step, 10))
+                self.next_scan += 1
+        elif self.pending or self.done:
+            return []
+        else:
+            width = self.high - self.low
+            points = [self.low + width * (k + 1) / (count + 1) for k in range(count)]
+            self.round = list(points)
+        self.pending.update(points)
+        return points
+
+    def result(self) -> SweepResult:
+        job = self.job
+        return SweepResult(
+            model=job.model,
+            controller=job.controller,
+            push_frame=job.push_frame,
+            push_model=job.push_model,
+            sigma_s=job.sigma,
+            direction=job.direction,
+            max_impulse_Ns=round(self.low, 4),
+            first_fall_Ns=round(self.high, 4) if math.isfinite(self.high) else math.inf,
+            runs=len(self.results),
+            fall_reason=self.reason,
+            thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
+            options={key: str(value) for key, value in job.controller_options},
+        )
 
 
-def _run_job(job: SweepJob) -> SweepResult:
-    return largest_impulse(job)
+def largest_impulse(job: SweepJob) -> SweepResult:
+    """Search one job in this process, one push at a time (see module docstring)."""
+    evaluate = _Evaluator(job)
+    search = _Search(job)
+    while not search.done:
+        for impulse in search.next_points(1):
+            search.record(impulse, *evaluate(impulse))
+    return search.result()
+
+
+_EVALUATORS: dict[SweepJob, _Evaluator] = {}
+
+
+def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str]:
+    """Worker-process task; each process builds a job's robot, controller and posture once."""
+    if job not in _EVALUATORS:
+        _EVALUATORS[job] = _Evaluator(job)
+    return _EVALUATORS[job](impulse)
 
 
 def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: bool = True) -> list[SweepResult]:
-    """Run jobs in parallel processes (default: one per core) with a progress bar over jobs."""
+    """Run all jobs' pushes in parallel processes (default: one per core), with a progress bar over pushes.
+
+    Several pushes of one job run at once: the coarse scan runs ahead, and the bracket is split into
+    as many points as there are free workers (k-section instead of bisection).
+    """
     workers = workers or os.cpu_count() or 1
-    if workers == 1 or len(jobs) == 1:
-        results = []
+    searches = [_Search(job) for job in jobs]
+    if workers == 1:
         with tqdm(total=len(jobs), desc="largest push", unit="job", disable=not show_progress) as bar:
+            results = []
             for job in jobs:
                 results.append(largest_impulse(job))
                 bar.update(1)
         return results
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        futures = [pool.submit(_run_job, job) for job in jobs]
-        results = []
-        with tqdm(total=len(jobs), desc="largest push", unit="job", disable=not show_progress) as bar:
-            for future in futures:
-                results.append(future.result())
+    with (
+        ProcessPoolExecutor(max_workers=workers) as pool,
+        tqdm(desc="largest push", unit="push", disable=not show_progress) as bar,
+    ):
+        running: dict = {}
+        while True:
+            active = [search for search in searches if not search.done]
+            if not active and not running:
+                break
+            free = workers - len(running)
+            for search in active:
+                if free <= 0:
+                    break
+                share = max(1, free // max(1, len(active)))
+                for impulse in search.next_points(min(share, free)):
+                    running[pool.submit(_run_push, search.job, impulse)] = (search, impulse)
+                    free -= 1
+            if not running:
+                continue
+            finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for future in finished:
+                search, impulse = running.pop(future)
                 bar.update(1)
-    return results
+                if impulse in search.pending:
+                    search.record(impulse, *future.result())
+    return [search.result() for search in searches]
 
 
 def format_table(results: list[SweepResult]) -> str:
