@@ -229,11 +229,16 @@ class _Run:
 
 
 def fell(log: RunLog) -> bool:
-    """True if the log ended early, at a fall (the simulator stops a run there)."""
-    meta = log.meta
-    push = meta["push"]
-    planned = float(push["centre"]) + 3.0 * float(push["sigma"]) + float(meta["config"]["settle_time"])
-    return not bool(meta["outcome"]["recovered"]) and float(log.t[-1]) < planned - 1.5 * float(meta["config"]["dt"])
+    """True if the run ended at a fall rather than at its planned end.
+
+    Uses ``meta["outcome"]["fell"]`` when the log has it; otherwise a run that
+    was not recovered fell unless its outcome is the simulator's end-of-run
+    ICP verdict ("ICP still ... from desired").
+    """
+    outcome = log.meta["outcome"]
+    if "fell" in outcome:
+        return bool(outcome["fell"])
+    return not bool(outcome["recovered"]) and not str(outcome["reason"]).startswith("ICP")
 
 
 def build_scene(
@@ -329,7 +334,7 @@ def _set_view(
     height = 0.8
     legend = vis[LEGEND]
     _textured_plane(legend, png, aspect * height, height)
-    side = spacing * (len(logs) - 1) / 2.0 + spacing * 1.1
+    side = spacing * (len(logs) - 1) / 2.0 + spacing * 1.4
     legend.set_transform(_facing_camera(target[0] + 0.15, side, 0.5 * top, azimuth))
     vis["/Axes"].set_property("visible", False)
 
