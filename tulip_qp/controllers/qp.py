@@ -1,0 +1,245 @@
+"""QP balance controller: ``qp`` (hip-ankle, the hip strategy emerges) and ``qp-ankle`` (hip locked).
+
+One QP per control step (thesis section 10-5-5: an online optimisation that
+takes the CoP constraints and the current state into account), built from
+Pinocchio quantities of the current (q, v) only; the push is unknown.
+
+Decision variables ``x = [a, lambda]`` (joint accelerations; stop torque of
+a joint on its mechanical stop): torques and ground wrench are exact affine
+functions of ``x`` (:mod:`tulip_qp.qp_problem`, :mod:`tulip_qp.constraints.dynamics`).
+
+Hard constraints (:mod:`tulip_qp.constraints`)
+    CoP in ``[heel + margin, toe - margin]`` (two rows in the wrench),
+    ``F_z >= F_min``, ``|F_x| <= mu F_z``, ``|tau| <= effort`` (URDF), Del
+    Prete's position/velocity/viability bounds on ``a`` (relaxable), and the
+    knee-stop rows for a joint on its stop.
+
+Objective (:mod:`tulip_qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
+    ``w_lin ||F_x/m - xddot_des||^2`` from the ICP/CMP law (LIPM, large gain:
+    the CoP saturates at once and the rest of the needed force comes from the
+    trunk's angular momentum: the lunge), ``w_z ||F_z/m - g - zddot_des||^2``,
+    a trunk-orientation PD and a hip/knee posture PD at much lower weights,
+    regularisation. No switch decides to lunge. The trunk and posture
+    references are those of the nominal standing posture
+    (:func:`tulip_qp.posture.nominal_posture`: hip straight, CoM above the
+    desired ICP), so that at rest every task is met with ``a = 0`` and the
+    torques are exact gravity compensation.
+
+``qp-ankle`` adds a dominant-weight hip lock (posture PD on the hip, weight
+``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
+
+Failure handling, inside the loop nothing raises: if the backend reports
+anything but success (infeasible, iteration cap, NaN), the relaxed problem
+(slack on the relaxable joint-limit rows, heavily penalised) is solved; if
+that fails too, the previous torques (or, on the first step, gravity
+compensation) clipped to the effort limits are returned. Either way
+``status.solver_failed`` is True and ``status.mode`` is ``"fallback"``.
+
+Mode reported in ``status.mode`` (a label; it changes nothing): ``"lunge"``
+when the QP's CoP is within ``saturation_tolerance`` of an edge of the
+allowed range *and* the hip accelerates faster than ``lunge_acceleration``
+(the hip is used because the ankle is saturated), ``"ankle"`` otherwise,
+``"fallback"`` on a failed solve.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.constraints import (
+    CopConstraint,
+    FixedFootDynamics,
+    FrictionConstraint,
+    JointLimitConstraint,
+    MechanicalStopConstraint,
+    NormalForceConstraint,
+    TorqueLimitConstraint,
+)
+from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.controllers.qp_solver import QpSolver
+from tulip_qp.model import Robot
+from tulip_qp.posture import nominal_posture
+from tulip_qp.qp_problem import QpProblem, StepState, step_state
+from tulip_qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
+
+
+class QpController:
+    """Momentum-based QP balance controller (module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    hip_locked
+        True for ``qp-ankle`` (dominant hip lock), False for ``qp``.
+    solver
+        QP backend name (:func:`tulip_qp.controllers.qp_solver.available_backends`).
+    dt
+        Control period (s), for the joint-limit bounds.
+    icp_desired
+        Desired ICP (m); default the middle of the foot.
+    icp_gain
+        Gain k of the desired CMP law (-).
+    momentum_weight, vertical_weight, trunk_weight, posture_weight, hip_lock_weight
+        Task weights.
+    trunk_stiffness, trunk_damping, posture_stiffness, posture_damping, hip_lock_stiffness, hip_lock_damping
+        PD gains of the trunk, posture and hip-lock tasks (1/s^2, 1/s).
+    cop_margin
+        Inset of the CoP range from heel and toe (m).
+    mu, friction_margin
+        Friction coefficient and the fraction of it used.
+    min_normal_force
+        F_min (N).
+    deceleration, position_margin
+        Del Prete viability deceleration (rad/s^2) and range inset (rad).
+    stop_joints
+        Names of joints whose lower limit is a mechanical stop (default the knee).
+    slack_weight
+        Weight of the relaxed problem's slacks.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        hip_locked: bool,
+        solver: str = "proxqp",
+        dt: float = 1e-3,
+        icp_desired: float | None = None,
+        icp_gain: float = 20.0,
+        momentum_weight: float = 1.0,
+        vertical_weight: float = 0.1,
+        trunk_weight: float = 1e-3,
+        posture_weight: float = 1e-4,
+        hip_lock_weight: float = 1e3,
+        trunk_stiffness: float = 10.0,
+        trunk_damping: float = 6.0,
+        posture_stiffness: float = 10.0,
+        posture_damping: float = 6.0,
+        hip_lock_stiffness: float = 100.0,
+        hip_lock_damping: float = 20.0,
+        vertical_damping: float = 5.0,
+        cop_margin: float = 0.005,
+        mu: float = 0.7,
+        friction_margin: float = 0.95,
+        min_normal_force: float = 10.0,
+        deceleration: float = 12.0,
+        position_margin: float = 0.02,
+        stop_joints: tuple[str, ...] = ("knee_pitch",),
+        slack_weight: float = 1e6,
+        saturation_tolerance: float = 1e-3,
+        lunge_acceleration: float = 1.0,
+    ) -> None:
+        self.robot = robot
+        self.hip_locked = hip_locked
+        self.name = "qp-ankle" if hip_locked else "qp"
+        self.dt = dt
+        self.icp_desired = robot.foot_middle_x if icp_desired is None else float(icp_desired)
+        self.slack_weight = slack_weight
+        self.saturation_tolerance = saturation_tolerance
+        self.lunge_acceleration = lunge_acceleration
+        self.solver = QpSolver(solver)
+        self.data = robot.data()
+        stops = tuple(i for i, name in enumerate(robot.joint_names) if name in stop_joints)
+
+        self.dynamics = FixedFootDynamics(robot)
+        self.momentum = IcpMomentumTask(robot, self.icp_desired, icp_gain, momentum_weight, vertical_weight,
+                                        vertical_damping)
+        # references consistent with rest: the nominal standing posture (CoM above the desired ICP)
+        nominal = nominal_posture(robot, self.icp_desired)
+        trunk_reference = step_state(robot, self.data, nominal, np.zeros(robot.nq)).trunk_pitch
+        posture_joints = [i for i in range(robot.nq) if i != robot.ankle]
+        reference = nominal[posture_joints]
+        self.tasks = [
+            self.momentum,
+            TrunkOrientationTask(trunk_weight, trunk_stiffness, trunk_damping, trunk_reference),
+            PostureTask(posture_joints, reference, posture_weight, posture_stiffness, posture_damping),
+            RegularizationTask(robot),
+        ]
+        if hip_locked:
+            self.tasks.append(PostureTask([robot.hip], np.zeros(1), hip_lock_weight, hip_lock_stiffness,
+                                          hip_lock_damping))
+        self.cop = CopConstraint(robot, cop_margin)
+        self.stop = MechanicalStopConstraint(robot, stops)
+        self.constraints = [
+            self.dynamics,
+            self.cop,
+            NormalForceConstraint(min_normal_force),
+            FrictionConstraint(mu, friction_margin),
+            TorqueLimitConstraint(robot),
+            JointLimitConstraint(robot, dt, deceleration, position_margin, stops),
+            self.stop,
+        ]
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous torques and the solver's warm start."""
+        self.status = ControllerStatus()
+        self.previous_tau: np.ndarray | None = None
+        self.solver.reset()
+        self.last_solution: np.ndarray | None = None
+        self.last_state: StepState | None = None
+
+    def build(self, q: np.ndarray, v: np.ndarray) -> tuple[QpProblem, StepState]:
+        """The QP of state (q, v) (exposed for tests and benchmarks)."""
+        state = self.dynamics.state(q, v, self.stop.in_contact(q))
+        problem = QpProblem(state.nx)
+        for task in self.tasks:
+            task.add_to(problem, state)
+        for constraint in self.constraints:
+            constraint.add_to(problem, state)
+        return problem, state
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Joint torques (N m) from (q, v); never raises on a solver failure (module docstring)."""
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        failed = False
+        x = None
+        state = None
+        try:
+            problem, state = self.build(q, v)
+            x = self.solver.solve(*problem.matrices())
+            if x is None:
+                failed = True
+                relaxed, nx = problem.relaxed(self.slack_weight)
+                solution = self.solver.solve(*relaxed.matrices(), robust=True)
+                x = None if solution is None else solution[:nx]
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            failed, x = True, None
+        limit = self.robot.effort_limit
+        if x is not None and state is not None:
+            T, t = state.torque_map()
+            # the solver meets |tau| <= effort to ~1e-9; the clip only removes that residue
+            tau = np.clip(T @ x + t, -limit, limit)
+            W, w0 = state.wrench_map()
+            wrench = W @ x + w0
+            cop = (self.robot.sole_z * wrench[0] - wrench[2]) / wrench[1] if wrench[1] > 0 else math.nan
+            mode = "fallback" if failed else self._mode(cop, x)
+            self.last_solution, self.last_state = x, state
+        else:
+            failed = True
+            tau = self._fallback_torque(q)
+            cop, mode = math.nan, "fallback"
+        self.previous_tau = tau
+        self.status = ControllerStatus(mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp),
+                                       solver_failed=failed)
+        return tau
+
+    def _mode(self, cop: float, x: np.ndarray) -> str:
+        """``"lunge"`` if the CoP is at an edge and the hip accelerates (module docstring), else ``"ankle"``."""
+        heel, toe = self.cop.bounds()
+        saturated = cop >= toe - self.saturation_tolerance or cop <= heel + self.saturation_tolerance
+        hip_used = abs(x[self.robot.hip]) > self.lunge_acceleration
+        return "lunge" if saturated and hip_used else "ankle"
+
+    def _fallback_torque(self, q: np.ndarray) -> np.ndarray:
+        """Previous torques, or gravity compensation on the first step, within the effort limits."""
+        limit = self.robot.effort_limit
+        if self.previous_tau is not None:
+            return np.clip(self.previous_tau, -limit, limit)
+        if not np.all(np.isfinite(q)):
+            return np.zeros(self.robot.nq)
+        return np.clip(np.array(pin.computeGeneralizedGravity(self.robot.model, self.data, q)), -limit, limit)

@@ -1,0 +1,135 @@
+"""QP backends by name, with a persistent warm-started ProxQP.
+
+``proxqp`` (default) keeps one ``proxsuite.proxqp.dense.QP`` per problem
+size: ``init`` once, ``update`` + ``solve`` with the previous solution as the
+warm start afterwards (qpsolvers would rebuild it every call). Every other
+installed qpsolvers backend (``osqp``, ``daqp``, ``quadprog``, ``clarabel``,
+...) goes through :func:`qpsolvers.solve_qp` with tight tolerances, so that
+hard rows hold to about 1e-8 (OSQP's defaults, 1e-3, do not). A solve never
+raises: :meth:`QpSolver.solve` returns ``None`` if the backend reports a
+failure, hits its iteration cap or returns a non-finite point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import qpsolvers
+
+#: Large finite bound used where a backend does not accept infinities.
+BIG = 1e9
+
+#: Tolerance options per qpsolvers backend (hard constraints to ~1e-8).
+BACKEND_OPTIONS: dict[str, dict] = {
+    "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True, "max_iter": 20000, "verbose": False},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "verbose": False},
+    "daqp": {},
+    "quadprog": {},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+}
+
+
+def available_backends() -> list[str]:
+    """Installed backends this module can use (``proxqp`` first)."""
+    installed = list(qpsolvers.available_solvers)
+    names = [name for name in ("proxqp", "osqp", "daqp", "quadprog", "clarabel") if name in installed]
+    return names + [name for name in installed if name not in names and name in BACKEND_OPTIONS]
+
+
+class QpSolver:
+    """Solve ``min 1/2 x^T H x + g^T x`` s.t. ``A x = b``, ``l <= C x <= u`` with a named backend.
+
+    Parameters
+    ----------
+    backend
+        A name from :func:`available_backends`.
+    max_iter
+        Iteration cap of the persistent ProxQP.
+    eps_abs
+        Absolute tolerance of the persistent ProxQP.
+    """
+
+    def __init__(self, backend: str = "proxqp", max_iter: int = 200, eps_abs: float = 1e-9) -> None:
+        if backend not in available_backends():
+            raise ValueError(f"QP backend '{backend}' is not installed (available: {', '.join(available_backends())})")
+        self.backend = backend
+        self.max_iter = max_iter
+        self.eps_abs = eps_abs
+        self._proxqp: dict[tuple[int, int, int], object] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        """Drop warm starts (a new run)."""
+        self._proxqp.clear()
+
+    def solve(self, H, g, A, b, C, lower, upper, robust: bool = False) -> np.ndarray | None:
+        """Solution ``x``, or ``None`` on any failure (never raises for a numerical failure).
+
+        ``robust``: if the backend fails, retry with the installed active-set
+        backends (``daqp``, ``quadprog``), which handle the badly scaled
+        relaxed problem (slack weights ~1e6) better than first-order methods.
+        """
+        x = self._solve(self.backend, H, g, A, b, C, lower, upper)
+        if x is None and robust:
+            for backend in ("daqp", "quadprog"):
+                if backend != self.backend and backend in available_backends():
+                    x = self._solve(backend, H, g, A, b, C, lower, upper)
+                    if x is not None:
+                        break
+        return x
+
+    def _solve(self, backend, H, g, A, b, C, lower, upper) -> np.ndarray | None:
+        try:
+            if backend == "proxqp":
+                x = self._solve_proxqp(H, g, A, b, C, lower, upper)
+            else:
+                x = self._solve_qpsolvers(backend, H, g, A, b, C, lower, upper)
+        except (ValueError, RuntimeError, ArithmeticError, qpsolvers.SolverError):
+            return None
+        if x is None or not np.all(np.isfinite(x)):
+            return None
+        return np.asarray(x, dtype=float)
+
+    def _solve_proxqp(self, H, g, A, b, C, lower, upper):
+        import proxsuite
+
+        n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
+        key = (n, n_eq, n_in)
+        lower = np.clip(lower, -BIG, BIG)
+        upper = np.clip(upper, -BIG, BIG)
+        qp = self._proxqp.get(key)
+        A_ = A if n_eq else None
+        b_ = b if n_eq else None
+        if qp is None:
+            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = self.max_iter
+            qp.settings.verbose = False
+            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(H, g, A_, b_, C, lower, upper)
+            self._proxqp[key] = qp
+        else:
+            qp.update(H, g, A_, b_, C, lower, upper)
+        qp.solve()
+        if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            # a bad warm start (e.g. after an infeasible step) must not poison the next steps
+            self._proxqp.pop(key, None)
+            return None
+        return np.array(qp.results.x)
+
+    def _solve_qpsolvers(self, backend, H, g, A, b, C, lower, upper):
+        finite_up = upper < BIG
+        finite_low = lower > -BIG
+        G = np.vstack([C[finite_up], -C[finite_low]])
+        h = np.concatenate([upper[finite_up], -lower[finite_low]])
+        options = BACKEND_OPTIONS.get(backend, {})
+        return qpsolvers.solve_qp(
+            H,
+            g,
+            G if G.shape[0] else None,
+            h if G.shape[0] else None,
+            A if A.shape[0] else None,
+            b if A.shape[0] else None,
+            solver=backend,
+            **options,
+        )

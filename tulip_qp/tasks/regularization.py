@@ -1,0 +1,46 @@
+"""Regularisation: small costs on accelerations and normalised torques so the QP is strictly convex.
+
+``w_a ||a||^2 + w_tau ||tau / tau_max||^2`` with ``tau = T x + t`` (the
+torque map of :class:`tulip_qp.qp_problem.StepState`), and ``w_lambda
+||lambda / tau_max||^2`` on mechanical-stop torques.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tulip_qp.model import Robot
+from tulip_qp.qp_problem import QpProblem, StepState
+
+
+class RegularizationTask:
+    """Small damping of the solution.
+
+    Parameters
+    ----------
+    robot
+        The robot (effort limits for the normalisation).
+    acceleration_weight, torque_weight, stop_weight
+        ``w_a`` (per (rad/s^2)^2), ``w_tau`` and ``w_lambda`` (dimensionless).
+    """
+
+    name = "regularization"
+
+    def __init__(self, robot: Robot, acceleration_weight: float = 1e-6, torque_weight: float = 1e-4,
+                 stop_weight: float = 1e-4) -> None:
+        self.robot = robot
+        self.weight = acceleration_weight
+        self.torque_weight = torque_weight
+        self.stop_weight = stop_weight
+
+    def add_to(self, problem: QpProblem, state: StepState) -> None:
+        """Add the three costs."""
+        nq, nx = state.nq, state.nx
+        problem.add_cost(np.eye(nq, nx), np.zeros(nq), self.weight)
+        T, t = state.torque_map()
+        scale = 1.0 / self.robot.effort_limit
+        problem.add_cost(T * scale[:, None], -t * scale, self.torque_weight)
+        for column, joint in enumerate(state.stops):
+            row = np.zeros(nx)
+            row[nq + column] = scale[joint]
+            problem.add_cost(row, np.zeros(1), self.stop_weight)
