@@ -72,7 +72,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     try:
         serve(logs, port=args.port, options=options, announce=announce)
-    except PortInUseError as error:
+    except (PortInUseError, ValueError) as error:
         print(f"tulip-qp view: {error}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_OK

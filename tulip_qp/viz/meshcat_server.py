@@ -54,6 +54,9 @@ class MeshcatServer:
     """
 
     def __init__(self, port: int = DEFAULT_PORT, zmq_port: int | None = None, host: str = "127.0.0.1") -> None:
+        for name, value in (("port", port), ("zmq_port", zmq_port)):
+            if value is not None and not 1 <= int(value) <= 65535:
+                raise ValueError(f"{name} must be between 1 and 65535, got {value}")
         self.host, self.port = host, port
         self.zmq_port = zmq_port if zmq_port is not None else _free_port(host)
         self.web_url = ""
