@@ -51,5 +51,5 @@ def test_rotation_about_edge_keeps_the_edge_fixed(theta, pivot_x, pivot_z):
     np.testing.assert_allclose(matrix @ [pivot_x, 0.3, pivot_z, 1.0], [pivot_x, 0.3, pivot_z, 1.0], atol=1e-12)
     np.testing.assert_allclose(matrix[:3, :3] @ matrix[:3, :3].T, np.eye(3), atol=1e-12)
     # positive angles tip the top forward (+x)
-    if 0.0 < theta < math.pi:
-        assert (matrix @ [pivot_x, 0.0, pivot_z + 1.0, 1.0])[0] > pivot_x
+    top_x = (matrix @ [pivot_x, 0.0, pivot_z + 1.0, 1.0])[0]
+    np.testing.assert_allclose(top_x - pivot_x, math.sin(theta), atol=1e-12)

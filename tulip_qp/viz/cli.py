@@ -54,7 +54,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         print(f"tulip-qp view: {error}", file=sys.stderr)
         return EXIT_USAGE
     html = args.html if args.html is not None or args.serve else "view.html"
-    summary: dict = {"command": "view", "runs": args.runs}
+    summary: dict = {"command": "view", "inputs": args.runs}
     if html is not None:
         written = write_html(logs, html, options)
         summary.update(written)
@@ -94,7 +94,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         files += [str(path) for path in plot_largest_impulse(rows, args.out)]
     summary = {
         "command": "plot",
-        "runs": args.runs,
+        "inputs": args.runs,
         "files": [{"path": path, "bytes": Path(path).stat().st_size} for path in files],
     }
     if args.json != "-":
