@@ -321,8 +321,8 @@ def _set_view(
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.99])
     vis["/Background"].set_property("bottom_color", [0.80, 0.84, 0.90])
     width = spacing * max(len(logs) - 1, 0) + 1.0
-    target = np.array([np.mean([robot.foot_middle_x for robot in robots]), 0.0, 0.45 * top])
-    distance = max(0.6 * width, 1.4 * top) + 0.5
+    target = np.array([np.mean([robot.foot_middle_x for robot in robots]), 0.0, 0.55 * top])
+    distance = max(0.6 * width, 1.9 * top) + 0.5
     azimuth, elevation = math.radians(VIEW_AZIMUTH_DEG), math.radians(12.0)
     offset = distance * np.array(
         [math.sin(azimuth) * math.cos(elevation), -math.cos(azimuth) * math.cos(elevation), math.sin(elevation)]
