@@ -106,7 +106,10 @@ class StepState:
 
 
 def _ankle_wrench(robot: Robot, data: pin.Data, ankle_id: int) -> np.ndarray:
-    """World ``[F_x, F_z, M_y]`` of the ankle joint wrench after an RNEA (see :func:`tulip_qp.dynamics.ground_wrench`)."""
+    """World ``[F_x, F_z, M_y]`` of the ankle joint wrench after an RNEA (see :func:`tulip_qp.dynamics.ground_wrench`).
+
+    ``data.oMi`` must hold the forward kinematics of the same q (RNEA does not update it).
+    """
     world = data.oMi[ankle_id].act(data.f[ankle_id])
     return np.array([world.linear[0], world.linear[2], world.angular[1]])
 
@@ -116,10 +119,13 @@ def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops
     model = robot.model
     nq = robot.nq
     ankle_id = model.getJointId("ankle_pitch")
+    # forward kinematics (data.oMi) and the CoM first: RNEA does not update data.oMi
+    pin.centerOfMass(model, data, q, v)
+    com, com_velocity = np.array(data.com[0]), np.array(data.vcom[0])
+    rotation = np.array(data.oMi[robot.trunk_joint].rotation)
     zero = np.zeros(nq)
     bias = np.array(pin.rnea(model, data, q, v, zero))
     wrench_bias = _ankle_wrench(robot, data, ankle_id)
-    rotation = data.oMi[robot.trunk_joint].rotation
     mass_matrix = np.empty((nq, nq))
     wrench_matrix = np.empty((3, nq))
     unit = np.zeros(nq)
@@ -128,7 +134,6 @@ def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops
         mass_matrix[:, j] = np.array(pin.rnea(model, data, q, v, unit)) - bias
         wrench_matrix[:, j] = _ankle_wrench(robot, data, ankle_id) - wrench_bias
         unit[j] = 0.0
-    pin.centerOfMass(model, data, q, v)
     trunk_row = np.array([robot.pitch_sign(j) if j in _chain_below_trunk(robot) else 0.0 for j in range(nq)])
     # thesis sign: positive tilts back = rotation about -y; R[0, 2] = sin(pitch about +y)
     trunk_pitch = -float(np.arctan2(rotation[0, 2], rotation[2, 2]))
@@ -139,8 +144,8 @@ def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops
         bias=bias,
         wrench_matrix=wrench_matrix,
         wrench_bias=wrench_bias,
-        com=np.array(data.com[0]),
-        com_velocity=np.array(data.vcom[0]),
+        com=com,
+        com_velocity=com_velocity,
         trunk_pitch=trunk_pitch,
         trunk_rate=float(trunk_row @ v),
         trunk_row=trunk_row,
@@ -200,7 +205,7 @@ class QpProblem:
         return self.H, self.g, A_eq, b_eq, C, lower, upper
 
     def relaxed(self, slack_weight: float) -> tuple[QpProblem, int]:
-        """Copy with one slack ``s_i >= 0`` per relaxable row (``l - s <= C x <= u + s``), cost ``slack_weight sum s^2``.
+        """Copy with a slack ``s_i >= 0`` per relaxable row (``l - s <= C x <= u + s``), cost ``w sum s^2``.
 
         Returns the relaxed problem and the number of original variables.
         """

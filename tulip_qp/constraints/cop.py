@@ -13,8 +13,14 @@ so, for ``F_z > 0`` (guaranteed by :mod:`.normal_force`),
 
 two rows in ``w = W x + w0``. (For the packaged models ``sole_z = 0`` and the
 ankle is at the origin, so these read ``-M_y <= x_toe F_z``, the thesis's
-eq. 3-3 with the true F_z instead of m g, eq. 7-2.) The margin absorbs what
-the controller cannot see: the push changes F_z, and the CoP moves with it.
+eq. 3-3 with the true F_z instead of m g, eq. 7-2.)
+
+Margins absorb what the controller cannot see: an unknown push changes the
+realised F_z (by up to ~0.1 N per N of push on the DIPM, ~0.5 N per N on
+TULip with the trunk bent), and with the ankle torque fixed the CoP moves
+with it. Besides the distance ``margin`` (m), ``force_margin`` (N) replaces
+F_z by ``F_z - force_margin`` in both rows, so the CoP stays in the foot as
+long as the realised F_z is at most ``force_margin`` below the QP's.
 """
 
 from __future__ import annotations
@@ -26,13 +32,14 @@ from tulip_qp.qp_problem import QpProblem, StepState
 
 
 class CopConstraint:
-    """CoP within ``[heel + margin, toe - margin]`` (m)."""
+    """CoP within ``[heel + margin, toe - margin]`` (m), robust to an F_z drop of ``force_margin`` (N)."""
 
     name = "cop"
 
-    def __init__(self, robot: Robot, margin: float = 0.005) -> None:
+    def __init__(self, robot: Robot, margin: float = 0.005, force_margin: float = 5.0) -> None:
         self.robot = robot
         self.margin = margin
+        self.force_margin = force_margin
 
     def bounds(self) -> tuple[float, float]:
         """(lowest, highest) CoP allowed (m)."""
@@ -46,5 +53,6 @@ class CopConstraint:
         moment_row = sole_z * W[0] - W[2]
         moment_0 = sole_z * w0[0] - w0[2]
         rows = np.vstack([moment_row - toe * W[1], heel * W[1] - moment_row])
-        offsets = np.array([moment_0 - toe * w0[1], heel * w0[1] - moment_0])
+        fz0 = w0[1] - self.force_margin
+        offsets = np.array([moment_0 - toe * fz0, heel * fz0 - moment_0])
         problem.add_inequality(rows, np.full(2, -np.inf), -offsets)

@@ -87,8 +87,9 @@ class QpController:
         Task weights.
     trunk_stiffness, trunk_damping, posture_stiffness, posture_damping, hip_lock_stiffness, hip_lock_damping
         PD gains of the trunk, posture and hip-lock tasks (1/s^2, 1/s).
-    cop_margin
-        Inset of the CoP range from heel and toe (m).
+    cop_margin, cop_force_margin
+        Inset of the CoP range from heel and toe (m) and the F_z drop it must tolerate (N), see
+        :mod:`tulip_qp.constraints.cop`.
     mu, friction_margin
         Friction coefficient and the fraction of it used.
     min_normal_force
@@ -122,6 +123,7 @@ class QpController:
         hip_lock_damping: float = 20.0,
         vertical_damping: float = 5.0,
         cop_margin: float = 0.005,
+        cop_force_margin: float = 5.0,
         mu: float = 0.7,
         friction_margin: float = 0.95,
         min_normal_force: float = 10.0,
@@ -161,7 +163,7 @@ class QpController:
         if hip_locked:
             self.tasks.append(PostureTask([robot.hip], np.zeros(1), hip_lock_weight, hip_lock_stiffness,
                                           hip_lock_damping))
-        self.cop = CopConstraint(robot, cop_margin)
+        self.cop = CopConstraint(robot, cop_margin, cop_force_margin)
         self.stop = MechanicalStopConstraint(robot, stops)
         self.constraints = [
             self.dynamics,

@@ -5,7 +5,9 @@ size: ``init`` once, ``update`` + ``solve`` with the previous solution as the
 warm start afterwards (qpsolvers would rebuild it every call). Every other
 installed qpsolvers backend (``osqp``, ``daqp``, ``quadprog``, ``clarabel``,
 ...) goes through :func:`qpsolvers.solve_qp` with tight tolerances, so that
-hard rows hold to about 1e-8 (OSQP's defaults, 1e-3, do not). A solve never
+hard rows hold to about 1e-8 (OSQP's defaults, 1e-3, do not). Inequality
+rows are scaled to unit norm first (the rows mix N, N m and rad/s^2; without
+it OSQP hits its iteration cap on the hip-locked problem). A solve never
 raises: :meth:`QpSolver.solve` returns ``None`` if the backend reports a
 failure, hits its iteration cap or returns a non-finite point.
 """
@@ -20,8 +22,9 @@ BIG = 1e9
 
 #: Tolerance options per qpsolvers backend (hard constraints to ~1e-8).
 BACKEND_OPTIONS: dict[str, dict] = {
-    "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True, "max_iter": 20000, "verbose": False},
-    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "verbose": False},
+    "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, "polishing": True, "max_iter": 100000, "verbose": False},
+    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10, "max_iter": 500,
+                 "verbose": False},
     "daqp": {},
     "quadprog": {},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
@@ -33,6 +36,13 @@ def available_backends() -> list[str]:
     installed = list(qpsolvers.available_solvers)
     names = [name for name in ("proxqp", "osqp", "daqp", "quadprog", "clarabel") if name in installed]
     return names + [name for name in installed if name not in names and name in BACKEND_OPTIONS]
+
+
+def _normalise_rows(C: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """Scale each inequality row to unit norm (same feasible set); first-order solvers (OSQP) need it."""
+    norms = np.linalg.norm(C, axis=1)
+    norms[norms < 1e-12] = 1.0
+    return C / norms[:, None], lower / norms, upper / norms
 
 
 class QpSolver:
@@ -68,6 +78,7 @@ class QpSolver:
         backends (``daqp``, ``quadprog``), which handle the badly scaled
         relaxed problem (slack weights ~1e6) better than first-order methods.
         """
+        C, lower, upper = _normalise_rows(C, lower, upper)
         x = self._solve(self.backend, H, g, A, b, C, lower, upper)
         if x is None and robust:
             for backend in ("daqp", "quadprog"):
@@ -81,9 +92,11 @@ class QpSolver:
         try:
             if backend == "proxqp":
                 x = self._solve_proxqp(H, g, A, b, C, lower, upper)
+            elif backend == "osqp":
+                x = self._solve_osqp(H, g, A, b, C, lower, upper)
             else:
                 x = self._solve_qpsolvers(backend, H, g, A, b, C, lower, upper)
-        except (ValueError, RuntimeError, ArithmeticError, qpsolvers.SolverError):
+        except Exception:  # noqa: BLE001 - any backend error (e.g. OSQPException on NaN data) is a failed solve
             return None
         if x is None or not np.all(np.isfinite(x)):
             return None
@@ -116,6 +129,27 @@ class QpSolver:
             self._proxqp.pop(key, None)
             return None
         return np.array(qp.results.x)
+
+    def _solve_osqp(self, H, g, A, b, C, lower, upper):
+        """OSQP through its own API with two-sided rows (``l <= C x <= u``, equalities as ``l = u``).
+
+        qpsolvers would split each two-sided row into two one-sided rows, which
+        slows ADMM down enough to hit the iteration cap on these problems.
+        """
+        import osqp
+        import scipy.sparse as sparse
+
+        rows = np.vstack([C, A])
+        low = np.concatenate([lower, b])
+        up = np.concatenate([upper, b])
+        solver = osqp.OSQP()
+        options = dict(BACKEND_OPTIONS["osqp"])
+        solver.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(rows), np.clip(low, -1e30, 1e30),
+                     np.clip(up, -1e30, 1e30), **options)
+        result = solver.solve()
+        if result.info.status not in ("solved",):
+            return None
+        return result.x
 
     def _solve_qpsolvers(self, backend, H, g, A, b, C, lower, upper):
         finite_up = upper < BIG

@@ -40,7 +40,7 @@ class PostureTask:
 
     def add_to(self, problem: QpProblem, state: StepState) -> None:
         """Rows ``a_i = K_p (q_ref,i - q_i) - K_d v_i``, skipping joints on a stop this step."""
-        for joint, reference in zip(self.joints, self.reference):
+        for joint, reference in zip(self.joints, self.reference, strict=True):
             if joint in state.stops:
                 continue
             row = np.zeros(state.nx)

@@ -1,8 +1,11 @@
 """Regularisation: small costs on accelerations and normalised torques so the QP is strictly convex.
 
-``w_a ||a||^2 + w_tau ||tau / tau_max||^2`` with ``tau = T x + t`` (the
-torque map of :class:`tulip_qp.qp_problem.StepState`), and ``w_lambda
-||lambda / tau_max||^2`` on mechanical-stop torques.
+``w_a ||a||^2 + w_tau ||M a / tau_max||^2`` (the torque beyond the bias
+torques ``h`` and the stop torques, ``tau - h + S^T lambda = M a``), and
+``w_lambda ||lambda / tau_max||^2`` on mechanical-stop torques. The torque
+term is measured from the static torques, not from zero, so that at rest the
+optimum is exactly ``a = 0`` with gravity compensation and the
+regularisation does not bias the standing posture.
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ class RegularizationTask:
 
     name = "regularization"
 
-    def __init__(self, robot: Robot, acceleration_weight: float = 1e-6, torque_weight: float = 1e-4,
-                 stop_weight: float = 1e-4) -> None:
+    def __init__(self, robot: Robot, acceleration_weight: float = 1e-4, torque_weight: float = 1e-4,
+                 stop_weight: float = 1e-1) -> None:
         self.robot = robot
         self.weight = acceleration_weight
         self.torque_weight = torque_weight
@@ -37,9 +40,10 @@ class RegularizationTask:
         """Add the three costs."""
         nq, nx = state.nq, state.nx
         problem.add_cost(np.eye(nq, nx), np.zeros(nq), self.weight)
-        T, t = state.torque_map()
         scale = 1.0 / self.robot.effort_limit
-        problem.add_cost(T * scale[:, None], -t * scale, self.torque_weight)
+        dynamic = np.zeros((nq, nx))
+        dynamic[:, :nq] = state.mass_matrix * scale[:, None]
+        problem.add_cost(dynamic, np.zeros(nq), self.torque_weight)
         for column, joint in enumerate(state.stops):
             row = np.zeros(nx)
             row[nq + column] = scale[joint]

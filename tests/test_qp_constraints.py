@@ -1,0 +1,154 @@
+"""QP constraints hold on the torques it returns, checked by independent recomputation through Pinocchio.
+
+The torques are applied with ABA (plus a push the controller does not see,
+as an external force in the dynamics), the ground wrench is recomputed by
+RNEA (:func:`tulip_qp.dynamics.ground_wrench`), and the CoP, friction,
+normal force, torque limits and the joint-limit viability condition are
+checked on that, not on the QP's variables.
+
+Pushes: the CoP margins (5 mm and 5 N of F_z) are what let the QP keep the
+CoP in the foot while an unseen push changes F_z; they are sized for pushes
+of about 10 N in the worst states (the hypothesis range below, TULip with
+the trunk bent: ~0.5 N of F_z per N of push), not for the 200 N peak of the
+largest pushes of the sweep.
+"""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from tulip_qp.capture import cop_from_wrench
+from tulip_qp.constraints import acceleration_bounds
+from tulip_qp.controllers import make_controller
+from tulip_qp.dynamics import ground_wrench, push_forces
+from tulip_qp.model import load_robot
+from tulip_qp.qp_problem import step_state
+
+ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
+MAX_TEST_PUSH = 10.0  # N: what the default CoP margins (5 mm, 5 N) are sized for
+
+
+def _state(robot, ankle, hip, knee, rates):
+    q, v = np.zeros(robot.nq), np.array(rates[: robot.nq], dtype=float)
+    q[robot.ankle], q[robot.hip] = ankle, hip
+    if robot.knee is not None:
+        q[robot.knee] = knee
+    return q, v
+
+
+def _realised(robot, controller, q, v, tau, push):
+    """Accelerations and ground wrench of the torques ``tau`` with a horizontal push (N) at the push frame.
+
+    A joint on its stop is a rigid stop: its stop torque is what keeps it at the
+    acceleration the stop model imposes (found with two ABA calls), and it must push.
+    """
+    data = robot.data()
+    pin.forwardKinematics(robot.model, data, q)
+    fext = push_forces(robot, data, robot.frame_ids["push"], np.array([push, 0.0, 0.0]))
+    stops = controller.stop.in_contact(q)
+    total = tau.copy()
+    for joint in stops:
+        target = -controller.stop.damping * v[joint]
+        a0 = pin.aba(robot.model, data, q, v, total, fext)[joint]
+        unit = total.copy()
+        unit[joint] += 1.0
+        a1 = pin.aba(robot.model, data, q, v, unit, fext)[joint]
+        stop_torque = (target - a0) / (a1 - a0)
+        assert stop_torque >= -1e-6, "the knee would have to pull on its stop"
+        total[joint] += stop_torque
+    a = np.array(pin.aba(robot.model, data, q, v, total, fext))
+    pin.forwardKinematics(robot.model, data, q)
+    return a, ground_wrench(robot, data, q, v, a, fext)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_wrench_and_torque_maps_match_rnea(name):
+    robot = ROBOTS[name]
+    data = robot.data()
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = rng.uniform(0.5 * robot.lower, 0.5 * robot.upper)
+        v, a = rng.normal(size=robot.nq), rng.normal(size=robot.nq) * 5
+        state = step_state(robot, robot.data(), q, v)
+        W, w0 = state.wrench_map()
+        pin.forwardKinematics(robot.model, data, q)  # ground_wrench needs data.oMi of q
+        T, t = state.torque_map()
+        assert W @ a + w0 == pytest.approx(ground_wrench(robot, data, q, v, a), abs=1e-9)
+        assert T @ a + t == pytest.approx(np.array(pin.rnea(robot.model, data, q, v, a)), abs=1e-9)
+
+
+def test_viability_bound_stops_inside_range():
+    """Braking at a_dec after the bound's acceleration stops the joint before q_max (Del Prete 2018)."""
+    dt, a_dec, q_max = 1e-3, 12.0, 1.0
+    for q, v in [(0.0, 3.0), (0.5, 3.3), (0.9, 1.0), (0.99, 0.1)]:
+        _, upper = acceleration_bounds(q, v, -q_max, q_max, 10.0, a_dec, dt)
+        q1, v1 = q + dt * v + 0.5 * dt * dt * upper, v + dt * upper
+        assert q1 + max(v1, 0.0) ** 2 / (2 * a_dec) <= q_max + 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    name=st.sampled_from(["dipm", "tulip"]),
+    controller_name=st.sampled_from(["qp", "qp-ankle"]),
+    ankle=st.floats(-0.25, 0.25),
+    hip=st.floats(-0.8, 0.8),
+    knee=st.sampled_from([0.0, 0.004, 0.2, 0.6]),
+    rates=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+    push=st.floats(-MAX_TEST_PUSH, MAX_TEST_PUSH),
+)
+def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip, knee, rates, push):
+    robot = ROBOTS[name]
+    controller = make_controller(controller_name, robot)
+    q, v = _state(robot, ankle, hip, knee, rates)
+    data = robot.data()
+    com = pin.centerOfMass(robot.model, data, q)
+    assume(robot.heel_x + 0.01 <= com[0] <= robot.toe_x - 0.01)  # a reachable standing state
+    tau = controller(q, v)
+    assert np.all(np.isfinite(tau))
+    assert np.all(np.abs(tau) <= robot.effort_limit + 1e-9)
+    assume(controller.status.mode != "fallback" or not controller.status.solver_failed)
+    a, wrench = _realised(robot, controller, q, v, tau, push)
+    force_x, force_z, _ = wrench
+    cop = cop_from_wrench(wrench, robot.sole_z)
+    assert robot.heel_x - 1e-7 <= cop <= robot.toe_x + 1e-7
+    assert abs(force_x) <= 0.7 * force_z + 1e-6
+    assert force_z > 0.0
+    a_free, wrench_free = _realised(robot, controller, q, v, tau, 0.0)
+    assert wrench_free[1] >= 10.0 - 1e-6
+    # joint-limit viability of the next state (no push): each joint can still stop inside its range
+    joint_limits = next(c for c in controller.constraints if c.name == "joint_limits")
+    for i in range(robot.nq):
+        if i in controller.stop.in_contact(q):
+            continue
+        q1, v1 = q[i] + 1e-3 * v[i] + 0.5e-6 * a_free[i], v[i] + 1e-3 * a_free[i]
+        q_max = robot.upper[i] - joint_limits.position_margin
+        q_min = robot.lower[i] + joint_limits.position_margin
+        a_dec = joint_limits.deceleration[i]
+        if q_min <= q[i] <= q_max and _viable(q[i], v[i], q_min, q_max, a_dec):
+            assert q1 + max(v1, 0.0) ** 2 / (2 * a_dec) <= q_max + 1e-6
+            if i not in joint_limits.stop_joints:
+                assert q1 - max(-v1, 0.0) ** 2 / (2 * a_dec) >= q_min - 1e-6
+
+
+def _viable(q, v, q_min, q_max, a_dec):
+    """The state itself is viable (with 1 ms of slack): otherwise no bound can make the next one viable."""
+    return q + max(v, 0.0) ** 2 / (2 * a_dec) <= q_max - 0.01 and q - max(-v, 0.0) ** 2 / (2 * a_dec) >= q_min + 0.01
+
+
+def test_knee_stop_torque_pushes(tulip):
+    """Standing on its stop, the knee presses it with at least lambda_min (it stays on its stop)."""
+    from tulip_qp.posture import nominal_posture
+
+    controller = make_controller("qp", tulip)
+    q, v = nominal_posture(tulip), np.zeros(tulip.nq)
+    tau = controller(q, v)
+    data = tulip.data()
+    # rigid stop at rest: the stop supplies what gravity needs beyond the knee torque
+    gravity = pin.computeGeneralizedGravity(tulip.model, data, q)
+    assert np.delete(tau - gravity, tulip.knee) == pytest.approx(0.0, abs=1e-6)
+    assert gravity[tulip.knee] - tau[tulip.knee] >= controller.stop.minimum_torque - 1e-6
+    assert not math.isnan(controller.status.desired_cop)
