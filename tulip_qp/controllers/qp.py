@@ -37,7 +37,8 @@ compensation) clipped to the effort limits are returned. Either way
 
 Mode reported in ``status.mode`` (a label; it changes nothing): ``"lunge"``
 when the QP's CoP is within ``saturation_tolerance`` of an edge of the
-allowed range *and* the hip accelerates faster than ``lunge_acceleration``
+allowed range (the CoP rows of :mod:`tulip_qp.constraints.cop`, margins included) *and*
+the hip accelerates faster than ``lunge_acceleration``
 (the hip is used because the ankle is saturated), ``"ankle"`` otherwise,
 ``"fallback"`` on a failed solve.
 """
@@ -219,7 +220,7 @@ class QpController:
             W, w0 = state.wrench_map()
             wrench = W @ x + w0
             cop = (self.robot.sole_z * wrench[0] - wrench[2]) / wrench[1] if wrench[1] > 0 else math.nan
-            mode = "fallback" if failed else self._mode(cop, x)
+            mode = "fallback" if failed else self._mode(wrench, x)
             self.last_solution, self.last_state = x, state
         else:
             failed = True
@@ -230,10 +231,13 @@ class QpController:
                                        solver_failed=failed)
         return tau
 
-    def _mode(self, cop: float, x: np.ndarray) -> str:
+    def _mode(self, wrench: np.ndarray, x: np.ndarray) -> str:
         """``"lunge"`` if the CoP is at an edge and the hip accelerates (module docstring), else ``"ankle"``."""
         heel, toe = self.cop.bounds()
-        saturated = cop >= toe - self.saturation_tolerance or cop <= heel + self.saturation_tolerance
+        moment = self.robot.sole_z * wrench[0] - wrench[2]
+        force_z = wrench[1] - self.cop.force_margin  # the CoP rows' F_z (constraints/cop.py)
+        tolerance = self.saturation_tolerance * force_z
+        saturated = moment >= toe * force_z - tolerance or moment <= heel * force_z + tolerance
         hip_used = abs(x[self.robot.hip]) > self.lunge_acceleration
         return "lunge" if saturated and hip_used else "ankle"
 

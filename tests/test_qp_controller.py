@@ -1,0 +1,57 @@
+"""QP controller: exact gravity compensation at rest, names, modes, and a moderate push recovered on both models."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tulip_qp.controllers import make_controller
+from tulip_qp.model import load_robot
+from tulip_qp.posture import equilibrium_posture, nominal_posture
+from tulip_qp.push import GaussianPush
+from tulip_qp.simulation import Simulator
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+@pytest.mark.parametrize("controller_name", ["qp", "qp-ankle"])
+def test_rest_is_gravity_compensation(name, controller_name):
+    robot = load_robot(name)
+    controller = make_controller(controller_name, robot)
+    assert controller.name == controller_name
+    assert controller.icp_desired == pytest.approx(robot.foot_middle_x)
+    q = nominal_posture(robot)
+    tau = controller(q, np.zeros(robot.nq))
+    gravity = pin.computeGeneralizedGravity(robot.model, robot.data(), q)
+    others = [i for i in range(robot.nq) if i != robot.knee]  # the knee's load is shared with its stop
+    assert tau[others] == pytest.approx(gravity[others], abs=1e-6)
+    assert controller.status.mode == "ankle"
+    assert not controller.status.solver_failed
+    assert controller.status.desired_cop == pytest.approx(robot.foot_middle_x, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_moderate_push_recovered_within_constraints(name):
+    robot = load_robot(name)
+    simulator = Simulator(robot)
+    controller = make_controller("qp", robot)
+    q0 = equilibrium_posture(robot, controller, None, simulator.stop_torque)
+    log = simulator.run(controller, GaussianPush.from_impulse(2.0), q0)
+    assert log.outcome.recovered, log.outcome.reason
+    assert not log.torque_saturated.any()
+    assert not log.solver_failed.any()
+    assert not log.slipping.any()
+
+
+def test_hip_strategy_emerges_on_a_large_push(dipm):
+    """qp uses the hip when the CoP saturates (mode "lunge"), qp-ankle keeps it within a few degrees."""
+    simulator = Simulator(dipm)
+    push = GaussianPush.from_impulse(4.0)
+    hips = {}
+    for name in ("qp", "qp-ankle"):
+        controller = make_controller(name, dipm)
+        q0 = equilibrium_posture(dipm, controller, None, simulator.stop_torque)
+        log = simulator.run(controller, push, q0, duration=0.6)
+        hips[name] = np.abs(log.q[:, dipm.hip]).max()
+        if name == "qp":
+            assert (log.mode == 1).any()
+    assert hips["qp"] > 0.2
+    assert hips["qp-ankle"] < 0.05
