@@ -16,8 +16,8 @@ Run ``python examples/compare_vmc_qp.py --help`` for the options.
 from __future__ import annotations
 
 import argparse
-import json
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 from tulip_qp.controllers import CONTROLLERS, make_controller
@@ -93,7 +93,7 @@ def main() -> None:
     (out / "largest_impulse.txt").write_text(table + "\n")
 
     if not args.no_playback:
-        from tulip_qp.viz.meshcat_playback import write_html
+        from tulip_qp.viz.meshcat_export import write_html
         from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
 
         model = args.models[0]
@@ -112,11 +112,13 @@ def main() -> None:
                 f" ({log.outcome.reason}) -> {path}"
             )
         print(f"playback push {impulse:.2f} N s on {model}: {why}")
-        figures = plot_runs(logs, out) + plot_largest_impulse(
-            [json.loads(json.dumps(r.__dict__, default=str)) for r in results], out
+        figures = plot_runs(logs, out) + plot_largest_impulse([asdict(result) for result in results], out)
+        html = out / "playback.html"
+        write_html(logs, html)
+        print(
+            f"wrote {len(figures)} figure files and {html} ({html.stat().st_size / 1e6:.1f} MB); "
+            f"open it in a browser, or: tulip-qp view {out}/run_*.npz --serve"
         )
-        html = write_html(logs, out / "playback.html")
-        print(f"wrote {len(figures)} figure files and {html} ({Path(html).stat().st_size / 1e6:.1f} MB)")
     print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
 
 

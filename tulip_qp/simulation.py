@@ -101,11 +101,12 @@ class SimulationConfig:
 
 @dataclass
 class Outcome:
-    """Result of a run: ``recovered`` and a one-line reason."""
+    """Result of a run: ``recovered``, ``fell`` (a fall criterion was met, not just slow), a one-line reason."""
 
     recovered: bool
     reason: str
     time: float
+    fell: bool = False
 
 
 @dataclass
@@ -350,7 +351,7 @@ class Simulator:
                     log["ankle_saturated"][k] |= again
                 q, v = self._rk4(applicator, q, v, applied, t + substep * h, h)
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-                outcome = Outcome(False, "state became non-finite", t)
+                outcome = Outcome(False, "state became non-finite", t, True)
                 break
         count = k + 1
         if outcome is None:
@@ -402,11 +403,11 @@ def _fall(
     for index, name in enumerate(robot.joint_names):
         tolerance = stop_tolerance if index in stops else 1e-9
         if q[index] < robot.lower[index] - tolerance or q[index] > robot.upper[index] + tolerance:
-            return Outcome(False, f"joint {name} left its range ({q[index]:.3f} rad) at t = {t:.3f} s", t)
+            return Outcome(False, f"joint {name} left its range ({q[index]:.3f} rad) at t = {t:.3f} s", t, True)
     if not robot.heel_x <= com[0] <= robot.toe_x:
-        return Outcome(False, f"CoM left the foot (x_G = {com[0]:.3f} m) at t = {t:.3f} s", t)
+        return Outcome(False, f"CoM left the foot (x_G = {com[0]:.3f} m) at t = {t:.3f} s", t, True)
     if wrench[1] <= 0.0:
-        return Outcome(False, f"foot lift-off (F_z = {wrench[1]:.1f} N) at t = {t:.3f} s", t)
+        return Outcome(False, f"foot lift-off (F_z = {wrench[1]:.1f} N) at t = {t:.3f} s", t, True)
     return None
 
 
