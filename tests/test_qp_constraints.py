@@ -6,11 +6,12 @@ RNEA (:func:`tulip_qp.dynamics.ground_wrench`), and the CoP, friction,
 normal force, torque limits and the joint-limit viability condition are
 checked on that, not on the QP's variables.
 
-Pushes: the CoP margins (5 mm and 5 N of F_z) are what let the QP keep the
-CoP in the foot while an unseen push changes F_z; they are sized for pushes
-of about 10 N in the worst states (the hypothesis range below, TULip with
-the trunk bent: ~0.5 N of F_z per N of push), not for the 200 N peak of the
-largest pushes of the sweep.
+Pushes: the controller does not see the push, but its external-torque
+observer (:mod:`tulip_qp.observer`) infers it from the state history. The
+property test therefore runs two control steps: the first from the random
+state with the push acting (1 ms, constant push), the second, checked, from
+the state that follows. Pushes up to 200 N, the peak of the largest pushes
+of the sweep.
 """
 
 import math
@@ -29,7 +30,7 @@ from tulip_qp.model import load_robot
 from tulip_qp.qp_problem import step_state
 
 ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
-MAX_TEST_PUSH = 10.0  # N: what the default CoP margins (5 mm, 5 N) are sized for
+MAX_TEST_PUSH = 200.0  # N: the peak force of a 6.7 N s push (sigma = 0.08 / 6 s)
 
 
 def _state(robot, ankle, hip, knee, rates):
@@ -43,8 +44,8 @@ def _state(robot, ankle, hip, knee, rates):
 def _realised(robot, controller, q, v, tau, push):
     """Accelerations and ground wrench of the torques ``tau`` with a horizontal push (N) at the push frame.
 
-    A joint on its stop is a rigid stop: its stop torque is what keeps it at the
-    acceleration the stop model imposes (found with two ABA calls), and it must push.
+    A joint on its stop is a rigid unilateral stop: its stop torque is what keeps it at the
+    acceleration the stop model imposes (found with two ABA calls), or zero if that would pull.
     """
     data = robot.data()
     pin.forwardKinematics(robot.model, data, q)
@@ -57,9 +58,8 @@ def _realised(robot, controller, q, v, tau, push):
         unit = total.copy()
         unit[joint] += 1.0
         a1 = pin.aba(robot.model, data, q, v, unit, fext)[joint]
-        stop_torque = (target - a0) / (a1 - a0)
-        assert stop_torque >= -1e-6, "the knee would have to pull on its stop"
-        total[joint] += stop_torque
+        # a stop cannot pull: if it would have to, the joint leaves its stop (as in the simulator)
+        total[joint] += max(0.0, (target - a0) / (a1 - a0))
     a = np.array(pin.aba(robot.model, data, q, v, total, fext))
     pin.forwardKinematics(robot.model, data, q)
     return a, ground_wrench(robot, data, q, v, a, fext)
@@ -107,6 +107,11 @@ def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip,
     data = robot.data()
     com = pin.centerOfMass(robot.model, data, q)
     assume(robot.heel_x + 0.01 <= com[0] <= robot.toe_x - 0.01)  # a reachable standing state
+    # first step: the push acts for 1 ms; the controller's observer sees its effect afterwards
+    tau = controller(q, v)
+    assume(not controller.status.solver_failed)
+    a, _ = _realised(robot, controller, q, v, tau, push)
+    q, v = q + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
     tau = controller(q, v)
     assert np.all(np.isfinite(tau))
     assert np.all(np.abs(tau) <= robot.effort_limit + 1e-9)

@@ -44,7 +44,7 @@ def test_moderate_push_recovered_within_constraints(name):
 def test_hip_strategy_emerges_on_a_large_push(dipm):
     """qp uses the hip when the CoP saturates (mode "lunge"), qp-ankle keeps it within a few degrees."""
     simulator = Simulator(dipm)
-    push = GaussianPush.from_impulse(4.0)
+    push = GaussianPush.from_impulse(5.5)
     hips = {}
     for name in ("qp", "qp-ankle"):
         controller = make_controller(name, dipm)
@@ -54,4 +54,4 @@ def test_hip_strategy_emerges_on_a_large_push(dipm):
         if name == "qp":
             assert (log.mode == 1).any()
     assert hips["qp"] > 0.2
-    assert hips["qp-ankle"] < 0.05
+    assert hips["qp-ankle"] < 0.1 < 0.5 * hips["qp"]

@@ -61,6 +61,8 @@ class StepState:
         ``d trunk_pitch / d q`` (planar chain: the pitch signs of the joints below the trunk).
     stops : list of int
         Joints resting on a mechanical stop this step (one ``lambda`` each).
+    external_force_x : float
+        Observed horizontal push (N); the CoM accelerates with F_x + external_force_x.
     """
 
     q: np.ndarray
@@ -75,6 +77,7 @@ class StepState:
     trunk_rate: float
     trunk_row: np.ndarray
     stops: list[int] = field(default_factory=list)
+    external_force_x: float = 0.0
 
     @property
     def nq(self) -> int:
@@ -114,8 +117,24 @@ def _ankle_wrench(robot: Robot, data: pin.Data, ankle_id: int) -> np.ndarray:
     return np.array([world.linear[0], world.linear[2], world.angular[1]])
 
 
-def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops: list[int] | None = None) -> StepState:
-    """Build the :class:`StepState` of (q, v) with Pinocchio (``nq + 1`` RNEA calls and one CoM pass)."""
+def step_state(
+    robot: Robot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    stops: list[int] | None = None,
+    external: np.ndarray | None = None,
+    external_force_x: float = 0.0,
+) -> StepState:
+    """Build the :class:`StepState` of (q, v) with Pinocchio (``nq + 1`` RNEA calls and one CoM pass).
+
+    ``external`` (N m, one per joint) is an estimate of the generalised force of an unknown
+    *horizontal* external force (a push, see :class:`tulip_qp.controllers.qp.ExternalForceObserver`):
+    ``tau = M a + h - external``. A horizontal force leaves F_z = m (zddot_G + g) unchanged and
+    moves the ankle moment with the ankle torque, so ``M_y`` shifts by the ankle's share;
+    ``external_force_x`` (N), the push's own size, takes the share of F_x that the ground no
+    longer has to provide: F_x = m xddot_G - F_push.
+    """
     model = robot.model
     nq = robot.nq
     ankle_id = model.getJointId("ankle_pitch")
@@ -134,6 +153,11 @@ def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops
         mass_matrix[:, j] = np.array(pin.rnea(model, data, q, v, unit)) - bias
         wrench_matrix[:, j] = _ankle_wrench(robot, data, ankle_id) - wrench_bias
         unit[j] = 0.0
+    if external is not None:
+        bias = bias - external
+        wrench_bias = wrench_bias.copy()
+        wrench_bias[2] += robot.pitch_sign(robot.ankle) * external[robot.ankle]
+        wrench_bias[0] -= external_force_x
     trunk_row = np.array([robot.pitch_sign(j) if j in _chain_below_trunk(robot) else 0.0 for j in range(nq)])
     # thesis sign: positive tilts back = rotation about -y; R[0, 2] = sin(pitch about +y)
     trunk_pitch = -float(np.arctan2(rotation[0, 2], rotation[2, 2]))
@@ -150,6 +174,7 @@ def step_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, stops
         trunk_rate=float(trunk_row @ v),
         trunk_row=trunk_row,
         stops=list(stops or []),
+        external_force_x=float(external_force_x),
     )
 
 

@@ -37,9 +37,16 @@ class FixedFootDynamics:
         self.robot = robot
         self.data = robot.data()
 
-    def state(self, q: np.ndarray, v: np.ndarray, stops: list[int] | None = None) -> StepState:
+    def state(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        stops: list[int] | None = None,
+        external: np.ndarray | None = None,
+        external_force_x: float = 0.0,
+    ) -> StepState:
         """The step's dynamic quantities (see :func:`tulip_qp.qp_problem.step_state`)."""
-        return step_state(self.robot, self.data, q, v, stops)
+        return step_state(self.robot, self.data, q, v, stops, external, external_force_x)
 
     def add_to(self, problem: QpProblem, state: StepState) -> None:
         """Nothing to add: the dynamics are exact in the variable choice (module docstring)."""

@@ -62,6 +62,7 @@ from tulip_qp.constraints import (
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp_solver import QpSolver
 from tulip_qp.model import Robot
+from tulip_qp.observer import ExternalTorqueObserver
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp_problem import QpProblem, StepState, step_state
 from tulip_qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
@@ -101,6 +102,9 @@ class QpController:
         Names of joints whose lower limit is a mechanical stop (default the knee).
     slack_weight
         Weight of the relaxed problem's slacks.
+    observe_push
+        Estimate unknown external torques from the state history (:mod:`tulip_qp.observer`) and
+        include them in the dynamics, so the CoP, torque and joint-limit rows hold during a push.
     """
 
     def __init__(
@@ -113,7 +117,7 @@ class QpController:
         icp_gain: float = 20.0,
         momentum_weight: float = 1.0,
         vertical_weight: float = 0.1,
-        trunk_weight: float = 1e-3,
+        trunk_weight: float = 0.1,
         posture_weight: float = 1e-4,
         hip_lock_weight: float = 1e3,
         trunk_stiffness: float = 10.0,
@@ -123,8 +127,8 @@ class QpController:
         hip_lock_stiffness: float = 100.0,
         hip_lock_damping: float = 20.0,
         vertical_damping: float = 5.0,
-        cop_margin: float = 0.005,
-        cop_force_margin: float = 5.0,
+        cop_margin: float = 0.0005,
+        cop_force_margin: float = 1.0,
         mu: float = 0.7,
         friction_margin: float = 0.95,
         min_normal_force: float = 10.0,
@@ -134,6 +138,7 @@ class QpController:
         slack_weight: float = 1e6,
         saturation_tolerance: float = 1e-3,
         lunge_acceleration: float = 1.0,
+        observe_push: bool = True,
     ) -> None:
         self.robot = robot
         self.hip_locked = hip_locked
@@ -145,11 +150,13 @@ class QpController:
         self.lunge_acceleration = lunge_acceleration
         self.solver = QpSolver(solver)
         self.data = robot.data()
+        self.observer = ExternalTorqueObserver(robot, dt) if observe_push else None
         stops = tuple(i for i, name in enumerate(robot.joint_names) if name in stop_joints)
 
         self.dynamics = FixedFootDynamics(robot)
-        self.momentum = IcpMomentumTask(robot, self.icp_desired, icp_gain, momentum_weight, vertical_weight,
-                                        vertical_damping)
+        self.momentum = IcpMomentumTask(
+            robot, self.icp_desired, icp_gain, momentum_weight, vertical_weight, vertical_damping
+        )
         # references consistent with rest: the nominal standing posture (CoM above the desired ICP)
         nominal = nominal_posture(robot, self.icp_desired)
         trunk_reference = step_state(robot, self.data, nominal, np.zeros(robot.nq)).trunk_pitch
@@ -162,8 +169,9 @@ class QpController:
             RegularizationTask(robot),
         ]
         if hip_locked:
-            self.tasks.append(PostureTask([robot.hip], np.zeros(1), hip_lock_weight, hip_lock_stiffness,
-                                          hip_lock_damping))
+            self.tasks.append(
+                PostureTask([robot.hip], np.zeros(1), hip_lock_weight, hip_lock_stiffness, hip_lock_damping)
+            )
         self.cop = CopConstraint(robot, cop_margin, cop_force_margin)
         self.stop = MechanicalStopConstraint(robot, stops)
         self.constraints = [
@@ -182,12 +190,16 @@ class QpController:
         self.status = ControllerStatus()
         self.previous_tau: np.ndarray | None = None
         self.solver.reset()
+        if self.observer is not None:
+            self.observer.reset()
         self.last_solution: np.ndarray | None = None
         self.last_state: StepState | None = None
 
-    def build(self, q: np.ndarray, v: np.ndarray) -> tuple[QpProblem, StepState]:
-        """The QP of state (q, v) (exposed for tests and benchmarks)."""
-        state = self.dynamics.state(q, v, self.stop.in_contact(q))
+    def build(
+        self, q: np.ndarray, v: np.ndarray, external: np.ndarray | None = None, external_force_x: float = 0.0
+    ) -> tuple[QpProblem, StepState]:
+        """The QP of state (q, v) (exposed for tests and benchmarks); ``external``: observed push torques."""
+        state = self.dynamics.state(q, v, self.stop.in_contact(q), external, external_force_x)
         problem = QpProblem(state.nx)
         for task in self.tasks:
             task.add_to(problem, state)
@@ -203,7 +215,9 @@ class QpController:
         x = None
         state = None
         try:
-            problem, state = self.build(q, v)
+            external = self.observer.update(q, v, self.stop.in_contact(q)) if self.observer is not None else None
+            force_x = self.observer.force_x if self.observer is not None else 0.0
+            problem, state = self.build(q, v, external, force_x)
             x = self.solver.solve(*problem.matrices())
             if x is None:
                 failed = True
@@ -227,8 +241,11 @@ class QpController:
             tau = self._fallback_torque(q)
             cop, mode = math.nan, "fallback"
         self.previous_tau = tau
-        self.status = ControllerStatus(mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp),
-                                       solver_failed=failed)
+        if self.observer is not None:
+            self.observer.commit(q, v, tau)
+        self.status = ControllerStatus(
+            mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp), solver_failed=failed
+        )
         return tau
 
     def _mode(self, wrench: np.ndarray, x: np.ndarray) -> str:

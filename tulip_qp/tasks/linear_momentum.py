@@ -85,5 +85,6 @@ class IcpMomentumTask:
         W, w0 = state.wrench_map()
         x_des, z_des = self.desired_acceleration(state)
         mass = robot.mass
-        problem.add_cost(W[0] / mass, np.array([x_des - w0[0] / mass]), self.weight)
+        # the CoM accelerates with the ground force plus the observed push: m xddot_G = F_x + F_push
+        problem.add_cost(W[0] / mass, np.array([x_des - (w0[0] + state.external_force_x) / mass]), self.weight)
         problem.add_cost(W[1] / mass, np.array([z_des + robot.gravity - w0[1] / mass]), self.vertical_weight)
