@@ -18,7 +18,7 @@ class Threshold:
 
     def __call__(self, impulse):
         Threshold.calls.append(impulse)
-        return impulse <= self.limit, "fell" if impulse > self.limit else "ok"
+        return impulse <= self.limit, "fell" if impulse > self.limit else "ok", {"steps": 1}
 
 
 def test_scan_then_bisection_finds_the_edge(monkeypatch):
@@ -29,13 +29,13 @@ def test_scan_then_bisection_finds_the_edge(monkeypatch):
     assert result.first_fall_Ns - result.max_impulse_Ns <= 0.01
     assert Threshold.calls[:13] == pytest.approx([0.5 * k for k in range(1, 14)])  # coarse scan up to 6.5
     assert result.thesis_Ns == 7.82
-    assert result.runs == len(Threshold.calls)
+    assert result.runs == len(Threshold.calls) == result.checks["steps"]
 
 
 def test_never_falling_reports_infinity(monkeypatch):
     class Never(Threshold):
         def __call__(self, impulse):
-            return True, "ok"
+            return True, "ok", {}
 
     monkeypatch.setattr(sweep, "_Evaluator", Never)
     result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=1.0, maximum=3.0))
@@ -47,6 +47,8 @@ def test_real_sweep_and_files(tmp_path):
     result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.5))
     assert 4.0 <= result.max_impulse_Ns < result.first_fall_Ns <= 8.0
     assert result.first_fall_Ns - result.max_impulse_Ns <= 0.5
+    assert result.checks["ankle_saturated_steps"] > 0  # vmc-ankle pushes the CoP to the toe and beyond
+    assert result.checks["joint_range_exits"] == 0 and result.checks["min_normal_force_N"] > 0
     write_json([result], tmp_path / "r.json")
     rows = json.loads((tmp_path / "r.json").read_text())
     assert {"model", "controller", "push_frame", "push_model", "max_impulse_Ns"} <= set(rows[0])

@@ -68,11 +68,15 @@ def ground_wrench(
     ankle joint transmits into the leg, ``data.f`` of the ankle after RNEA with
     the realised accelerations ``a`` and the external forces ``fext``.
 
+    RNEA does not update the placements ``data.oMi``: this function runs the
+    forward kinematics of ``q`` itself first.
+
     ``ankle_torque_correction`` (N m) removes a generalised torque that acts
     on the ankle without passing through the foot; only the thesis's printed
     push model (``tulip_qp.push``) needs it.
     """
     model = robot.model
+    pin.forwardKinematics(model, data, q)
     if fext is None:
         pin.rnea(model, data, q, v, a)
     else:

@@ -10,14 +10,16 @@ commanded torques do not explain:
 
 (Pinocchio RNEA; q_mid, v_mid the midpoint averages). It is the estimate of
 a push's generalised force one period late; a Gaussian push of 6 N s changes
-by at most about 8 N per millisecond, so the lag is small. Assuming the push is a horizontal force on the trunk, the ankle and hip rows
+by at most about 8 N per millisecond, so the lag is small.
+
+Assuming the push is a horizontal force on the trunk, the ankle and hip rows
 also give its size and height (:func:`horizontal_force_on_trunk`): the size
 is what the friction rows need, and for a joint resting on a mechanical stop
 (whose residual mixes the push with the stop's own torque, which the QP
-models separately) the push's share is taken from that force. If the new state does not follow from the
-previous one (positions off the trapezoidal rule q_k = q_{k-1} + dt (v_k +
-v_{k-1}) / 2 by more than ``tolerance``: a reset, a test, a jump), the
-estimate is zero. This is a finite-difference version of the
+models separately) the push's share is taken from that force. If the new
+state does not follow from the previous one (positions off the trapezoidal
+rule q_k = q_{k-1} + dt (v_k + v_{k-1}) / 2 by more than ``tolerance``: a
+reset, a test, a jump), the estimate is zero. This is a finite-difference version of the
 momentum-based disturbance observers used on torque-controlled robots.
 """
 

@@ -74,7 +74,10 @@ def equilibrium_posture(robot: Robot, controller, target_x: float | None = None,
         return place_com(robot, q, target_x)
 
     def residual(values: np.ndarray) -> np.ndarray:
-        q = posture(values)
+        try:
+            q = posture(values)
+        except ValueError:  # the CoM cannot be placed with these joints: push the solver back
+            return np.full(len(others), 1e6)
         controller.reset()
         tau = controller(q, zero)
         if stop_torque is not None:
@@ -86,4 +89,5 @@ def equilibrium_posture(robot: Robot, controller, target_x: float | None = None,
     controller.reset()
     if flag != 1 or np.max(np.abs(residual(solution))) > 1e-6:
         return q0
+    controller.reset()
     return posture(solution)

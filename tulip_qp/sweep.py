@@ -56,7 +56,14 @@ class SweepJob:
 
 @dataclass
 class SweepResult:
-    """Largest recovered impulse of one job, with the runs it took."""
+    """Largest recovered impulse of one job, with the runs it took.
+
+    ``checks`` adds up, over every control step of every run of the search, what the simulator
+    measured independently of the controller (:class:`tulip_qp.simulation.RunLog` flags): steps
+    where it had to saturate the ankle to keep the RNEA CoP in the foot, steps where commanded
+    torques exceeded the URDF effort, slipping and lift-off steps, steps where a QP solve failed
+    and fell back, the smallest F_z, and the runs that ended with a joint out of its range.
+    """
 
     model: str
     controller: str
@@ -70,6 +77,7 @@ class SweepResult:
     fall_reason: str
     thesis_Ns: float | None = None
     options: dict = field(default_factory=dict)
+    checks: dict = field(default_factory=dict)
 
 
 class _Evaluator:
@@ -84,13 +92,23 @@ class _Evaluator:
             self.robot, self.controller, getattr(self.controller, "icp_desired", None), self.simulator.stop_torque
         )
 
-    def __call__(self, impulse: float) -> tuple[bool, str]:
+    def __call__(self, impulse: float) -> tuple[bool, str, dict]:
         job = self.job
         push = GaussianPush.from_impulse(
             impulse, sigma=job.sigma, direction=job.direction, frame=job.push_frame, model=job.push_model
         )
         log = self.simulator.run(self.controller, push, self.q0)
-        return log.outcome.recovered, log.outcome.reason
+        checks = {
+            "ankle_saturated_steps": int(log.ankle_saturated.sum()),
+            "torque_saturated_steps": int(log.torque_saturated.sum()),
+            "slipping_steps": int(log.slipping.sum()),
+            "lift_off_steps": int(log.lift_off.sum()),
+            "solver_failed_steps": int(log.solver_failed.sum()),
+            "steps": int(len(log.t)),
+            "min_normal_force_N": float(log.wrench[:, 1].min()),
+            "joint_range_exits": int("left its range" in log.outcome.reason),
+        }
+        return log.outcome.recovered, log.outcome.reason, checks
 
 
 class _Search:
@@ -104,6 +122,7 @@ class _Search:
         self.low, self.high, self.reason = 0.0, math.inf, ""
         self.scanning = True
         self.round: list[float] = []
+        self.checks: dict = {}
 
     @property
     def done(self) -> bool:
@@ -111,9 +130,14 @@ class _Search:
             return False
         return not self.pending and (not math.isfinite(self.high) or self.high - self.low <= self.job.tolerance)
 
-    def record(self, impulse: float, ok: bool, reason: str) -> None:
+    def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
         self.pending.discard(impulse)
         self.results[impulse] = (ok, reason)
+        for key, value in (checks or {}).items():
+            if key.startswith("min_"):
+                self.checks[key] = min(self.checks.get(key, math.inf), value)
+            else:
+                self.checks[key] = self.checks.get(key, 0) + value
         if self.scanning:
             self._close_scan()
         elif not self.pending:
@@ -179,6 +203,7 @@ class _Search:
             fall_reason=self.reason,
             thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
             options={key: str(value) for key, value in job.controller_options},
+            checks=dict(self.checks),
         )
 
 
@@ -195,7 +220,7 @@ def largest_impulse(job: SweepJob) -> SweepResult:
 _EVALUATORS: dict[SweepJob, _Evaluator] = {}
 
 
-def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str]:
+def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str, dict]:
     """Worker-process task; each process builds a job's robot, controller and posture once."""
     if job not in _EVALUATORS:
         _EVALUATORS[job] = _Evaluator(job)
@@ -246,16 +271,23 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
 
 
 def format_table(results: list[SweepResult]) -> str:
-    """Plain-text table of results with the thesis's numbers where they exist."""
-    lines = [
-        f"{'model':<8} {'controller':<15} {'push':<10} {'push model':<15} {'max impulse':>12} {'thesis':>8}"
-        "  first fall",
-    ]
+    """Plain-text table of results with the thesis's numbers where they exist.
+
+    ``CoP sat.`` counts the control steps (over all runs of the search) where the simulator had to
+    saturate the ankle to keep the RNEA CoP in the foot; ``fallbacks`` the failed QP solves.
+    """
+    header = (
+        f"{'model':<8} {'controller':<15} {'push':<10} {'push model':<15} {'max impulse':>12} {'thesis':>7}"
+        f" {'CoP sat.':>9} {'fallbacks':>9}  first fall"
+    )
+    lines = [header]
     for result in results:
         thesis = f"{result.thesis_Ns:.2f}" if result.thesis_Ns is not None else "-"
+        checks = result.checks
         lines.append(
             f"{result.model:<8} {result.controller:<15} {result.push_frame:<10} {result.push_model:<15} "
-            f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>8}  {result.fall_reason}"
+            f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
+            f"{checks.get('solver_failed_steps', 0):>9}  {result.fall_reason}"
         )
     return "\n".join(lines)
 
