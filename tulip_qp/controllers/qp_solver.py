@@ -22,7 +22,7 @@ BIG = 1e9
 
 #: Tolerance options per qpsolvers backend (hard constraints to ~1e-8).
 BACKEND_OPTIONS: dict[str, dict] = {
-    "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, "polishing": True, "max_iter": 100000, "verbose": False},
+    "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, "polishing": False, "max_iter": 100000, "verbose": False},
     "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10, "max_iter": 500,
                  "verbose": False},
     "daqp": {},
