@@ -29,11 +29,15 @@ Objective (:mod:`tulip_qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
 ``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
 
 Failure handling, inside the loop nothing raises: if the backend reports
-anything but success (infeasible, iteration cap, NaN), the relaxed problem
-(slack on the relaxable joint-limit rows, heavily penalised) is solved; if
-that fails too, the previous torques (or, on the first step, gravity
-compensation) clipped to the effort limits are returned. Either way
-``status.solver_failed`` is True and ``status.mode`` is ``"fallback"``.
+anything but success (infeasible, iteration cap, NaN), the step is first
+re-solved with the installed active-set backends (DAQP, quadprog; counted in
+``solver.retries``, not a failure: ProxQP occasionally calls a feasible
+problem primal infeasible). If that fails too, the problem really has no
+solution and the relaxed problem (slack on the relaxable joint-limit rows,
+heavily penalised) is solved; if that fails as well, the previous torques
+(or, on the first step, gravity compensation) clipped to the effort limits
+are returned. In both of the last two cases ``status.solver_failed`` is True
+and ``status.mode`` is ``"fallback"``.
 
 Mode reported in ``status.mode`` (a label; it changes nothing): ``"lunge"``
 when the QP's CoP is within ``saturation_tolerance`` of an edge of the
@@ -218,7 +222,7 @@ class QpController:
             external = self.observer.update(q, v, self.stop.in_contact(q)) if self.observer is not None else None
             force_x = self.observer.force_x if self.observer is not None else 0.0
             problem, state = self.build(q, v, external, force_x)
-            x = self.solver.solve(*problem.matrices())
+            x = self.solver.solve(*problem.matrices(), robust=True)
             if x is None:
                 failed = True
                 relaxed, nx = problem.relaxed(self.slack_weight)

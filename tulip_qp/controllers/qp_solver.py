@@ -68,15 +68,19 @@ class QpSolver:
         self.reset()
 
     def reset(self) -> None:
-        """Drop warm starts (a new run)."""
+        """Drop warm starts and the retry count (a new run)."""
         self._proxqp.clear()
+        self.retries = 0
 
     def solve(self, H, g, A, b, C, lower, upper, robust: bool = False) -> np.ndarray | None:
         """Solution ``x``, or ``None`` on any failure (never raises for a numerical failure).
 
         ``robust``: if the backend fails, retry with the installed active-set
         backends (``daqp``, ``quadprog``), which handle the badly scaled
-        relaxed problem (slack weights ~1e6) better than first-order methods.
+        relaxed problem (slack weights ~1e6) better than first-order methods,
+        and the rare steps where ProxQP reports a feasible problem primal
+        infeasible (about 1 step in 500 of the hardest pushes). Each such
+        retry is counted in ``self.retries``.
         """
         C, lower, upper = _normalise_rows(C, lower, upper)
         x = self._solve(self.backend, H, g, A, b, C, lower, upper)
@@ -85,6 +89,7 @@ class QpSolver:
                 if backend != self.backend and backend in available_backends():
                     x = self._solve(backend, H, g, A, b, C, lower, upper)
                     if x is not None:
+                        self.retries += 1
                         break
         return x
 
@@ -109,25 +114,28 @@ class QpSolver:
         key = (n, n_eq, n_in)
         lower = np.clip(lower, -BIG, BIG)
         upper = np.clip(upper, -BIG, BIG)
-        qp = self._proxqp.get(key)
         A_ = A if n_eq else None
         b_ = b if n_eq else None
-        if qp is None:
-            qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
-            qp.settings.eps_abs = self.eps_abs
-            qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = self.max_iter
-            qp.settings.verbose = False
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            qp.init(H, g, A_, b_, C, lower, upper)
-            self._proxqp[key] = qp
-        else:
+        qp = self._proxqp.get(key)
+        if qp is not None:
             qp.update(H, g, A_, b_, C, lower, upper)
+            qp.solve()
+            if qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+                return np.array(qp.results.x)
+            # a warm start can fail where a cold start succeeds (seen after fast state changes):
+            # retry once from scratch before calling the step failed
+        qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.max_iter
+        qp.settings.verbose = False
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.init(H, g, A_, b_, C, lower, upper)
         qp.solve()
         if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-            # a bad warm start (e.g. after an infeasible step) must not poison the next steps
-            self._proxqp.pop(key, None)
+            self._proxqp.pop(key, None)  # a failed solver must not seed the next steps
             return None
+        self._proxqp[key] = qp
         return np.array(qp.results.x)
 
     def _solve_osqp(self, H, g, A, b, C, lower, upper):
