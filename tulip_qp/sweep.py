@@ -230,8 +230,9 @@ def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str, dict]:
 def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: bool = True) -> list[SweepResult]:
     """Run all jobs' pushes in parallel processes (default: one per core), with a progress bar over pushes.
 
-    Several pushes of one job run at once: the coarse scan runs ahead, and the bracket is split into
-    as many points as there are free workers (k-section instead of bisection).
+    With fewer jobs than workers, several pushes of one job run at once: the coarse scan runs ahead
+    and the bracket is split into ``workers // len(jobs)`` points per round (k-section instead of
+    bisection), a fixed number so that the result does not depend on timing.
     """
     workers = workers or os.cpu_count() or 1
     searches = [_Search(job) for job in jobs]
@@ -242,6 +243,7 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
                 results.append(largest_impulse(job))
                 bar.update(1)
         return results
+    share = max(1, workers // len(jobs))
     with (
         ProcessPoolExecutor(max_workers=workers) as pool,
         tqdm(desc="largest push", unit="push", disable=not show_progress) as bar,
@@ -251,14 +253,10 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
             active = [search for search in searches if not search.done]
             if not active and not running:
                 break
-            free = workers - len(running)
             for search in active:
-                if free <= 0:
-                    break
-                share = max(1, free // max(1, len(active)))
-                for impulse in search.next_points(min(share, free)):
+                # a fixed number of points in flight per job keeps each job's bracket deterministic
+                for impulse in search.next_points(max(0, share - len(search.pending))):
                     running[pool.submit(_run_push, search.job, impulse)] = (search, impulse)
-                    free -= 1
             if not running:
                 continue
             finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
