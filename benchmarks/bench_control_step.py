@@ -65,11 +65,21 @@ def main(argv: list[str] | None = None) -> list[dict]:
             options = {} if backend is None else {"solver": backend}
             controller = make_controller(name, robot, **options)
             times = time_controller(controller, states, args.repeats) * 1e6
-            rows.append({"model": model, "controller": name, "backend": backend or "-",
-                         "median_us": float(np.median(times)), "p99_us": float(np.percentile(times, 99)),
-                         "steps": int(len(times))})
-            print(f"{model:<6} {name:<14} {backend or '-':<9} median {rows[-1]['median_us']:8.1f} us"
-                  f"   p99 {rows[-1]['p99_us']:8.1f} us", flush=True)
+            rows.append(
+                {
+                    "model": model,
+                    "controller": name,
+                    "backend": backend or "-",
+                    "median_us": float(np.median(times)),
+                    "p99_us": float(np.percentile(times, 99)),
+                    "steps": int(len(times)),
+                }
+            )
+            print(
+                f"{model:<6} {name:<14} {backend or '-':<9} median {rows[-1]['median_us']:8.1f} us"
+                f"   p99 {rows[-1]['p99_us']:8.1f} us",
+                flush=True,
+            )
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(rows, handle, indent=2)

@@ -11,8 +11,10 @@ from tulip_qp.posture import nominal_posture
 STATES = {
     # mid-push: CoP at the toe, hip lunging (torque and CoP rows active)
     "dipm": [(np.array([-0.06, -0.05]), np.array([0.3, -2.0])), (np.array([0.02, -0.4]), np.array([0.7, -3.5]))],
-    "tulip": [(np.array([-0.06, 0.0, -0.05]), np.array([0.3, 0.0, -2.0])),
-              (np.array([0.0, 0.3, -0.4]), np.array([0.5, 0.2, -3.0]))],
+    "tulip": [
+        (np.array([-0.06, 0.0, -0.05]), np.array([0.3, 0.0, -2.0])),
+        (np.array([0.0, 0.3, -0.4]), np.array([0.5, 0.2, -3.0])),
+    ],
 }
 
 

@@ -159,8 +159,17 @@ def cli_results(tmp_path_factory):
 
 
 def test_cli_json_keys(cli_results):
-    for key in ("locked_joint_Ns", "ipm_Ns", "ipfm_Ns", "lipfm_P_m", "T_max_s", "sigma_s",
-                "thesis_ipm_Ns", "thesis_ipfm_Ns", "thesis_locked_joint_Ns"):
+    for key in (
+        "locked_joint_Ns",
+        "ipm_Ns",
+        "ipfm_Ns",
+        "lipfm_P_m",
+        "T_max_s",
+        "sigma_s",
+        "thesis_ipm_Ns",
+        "thesis_ipfm_Ns",
+        "thesis_locked_joint_Ns",
+    ):
         assert key in cli_results
     assert cli_results["sigma_s"] == DEFAULT_SIGMA
     assert cli_results["lipfm_P_m"] == pytest.approx(lipfm_margin(THESIS)[0])

@@ -139,8 +139,18 @@ class SimpleModelParams:
     @classmethod
     def thesis(cls) -> SimpleModelParams:
         """Tables 5-1 to 5-4: 0.7 m, 17.94 kg, foot 0.138 / -0.048 m, ICP 0.045 m, K 3, 24 N m, 1.05 rad, 0.680."""
-        return cls(mass=17.94, com_height=0.7, toe_x=0.138, heel_x=-0.048, icp_desired=0.045, icp_gain=3.0,
-                   tau_max=24.0, theta_max=1.05, flywheel_inertia=0.680, gravity=9.81)
+        return cls(
+            mass=17.94,
+            com_height=0.7,
+            toe_x=0.138,
+            heel_x=-0.048,
+            icp_desired=0.045,
+            icp_gain=3.0,
+            tau_max=24.0,
+            theta_max=1.05,
+            flywheel_inertia=0.680,
+            gravity=9.81,
+        )
 
     @classmethod
     def from_robot(cls, robot, icp_desired: float | None = None, icp_gain: float = 3.0) -> SimpleModelParams:
@@ -183,11 +193,18 @@ class SimpleModelParams:
         lever = np.asarray(trunk.lever)
         inertia_hip = float(trunk.inertia[1, 1] + trunk.mass * (lever[0] ** 2 + lever[2] ** 2))
         hip = robot.hip
-        return cls(mass=float(robot.mass), com_height=float(com[2] - robot.sole_z), toe_x=float(robot.toe_x),
-                   heel_x=float(robot.heel_x), icp_desired=icp_desired, icp_gain=float(icp_gain),
-                   tau_max=float(robot.effort_limit[hip]),
-                   theta_max=float(min(abs(robot.lower[hip]), abs(robot.upper[hip]))),
-                   flywheel_inertia=inertia_hip, gravity=float(robot.gravity))
+        return cls(
+            mass=float(robot.mass),
+            com_height=float(com[2] - robot.sole_z),
+            toe_x=float(robot.toe_x),
+            heel_x=float(robot.heel_x),
+            icp_desired=icp_desired,
+            icp_gain=float(icp_gain),
+            tau_max=float(robot.effort_limit[hip]),
+            theta_max=float(min(abs(robot.lower[hip]), abs(robot.upper[hip]))),
+            flywheel_inertia=inertia_hip,
+            gravity=float(robot.gravity),
+        )
 
 
 # --------------------------------------------------------------------------- analytic regions
@@ -340,9 +357,19 @@ def _accelerations(params: SimpleModelParams, theta, tau_a, tau_f, force):
     return (m * g * length * np.sin(theta) - tau_a + tau_f + force * length * np.cos(theta)) / (m * length**2)
 
 
-def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=0.0, impulse=0.0,
-                   sigma: float = DEFAULT_SIGMA, centre: float = DEFAULT_CENTRE, settle_time: float = SETTLE_TIME,
-                   step: float = STEP, fall_angle: float = FALL_ANGLE, record: bool = False):
+def simulate_batch(
+    params: SimpleModelParams,
+    model: str,
+    com_x0,
+    com_velocity0=0.0,
+    impulse=0.0,
+    sigma: float = DEFAULT_SIGMA,
+    centre: float = DEFAULT_CENTRE,
+    settle_time: float = SETTLE_TIME,
+    step: float = STEP,
+    fall_angle: float = FALL_ANGLE,
+    record: bool = False,
+):
     """Simulate a batch of IPM or IPFM runs at once (vectorised RK4).
 
     Parameters
@@ -374,8 +401,9 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got '{model}'")
     p = params
-    x0, xd0, impulse = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
-                                             for a in (com_x0, com_velocity0, impulse)))
+    x0, xd0, impulse = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (com_x0, com_velocity0, impulse))
+    )
     size = x0.size
     length, omega0 = p.com_height, p.omega
     theta = np.arcsin(np.clip(x0 / length, -1.0, 1.0)).astype(float)
@@ -388,8 +416,18 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
     n_steps = int(round((end_push + settle_time) / step))
     fell = np.zeros(size, dtype=bool)
     max_phi = np.zeros(size)
-    keys = ("t", "com_x", "com_velocity_x", "icp", "cop", "flywheel_angle", "flywheel_velocity",
-            "flywheel_torque", "ankle_torque", "push_force")
+    keys = (
+        "t",
+        "com_x",
+        "com_velocity_x",
+        "icp",
+        "cop",
+        "flywheel_angle",
+        "flywheel_velocity",
+        "flywheel_torque",
+        "ankle_torque",
+        "push_force",
+    )
     log = {key: [] for key in keys} if record else None
     settled = np.zeros(size, dtype=bool)
     k = 0
@@ -401,11 +439,30 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
         tau_a = ankle_torque(p, icp)
         tau_f = switch(icp, phi) if switch is not None else np.zeros(size)
         idle = switch.idle if switch is not None else np.ones(size, dtype=bool)
-        settled = (~fell) & (np.abs(icp - p.icp_desired) < SETTLED_ICP) & (np.abs(xd) < SETTLED_SPEED) & idle \
+        settled = (
+            (~fell)
+            & (np.abs(icp - p.icp_desired) < SETTLED_ICP)
+            & (np.abs(xd) < SETTLED_SPEED)
+            & idle
             & (np.abs(dphi) < 1e-9)
+        )
         if record:
-            for key, value in zip(keys, (np.full(size, t), x, xd, icp, tau_a / (p.mass * p.gravity), phi, dphi,
-                                         tau_f, tau_a, peak * shape.force(t)), strict=True):
+            for key, value in zip(
+                keys,
+                (
+                    np.full(size, t),
+                    x,
+                    xd,
+                    icp,
+                    tau_a / (p.mass * p.gravity),
+                    phi,
+                    dphi,
+                    tau_f,
+                    tau_a,
+                    peak * shape.force(t),
+                ),
+                strict=True,
+            ):
                 log[key].append(np.array(value))
         if k == n_steps or (t > end_push and not record and np.all(fell | settled)):
             break
@@ -433,9 +490,15 @@ def simulate_batch(params: SimpleModelParams, model: str, com_x0, com_velocity0=
     return result
 
 
-def simulate(params: SimpleModelParams, model: str = "ipm", com_x0: float | None = None,
-             com_velocity0: float = 0.0, push: GaussianPush | None = None, settle_time: float = SETTLE_TIME,
-             step: float = STEP) -> SimpleTrajectory:
+def simulate(
+    params: SimpleModelParams,
+    model: str = "ipm",
+    com_x0: float | None = None,
+    com_velocity0: float = 0.0,
+    push: GaussianPush | None = None,
+    settle_time: float = SETTLE_TIME,
+    step: float = STEP,
+) -> SimpleTrajectory:
     """One IPM/IPFM run from an initial CoM state and/or a push at the CoM.
 
     Parameters
@@ -456,18 +519,36 @@ def simulate(params: SimpleModelParams, model: str = "ipm", com_x0: float | None
     impulse = push.direction * push.impulse if push is not None else 0.0
     sigma = push.sigma if push is not None else DEFAULT_SIGMA
     centre = push.centre if push is not None else DEFAULT_CENTRE
-    out = simulate_batch(params, model, com_x0, com_velocity0, impulse, sigma, centre, settle_time, step,
-                         record=True)
+    out = simulate_batch(params, model, com_x0, com_velocity0, impulse, sigma, centre, settle_time, step, record=True)
     fell = bool(out["fell"][0])
     recovered = bool(out["recovered"][0])
     reason = "recovered" if recovered else ("fell" if fell else "not settled")
-    fields = {key: out[key][:, 0] for key in ("t", "com_x", "com_velocity_x", "icp", "cop", "flywheel_angle",
-                                              "flywheel_velocity", "flywheel_torque", "ankle_torque", "push_force")}
+    fields = {
+        key: out[key][:, 0]
+        for key in (
+            "t",
+            "com_x",
+            "com_velocity_x",
+            "icp",
+            "cop",
+            "flywheel_angle",
+            "flywheel_velocity",
+            "flywheel_torque",
+            "ankle_torque",
+            "push_force",
+        )
+    }
     return SimpleTrajectory(**fields, recovered=recovered, reason=reason, model=model)
 
 
-def largest_impulse(params: SimpleModelParams, model: str, sigma: float = DEFAULT_SIGMA, resolution: float = 0.01,
-                    scan_step: float = 0.25, upper: float = 40.0) -> float:
+def largest_impulse(
+    params: SimpleModelParams,
+    model: str,
+    sigma: float = DEFAULT_SIGMA,
+    resolution: float = 0.01,
+    scan_step: float = 0.25,
+    upper: float = 40.0,
+) -> float:
     """Largest forward push impulse (N s) at the CoM that the model recovers from, to ``resolution``.
 
     A vectorised scan 0, scan_step, ... finds the first failure; bisection
@@ -535,8 +616,9 @@ def plot_regions(ax, params: SimpleModelParams, flywheel: bool, x_range=(-0.15, 
     ax.set_ylabel(r"CoM velocity $\dot{x}_G$ [m/s]")
 
 
-def plot_grid_trajectories(ax, params: SimpleModelParams, model: str, com_x0, com_velocity0,
-                           settle_time: float = SETTLE_TIME) -> np.ndarray:
+def plot_grid_trajectories(
+    ax, params: SimpleModelParams, model: str, com_x0, com_velocity0, settle_time: float = SETTLE_TIME
+) -> np.ndarray:
     """Simulate ``model`` from every initial state of the grid and draw the CoM phase portraits.
 
     Blue: recovered, red: fell or not settled (criterion in the module
@@ -571,13 +653,24 @@ def plot_push_responses(ax, params: SimpleModelParams, model: str, impulses, sig
         x, v = out["com_x"][:, j], out["com_velocity_x"][:, j]
         fallen = np.flatnonzero(np.abs(x) >= edge)
         stop = fallen[0] + 1 if fallen.size else x.size
-        ax.plot(x[:stop], v[:stop], color="tab:blue" if ok else "tab:red", lw=1.0, zorder=3,
-                label=f"{impulse:.2f} N s ({'recovered' if ok else 'fell'})")
+        ax.plot(
+            x[:stop],
+            v[:stop],
+            color="tab:blue" if ok else "tab:red",
+            lw=1.0,
+            zorder=3,
+            label=f"{impulse:.2f} N s ({'recovered' if ok else 'fell'})",
+        )
     ax.legend(fontsize=7, loc="lower left")
 
 
-def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9, limits: tuple[float, float] | None = None,
-                  sigma: float = DEFAULT_SIGMA) -> list[Path]:
+def write_figures(
+    params: SimpleModelParams,
+    out: str | Path,
+    grid: int = 9,
+    limits: tuple[float, float] | None = None,
+    sigma: float = DEFAULT_SIGMA,
+) -> list[Path]:
     """Write figures 5-2 (LIPM band), 5-8 (LIPFM band) and 5-9 (bands plus IPM / IPFM phase portraits).
 
     With ``limits`` (largest IPM and IPFM impulses, N s) also the push responses
@@ -592,10 +685,14 @@ def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9, lim
     out = Path(out)
     paths = []
     margin, t_max = lipfm_margin(params)
-    for name, flywheel, title in (("fig5-2_lipm_band", False, "LIPM: ankle strategy region (eq. 5-7)"),
-                                  ("fig5-8_lipfm_band", True,
-                                   f"LIPFM: hip-ankle region (eq. 5-15), P = {margin * 1e3:.1f} mm, "
-                                   f"T_max = {t_max:.3f} s")):
+    for name, flywheel, title in (
+        ("fig5-2_lipm_band", False, "LIPM: ankle strategy region (eq. 5-7)"),
+        (
+            "fig5-8_lipfm_band",
+            True,
+            f"LIPFM: hip-ankle region (eq. 5-15), P = {margin * 1e3:.1f} mm, T_max = {t_max:.3f} s",
+        ),
+    ):
         fig, ax = plt.subplots(figsize=(6, 4.5))
         plot_regions(ax, params, flywheel)
         ax.set_title(title, fontsize=9)
@@ -615,10 +712,12 @@ def write_figures(params: SimpleModelParams, out: str | Path, grid: int = 9, lim
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
         for ax, model, flywheel, limit in ((axes[0], "ipm", False, limits[0]), (axes[1], "ipfm", True, limits[1])):
             plot_regions(ax, params, flywheel, v_range=(-0.4, 0.6))
-            plot_push_responses(ax, params, model, [0.25 * limit, 0.5 * limit, 0.75 * limit, limit, 1.02 * limit],
-                                sigma)
-            ax.set_title(f"{model.upper()}: pushes at the CoM, sigma = {sigma:.4f} s; limit {limit:.2f} N s",
-                         fontsize=9)
+            plot_push_responses(
+                ax, params, model, [0.25 * limit, 0.5 * limit, 0.75 * limit, limit, 1.02 * limit], sigma
+            )
+            ax.set_title(
+                f"{model.upper()}: pushes at the CoM, sigma = {sigma:.4f} s; limit {limit:.2f} N s", fontsize=9
+            )
         axes[1].set_ylabel("")
         paths += _save(fig, out, "fig5-5_5-11_push_responses")
         plt.close(fig)
@@ -665,9 +764,11 @@ def format_table(res: dict, model: str) -> str:
         f"{res['sigma_s']:.5f} s (+-3 sigma = {6 * res['sigma_s']:.3f} s), resolution {res['resolution_Ns']} N s",
         f"{'':28s}{'this code':>12s}{'thesis':>10s}{'difference':>12s}",
     ]
-    for label, key, thesis in (("Ankle strategy (IPM)", "ipm_Ns", THESIS_IPM_NS),
-                               ("Hip-ankle strategy (IPFM)", "ipfm_Ns", THESIS_IPFM_NS),
-                               ("Locked joints (eq. A-6)", "locked_joint_Ns", THESIS_LOCKED_JOINT_NS)):
+    for label, key, thesis in (
+        ("Ankle strategy (IPM)", "ipm_Ns", THESIS_IPM_NS),
+        ("Hip-ankle strategy (IPFM)", "ipfm_Ns", THESIS_IPFM_NS),
+        ("Locked joints (eq. A-6)", "locked_joint_Ns", THESIS_LOCKED_JOINT_NS),
+    ):
         rows.append(f"{label:28s}{res[key]:12.2f}{thesis:10.2f}{100 * (res[key] / thesis - 1):+11.1f}%")
     rows.append(f"{'Improvement IPFM / IPM':28s}{res['improvement_pct']:+11.1f}%{THESIS_IMPROVEMENT_PCT:+9.1f}%")
     rows.append(f"LIPFM: P = {res['lipfm_P_m'] * 1e3:.2f} mm (eq. 5-16), T_max = {res['T_max_s']:.4f} s (eq. 5-17)")
@@ -694,13 +795,22 @@ def cmd_simple_models(args: argparse.Namespace) -> int:
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``simple-models`` subcommand to an argparse subparsers object."""
     parser = subparsers.add_parser(
-        "simple-models", help="thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
+        "simple-models",
+        help="thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
         description="Largest forward push at the CoM of the IPM (ankle strategy) and IPFM (bang-bang flywheel), "
-                    "the LIPFM band and the locked-joint bound (eq. A-6), beside the thesis's Table 5-5.")
-    parser.add_argument("--model", default="thesis",
-                        help="thesis (Tables 5-1..5-4, default), dipm, tulip or a URDF path (parameters from the URDF)")
-    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
-                        help="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)")
+        "the LIPFM band and the locked-joint bound (eq. A-6), beside the thesis's Table 5-5.",
+    )
+    parser.add_argument(
+        "--model",
+        default="thesis",
+        help="thesis (Tables 5-1..5-4, default), dipm, tulip or a URDF path (parameters from the URDF)",
+    )
+    parser.add_argument(
+        "--sigma",
+        type=float,
+        default=DEFAULT_SIGMA,
+        help="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)",
+    )
     parser.add_argument("--out", default=None, help="directory for figures 5-2, 5-8, 5-9 (PNG and PDF)")
     parser.add_argument("--json", default=None, help="write the results as JSON to this path")
     parser.set_defaults(func=cmd_simple_models)

@@ -84,8 +84,14 @@ class JointLimitConstraint:
 
     name = "joint_limits"
 
-    def __init__(self, robot: Robot, dt: float = 1e-3, deceleration: float | np.ndarray = 40.0,
-                 position_margin: float = 0.02, stop_joints: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        dt: float = 1e-3,
+        deceleration: float | np.ndarray = 40.0,
+        position_margin: float = 0.02,
+        stop_joints: tuple[int, ...] = (),
+    ) -> None:
         self.robot = robot
         self.dt = dt
         self.deceleration = np.broadcast_to(np.asarray(deceleration, dtype=float), (robot.nq,)).copy()

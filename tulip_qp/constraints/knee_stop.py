@@ -40,8 +40,14 @@ class MechanicalStopConstraint:
 
     name = "knee_stop"
 
-    def __init__(self, robot: Robot, joints: tuple[int, ...], contact_band: float = 0.01,
-                 minimum_torque: float = 2.0, damping: float = 20.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        joints: tuple[int, ...],
+        contact_band: float = 0.01,
+        minimum_torque: float = 2.0,
+        damping: float = 20.0,
+    ) -> None:
         self.robot = robot
         self.joints = tuple(joints)
         self.contact_band = contact_band

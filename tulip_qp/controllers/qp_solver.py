@@ -23,8 +23,14 @@ BIG = 1e9
 #: Tolerance options per qpsolvers backend (hard constraints to ~1e-8).
 BACKEND_OPTIONS: dict[str, dict] = {
     "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, "polishing": False, "max_iter": 100000, "verbose": False},
-    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10, "max_iter": 500,
-                 "verbose": False},
+    "clarabel": {
+        "tol_gap_abs": 1e-12,
+        "tol_gap_rel": 1e-12,
+        "tol_feas": 1e-12,
+        "tol_ktratio": 1e-10,
+        "max_iter": 500,
+        "verbose": False,
+    },
     "daqp": {},
     "quadprog": {},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
@@ -152,8 +158,14 @@ class QpSolver:
         up = np.concatenate([upper, b])
         solver = osqp.OSQP()
         options = dict(BACKEND_OPTIONS["osqp"])
-        solver.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(rows), np.clip(low, -1e30, 1e30),
-                     np.clip(up, -1e30, 1e30), **options)
+        solver.setup(
+            sparse.csc_matrix(np.triu(H)),
+            g,
+            sparse.csc_matrix(rows),
+            np.clip(low, -1e30, 1e30),
+            np.clip(up, -1e30, 1e30),
+            **options,
+        )
         result = solver.solve()
         if result.info.status not in ("solved",):
             return None

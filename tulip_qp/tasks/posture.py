@@ -30,8 +30,14 @@ class PostureTask:
 
     name = "posture"
 
-    def __init__(self, joints: list[int], reference: np.ndarray, weight: float = 1e-4, stiffness: float = 10.0,
-                 damping: float = 6.0) -> None:
+    def __init__(
+        self,
+        joints: list[int],
+        reference: np.ndarray,
+        weight: float = 1e-4,
+        stiffness: float = 10.0,
+        damping: float = 6.0,
+    ) -> None:
         self.joints = list(joints)
         self.reference = np.asarray(reference, dtype=float)
         self.weight = weight

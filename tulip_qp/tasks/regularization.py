@@ -29,8 +29,9 @@ class RegularizationTask:
 
     name = "regularization"
 
-    def __init__(self, robot: Robot, acceleration_weight: float = 1e-4, torque_weight: float = 1e-4,
-                 stop_weight: float = 1e-1) -> None:
+    def __init__(
+        self, robot: Robot, acceleration_weight: float = 1e-4, torque_weight: float = 1e-4, stop_weight: float = 1e-1
+    ) -> None:
         self.robot = robot
         self.weight = acceleration_weight
         self.torque_weight = torque_weight
