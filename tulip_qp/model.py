@@ -26,7 +26,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+#: Packaged URDFs: ``tulip_qp/urdf`` in an installed wheel, the repository's ``urdf/`` in a checkout.
+URDF_DIR = next(
+    (
+        path
+        for path in (Path(__file__).resolve().parent / "urdf", Path(__file__).resolve().parent.parent / "urdf")
+        if (path / "dipm.urdf").is_file()
+    ),
+    Path(__file__).resolve().parent.parent / "urdf",
+)
 PACKAGED_MODELS = ("dipm", "tulip")
 REQUIRED_FRAMES = ("toe", "heel", "push")
 REQUIRED_JOINTS = ("ankle_pitch", "hip_pitch")
