@@ -78,6 +78,7 @@ class StepState:
     trunk_row: np.ndarray
     stops: list[int] = field(default_factory=list)
     external_force_x: float = 0.0
+    _maps: dict = field(default_factory=dict, repr=False)
 
     @property
     def nq(self) -> int:
@@ -94,18 +95,22 @@ class StepState:
         return np.eye(self.nq, self.nx)
 
     def torque_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """``tau = T x + t`` (N m): ``T = [M, -S^T]``, ``t = h``."""
-        T = np.zeros((self.nq, self.nx))
-        T[:, : self.nq] = self.mass_matrix
-        for column, joint in enumerate(self.stops):
-            T[joint, self.nq + column] = -1.0
-        return T, self.bias
+        """``tau = T x + t`` (N m): ``T = [M, -S^T]``, ``t = h`` (built once per step; do not modify)."""
+        if "torque" not in self._maps:
+            T = np.zeros((self.nq, self.nx))
+            T[:, : self.nq] = self.mass_matrix
+            for column, joint in enumerate(self.stops):
+                T[joint, self.nq + column] = -1.0
+            self._maps["torque"] = (T, self.bias)
+        return self._maps["torque"]
 
     def wrench_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """``w = W x + w0`` (N, N m): ``W = [A_w, 0]``, ``w0 = b_w``."""
-        W = np.zeros((3, self.nx))
-        W[:, : self.nq] = self.wrench_matrix
-        return W, self.wrench_bias
+        """``w = W x + w0`` (N, N m): ``W = [A_w, 0]``, ``w0 = b_w`` (built once per step; do not modify)."""
+        if "wrench" not in self._maps:
+            W = np.zeros((3, self.nx))
+            W[:, : self.nq] = self.wrench_matrix
+            self._maps["wrench"] = (W, self.wrench_bias)
+        return self._maps["wrench"]
 
 
 def _ankle_wrench(robot: Robot, data: pin.Data, ankle_id: int) -> np.ndarray:
@@ -205,10 +210,12 @@ class QpProblem:
 
     def add_cost(self, A: np.ndarray, b: np.ndarray, weight: float) -> None:
         """Add ``weight ||A x - b||^2`` (as ``1/2 x^T H x + g^T x`` with ``H += 2 w A^T A``)."""
-        A = np.atleast_2d(A)
-        b = np.atleast_1d(b)
-        self.H += 2.0 * weight * A.T @ A
-        self.g -= 2.0 * weight * A.T @ b
+        if A.ndim == 1:  # one row: outer product, cheaper than the matrix products
+            self.H += (2.0 * weight) * np.outer(A, A)
+            self.g -= (2.0 * weight * float(b[0] if np.ndim(b) else b)) * A
+            return
+        self.H += (2.0 * weight) * (A.T @ A)
+        self.g -= (2.0 * weight) * (A.T @ b)
 
     def add_equality(self, A: np.ndarray, b: np.ndarray) -> None:
         """Add hard rows ``A x = b``."""
