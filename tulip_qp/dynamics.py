@@ -13,16 +13,19 @@ import pinocchio as pin
 from tulip_qp.model import Robot
 
 
-def push_forces(robot: Robot, data: pin.Data, frame_id: int, force_world: np.ndarray) -> list:
+def push_forces(
+    robot: Robot, data: pin.Data, frame_id: int, force_world: np.ndarray, point_local: np.ndarray | None = None
+) -> list:
     """External forces for Pinocchio (one ``pin.Force`` per joint, local frames).
 
-    A pure force ``force_world`` (N, world frame) acts at the origin of frame
-    ``frame_id``. ``data`` must hold the forward kinematics of the current q.
+    A pure force ``force_world`` (N, world frame) acts at ``point_local`` (m, in frame
+    ``frame_id``; default its origin). ``data`` must hold the forward kinematics of the current q.
     """
     model = robot.model
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
     frame = model.frames[frame_id]
-    point = (data.oMi[frame.parentJoint] * frame.placement).translation
+    placement = data.oMi[frame.parentJoint] * frame.placement
+    point = placement.translation if point_local is None else placement.act(point_local)
     world = pin.Force(force_world, np.cross(point, force_world))
     fext[frame.parentJoint] = data.oMi[frame.parentJoint].actInv(world)
     return fext

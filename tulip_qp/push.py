@@ -133,15 +133,7 @@ class PushApplicator:
 
     def external_forces(self, data: pin.Data, force_x: float) -> list:
         """Pinocchio external forces of a horizontal force at the push point (needs forward kinematics)."""
-        model = self.robot.model
-        frame = model.frames[self.frame_id]
-        fext = push_forces(self.robot, data, self.frame_id, np.array([force_x, 0.0, 0.0]))
-        if np.any(self.point):
-            joint = frame.parentJoint
-            point = (data.oMi[joint] * frame.placement).act(self.point)
-            world = pin.Force(np.array([force_x, 0.0, 0.0]), np.cross(point, [force_x, 0.0, 0.0]))
-            fext[joint] = data.oMi[joint].actInv(world)
-        return fext
+        return push_forces(self.robot, data, self.frame_id, np.array([force_x, 0.0, 0.0]), self.point)
 
     def point_world(self, data: pin.Data) -> np.ndarray:
         """World position of the push point (needs forward kinematics)."""

@@ -84,6 +84,21 @@ MODELS = ("ipm", "ipfm")
 _IDLE, _ACCELERATE, _DECELERATE = 0, 1, 2
 
 
+#: Arrays of a simulated simple-model trajectory (one per step).
+TRAJECTORY_FIELDS = (
+    "t",
+    "com_x",
+    "com_velocity_x",
+    "icp",
+    "cop",
+    "flywheel_angle",
+    "flywheel_velocity",
+    "flywheel_torque",
+    "ankle_torque",
+    "push_force",
+)
+
+
 @dataclass(frozen=True)
 class SimpleModelParams:
     """Parameters of the LIPM/IPM and LIPFM/IPFM (thesis Tables 5-1 to 5-4).
@@ -416,18 +431,7 @@ def simulate_batch(
     n_steps = int(round((end_push + settle_time) / step))
     fell = np.zeros(size, dtype=bool)
     max_phi = np.zeros(size)
-    keys = (
-        "t",
-        "com_x",
-        "com_velocity_x",
-        "icp",
-        "cop",
-        "flywheel_angle",
-        "flywheel_velocity",
-        "flywheel_torque",
-        "ankle_torque",
-        "push_force",
-    )
+    keys = TRAJECTORY_FIELDS
     log = {key: [] for key in keys} if record else None
     settled = np.zeros(size, dtype=bool)
     k = 0
@@ -523,21 +527,7 @@ def simulate(
     fell = bool(out["fell"][0])
     recovered = bool(out["recovered"][0])
     reason = "recovered" if recovered else ("fell" if fell else "not settled")
-    fields = {
-        key: out[key][:, 0]
-        for key in (
-            "t",
-            "com_x",
-            "com_velocity_x",
-            "icp",
-            "cop",
-            "flywheel_angle",
-            "flywheel_velocity",
-            "flywheel_torque",
-            "ankle_torque",
-            "push_force",
-        )
-    }
+    fields = {key: out[key][:, 0] for key in TRAJECTORY_FIELDS}
     return SimpleTrajectory(**fields, recovered=recovered, reason=reason, model=model)
 
 

@@ -38,7 +38,6 @@ from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.gains import VmcGains, preset
 from tulip_qp.model import Robot
 from tulip_qp.posture import KNEE_BEND
-from tulip_qp.push import _body_frame
 
 
 class VmcController:
@@ -88,7 +87,6 @@ class VmcController:
         if robot.knee is not None:
             self.knee_desired = robot.pitch_sign(robot.knee) * knee_desired
         self.body_point = robot.trunk_com_offset if body_point is None else np.asarray(body_point, float)
-        self.body_frame = _body_frame(robot)
         self.data = robot.data()
         self.reset()
 
@@ -171,7 +169,6 @@ class VmcController:
         """
         robot, model, data = self.robot, self.robot.model, self.data
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
         joint = robot.trunk_joint
         placement = data.oMi[joint]
         point = placement.act(self.body_point)
