@@ -125,7 +125,9 @@ def test_from_robot_reads_the_urdf(tulip):
     hip = root.find("joint[@name='hip_pitch']/limit")
     assert params.tau_max == float(hip.get("effort"))
     assert params.theta_max == pytest.approx(min(abs(float(hip.get("lower"))), float(hip.get("upper"))))
-    link_masses = [float(m.get("value")) for m in root.iter("mass")]
+    # the simple models carry every body above the foot (the foot stands on the ground)
+    link_masses = [float(link.find("inertial/mass").get("value")) for link in root.iter("link")
+                   if link.get("name") != "foot" and link.find("inertial/mass") is not None]
     assert params.mass == pytest.approx(sum(link_masses))
     assert (params.heel_x, params.toe_x) == (tulip.heel_x, tulip.toe_x)
     # straight chain tilted by the ankle angle a: CoM at (d sin, d cos) with x = icp_desired
@@ -138,7 +140,7 @@ def _straight_chain_com_distance(root) -> float:
     total, moment = 0.0, 0.0
     for link in root.findall("link"):
         inertial = link.find("inertial")
-        if inertial is None:
+        if inertial is None or link.get("name") == "foot":  # the foot stands on the ground
             continue
         height, name = float(inertial.find("origin").get("xyz").split()[2]), link.get("name")
         while name in joints and joints[name].get("type") != "fixed":

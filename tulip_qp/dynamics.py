@@ -65,11 +65,12 @@ def ground_wrench(
     fext: list | None = None,
     ankle_torque_correction: float = 0.0,
 ) -> np.ndarray:
-    """Ground-reaction wrench ``[F_x, F_z, M_y]`` on the (massless) foot, by RNEA.
+    """Ground-reaction wrench ``[F_x, F_z, M_y]`` on the fixed foot, by RNEA.
 
-    The foot is massless, so the ground's wrench on it equals the wrench the
+    The foot does not move, so the ground's wrench on it is the wrench the
     ankle joint transmits into the leg, ``data.f`` of the ankle after RNEA with
-    the realised accelerations ``a`` and the external forces ``fext``.
+    the realised accelerations ``a`` and the external forces ``fext``, plus
+    the foot's own weight at its CoM (:func:`foot_weight_wrench`).
 
     RNEA does not update the placements ``data.oMi``: this function runs the
     forward kinematics of ``q`` itself first.
@@ -90,7 +91,13 @@ def ground_wrench(
         # the joint torque is axis . moment: remove the correction along the axis
         local.angular = local.angular - ankle_torque_correction * _joint_axis(robot, robot.ankle)
     world = data.oMi[ankle_id].act(local)
-    return np.array([world.linear[0], world.linear[2], world.angular[1]])
+    return np.array([world.linear[0], world.linear[2], world.angular[1]]) + foot_weight_wrench(robot)
+
+
+def foot_weight_wrench(robot: Robot) -> np.ndarray:
+    """Ground wrench ``[0, m_f g, -m_f g x_f]`` that holds the resting foot's weight (foot CoM at x_f)."""
+    weight = robot.foot_mass * robot.gravity
+    return np.array([0.0, weight, -weight * float(robot.foot_inertia.lever[0])])
 
 
 def _joint_axis(robot: Robot, index: int) -> np.ndarray:

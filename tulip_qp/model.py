@@ -67,7 +67,14 @@ class Robot:
     toe_x, heel_x, sole_z : float
         Foot edges along x and the sole height (m, foot frame).
     mass : float
-        Total mass (kg).
+        Mass carried by the ankle (kg): every body above the foot, the thesis's m.
+    foot_inertia : pinocchio.Inertia
+        The foot link's inertia in the foot frame (zero for a massless foot). The fixed-foot model
+        leaves it to the ground; the foot-contact mode (:attr:`floating_model`) moves it.
+    floating_model : pinocchio.Model
+        The same chain with the foot free in the sagittal plane: a root joint of x, z translation
+        and pitch about +y (Pinocchio composite PX-PZ-RY, coordinates ``[x, z, pitch, q...]`` in m,
+        m, rad; positive pitch about +y lowers the toe) ahead of the joints of :attr:`model`.
     frame_ids : dict
         Pinocchio frame ids of ``toe``, ``heel``, ``push`` and the trunk body.
     trunk_joint : int
@@ -89,6 +96,8 @@ class Robot:
     heel_x: float
     sole_z: float
     mass: float
+    foot_inertia: pin.Inertia = field(default_factory=pin.Inertia.Zero)
+    floating_model: pin.Model | None = None
     frame_ids: dict[str, int] = field(default_factory=dict)
     trunk_joint: int = 0
 
@@ -96,6 +105,21 @@ class Robot:
     def nq(self) -> int:
         """Number of actuated joints."""
         return self.model.nq
+
+    @property
+    def foot_mass(self) -> float:
+        """Mass of the foot link (kg); 0 for a massless foot."""
+        return float(self.foot_inertia.mass)
+
+    @property
+    def base_dofs(self) -> int:
+        """Coordinates of the free foot in :attr:`floating_model` (x, z, pitch)."""
+        return 3
+
+    def floating_configuration(self, q: np.ndarray, foot: np.ndarray | None = None) -> np.ndarray:
+        """``[x, z, pitch, q...]`` of :attr:`floating_model` from joint q and the foot's [x, z, pitch] (default 0)."""
+        base = np.zeros(self.base_dofs) if foot is None else np.asarray(foot, dtype=float)
+        return np.concatenate([base, np.asarray(q, dtype=float)])
 
     @property
     def gravity(self) -> float:
@@ -182,6 +206,17 @@ def _check_xml(path: Path) -> ET.Element:
     return root
 
 
+def _floating_model(path: Path) -> pin.Model:
+    """The URDF's chain on a sagittal free-flyer: PX, PZ, RY joints composed at the foot (root)."""
+    root = pin.JointModelComposite()
+    root.addJoint(pin.JointModelPX())
+    root.addJoint(pin.JointModelPZ())
+    root.addJoint(pin.JointModelRY())
+    model = pin.buildModelFromUrdf(str(path), root)
+    model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+    return model
+
+
 def load_robot(model: str | Path = "dipm") -> Robot:
     """Load a planar robot from a packaged model name or a URDF path.
 
@@ -253,9 +288,11 @@ def load_robot(model: str | Path = "dipm") -> Robot:
     knee = index("knee_pitch") if "knee_pitch" in names else None
     hip_id = pin_model.getJointId("hip_pitch")
     frame_ids = {frame: pin_model.getFrameId(frame) for frame in REQUIRED_FRAMES}
-    mass = float(sum(inertia.mass for inertia in pin_model.inertias))
+    # inertias[0] is the fixed base's (the foot's) own inertia: the ground carries it, the ankle does not
+    mass = float(sum(inertia.mass for inertia in pin_model.inertias[1:]))
     if not math.isfinite(mass) or mass <= 0.0:
         raise ModelError(f"{path}: total mass {mass} kg is not positive")
+    floating_model = _floating_model(path)
     return Robot(
         name=pin_model.name,
         path=path,
@@ -272,6 +309,8 @@ def load_robot(model: str | Path = "dipm") -> Robot:
         heel_x=float(heel[0]),
         sole_z=float(toe[2]),
         mass=mass,
+        foot_inertia=pin.Inertia(pin_model.inertias[0]),
+        floating_model=floating_model,
         frame_ids=frame_ids,
         trunk_joint=hip_id,
         _axes=axes,

@@ -3,7 +3,7 @@
   Double Inverted Pendulum Model (DIPM) of TULip, thesis Table 7-1 / Figure 7-1.
 
   Planar (sagittal) model, x forward, z up, units SI.  The foot is the fixed
-  base; it is massless (as in the thesis) and its sole lies at z = 0 with the
+  base (0.3 kg; the thesis's is massless, see the foot link) and its sole lies at z = 0 with the
   ankle on the sole, so that x_CoP = tau_ankle / F_z as in eq. (3-3).
 
   Joint axes are 0 -1 0 so that a positive joint angle tilts the segment
@@ -27,8 +27,16 @@
   <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
   <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>
 
-  <!-- Massless foot, fixed to the ground.  Sole from heel (-0.048) to toe (0.138). -->
+    <!-- The foot: a 0.3 kg plate (the thesis neglects the foot's mass; 0.3 kg is an aluminium sole of the
+       visual's size, 0.186 x 0.10 x 0.03 m, iyy of a uniform box).  The fixed-foot mode leaves its
+       weight to the ground; the foot-contact mode (contact mode "foot") moves it.  Sole from heel
+       (-0.048) to toe (0.138) at z = 0. -->
   <link name="foot">
+    <inertial>
+      <origin xyz="0.045 0 0.015" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.000273" ixy="0" ixz="0" iyy="0.000887" iyz="0" izz="0.001115"/>
+    </inertial>
     <visual>
       <origin xyz="0.045 0 0.015" rpy="0 0 0"/>
       <geometry><box size="0.186 0.10 0.03"/></geometry>

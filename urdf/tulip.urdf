@@ -3,7 +3,7 @@
   TULip in the sagittal plane, thesis Table 2-1 (dimensions, masses, inertias)
   and Table 2-2 (ranges of motion).  x forward, z up, units SI.
 
-  Chain: foot (fixed base, massless) -> ankle_pitch -> lower_legs ->
+  Chain: foot (fixed base, 0.3 kg) -> ankle_pitch -> lower_legs ->
   knee_pitch -> upper_legs -> hip_pitch -> trunk.  Both legs are lumped into
   one: masses and inertias are twice the per-leg values of Table 2-1
   (2 x 1.10 kg, 2 x 2.14 kg; inertias 2 x 0.00368 and 2 x 0.01133 kg m^2).
@@ -38,7 +38,16 @@
   <material name="lightblue"><color rgba="0.4 0.6 0.9 1"/></material>
   <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>
 
+  <!-- The foot: a 0.3 kg plate (the thesis neglects the foot's mass; 0.3 kg is an aluminium sole of the
+       visual's size, 0.186 x 0.10 x 0.03 m, iyy of a uniform box).  The fixed-foot mode leaves its
+       weight to the ground; the foot-contact mode (contact mode "foot") moves it.  Sole from heel
+       (-0.048) to toe (0.138) at z = 0. -->
   <link name="foot">
+    <inertial>
+      <origin xyz="0.045 0 0.015" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.000273" ixy="0" ixz="0" iyy="0.000887" iyz="0" izz="0.001115"/>
+    </inertial>
     <visual>
       <origin xyz="0.045 0 0.015" rpy="0 0 0"/>
       <geometry><box size="0.186 0.10 0.03"/></geometry>

@@ -1,0 +1,86 @@
+"""What a plant is: one engine's physics of the robot and its foot, stepped by the run loop.
+
+The run loop (:class:`tulip_qp.simulation.Simulator`) is the same for every
+engine and contact mode: it reads the state a plant reports, asks the
+controller for torques, clips them to the URDF effort, hands them to
+:meth:`Plant.step` for one control period (zero-order hold), logs what the
+plant measured and applies the fall criterion.
+
+Frames and units: world frame x forward, z up, SI units. The ground is the
+plane ``z = robot.sole_z``; at the nominal foot pose ``[x, z, pitch] = 0``
+the foot frame coincides with the world frame, so in fixed-foot mode world =
+foot frame as before. Wrenches ``[F_x, F_z, M_y]`` are the ground's action on
+the foot, ``M_y`` about +y at the world origin. Contact forces are
+``[f_x_heel, f_z_heel, f_x_toe, f_z_toe]`` (N, world axes) at the sole's
+heel and toe edges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from tulip_qp.model import Robot
+from tulip_qp.push import GaussianPush
+
+
+@dataclass
+class StepReport:
+    """What the plant measured at the start of a control step, with the torques it applied.
+
+    Attributes
+    ----------
+    tau_applied : ndarray
+        Joint torques applied over the step (N m): the command, except where the fixed-foot
+        plant had to saturate the ankle to keep the CoP in the foot.
+    wrench : ndarray
+        Ground wrench ``[F_x, F_z, M_y]`` on the foot (N, N m; about the world origin).
+    contact_forces : ndarray
+        ``[f_x_heel, f_z_heel, f_x_toe, f_z_toe]`` (N). The fixed foot reports the static
+        two-point split of ``wrench`` (normal forces from the CoP, tangential in proportion).
+    ankle_saturated : bool
+        The fixed-foot plant saturated the ankle torque (always False for a free foot).
+    """
+
+    tau_applied: np.ndarray
+    wrench: np.ndarray
+    contact_forces: np.ndarray
+    ankle_saturated: bool = False
+
+
+class Plant(Protocol):
+    """One engine's robot: holds its state, steps it one control period at a time."""
+
+    robot: Robot
+    free_foot: bool  # True in foot-contact mode
+
+    def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
+        """Start a run at joint state (q, v); a free foot starts flat at its static equilibrium."""
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (rad) and velocities (rad/s) now."""
+
+    def foot_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Foot pose ``[x, z, pitch]`` (m, m, rad about +y) and its rates; zeros for a fixed foot."""
+
+    def step(self, tau: np.ndarray, t: float) -> StepReport:
+        """Advance from time t by one control period with joint torques ``tau`` (N m) held."""
+
+
+def two_point_split(wrench: np.ndarray, heel_x: float, toe_x: float, sole_z: float) -> np.ndarray:
+    """Heel and toe forces ``[f_x_h, f_z_h, f_x_t, f_z_t]`` that make ``wrench`` (flat foot at the origin).
+
+    Normal forces from the CoP (``f_z_h + f_z_t = F_z``, moments about the CoP balance);
+    the tangential force is shared in proportion to the normal forces (equal friction use).
+    A CoP outside the foot gives a negative normal force: the flat-foot assumption fails there.
+    """
+    force_x, force_z, moment_y = wrench
+    # M_y about +y of point forces (x_i, sole_z): sum(sole_z f_x - x_i f_z)
+    moment_at_sole = sole_z * force_x - moment_y  # = sum x_i f_z_i
+    length = toe_x - heel_x
+    toe_z = (moment_at_sole - heel_x * force_z) / length
+    heel_z = force_z - toe_z
+    share = heel_z / force_z if force_z != 0.0 else 0.5
+    return np.array([share * force_x, heel_z, (1.0 - share) * force_x, toe_z])
