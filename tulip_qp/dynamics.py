@@ -14,14 +14,20 @@ from tulip_qp.model import Robot
 
 
 def push_forces(
-    robot: Robot, data: pin.Data, frame_id: int, force_world: np.ndarray, point_local: np.ndarray | None = None
+    robot: Robot,
+    data: pin.Data,
+    frame_id: int,
+    force_world: np.ndarray,
+    point_local: np.ndarray | None = None,
+    model: pin.Model | None = None,
 ) -> list:
     """External forces for Pinocchio (one ``pin.Force`` per joint, local frames).
 
     A pure force ``force_world`` (N, world frame) acts at ``point_local`` (m, in frame
-    ``frame_id``; default its origin). ``data`` must hold the forward kinematics of the current q.
+    ``frame_id``; default its origin). ``data`` must hold the forward kinematics of the current q
+    of ``model`` (default ``robot.model``; ``robot.floating_model`` for a free foot).
     """
-    model = robot.model
+    model = robot.model if model is None else model
     fext = [pin.Force.Zero() for _ in range(model.njoints)]
     frame = model.frames[frame_id]
     placement = data.oMi[frame.parentJoint] * frame.placement

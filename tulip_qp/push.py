@@ -110,6 +110,7 @@ class PushApplicator:
             raise ModelError(f"{robot.path}: push frame '{push.frame}' not found")
         self.robot = robot
         self.push = push
+        self.floating_frame_id = robot.floating_model.getFrameId(model.frames[self.frame_id].name)
 
     def generalised_force(self, data: pin.Data, q: np.ndarray, force_x: float) -> np.ndarray:
         """Generalised force of the push (N m per joint) for the chosen push model.
@@ -134,6 +135,17 @@ class PushApplicator:
     def external_forces(self, data: pin.Data, force_x: float) -> list:
         """Pinocchio external forces of a horizontal force at the push point (needs forward kinematics)."""
         return push_forces(self.robot, data, self.frame_id, np.array([force_x, 0.0, 0.0]), self.point)
+
+    def floating_external_forces(self, data: pin.Data, force_x: float) -> list:
+        """The same for ``robot.floating_model`` (free foot); ``data`` of that model with its kinematics."""
+        return push_forces(
+            self.robot,
+            data,
+            self.floating_frame_id,
+            np.array([force_x, 0.0, 0.0]),
+            self.point,
+            self.robot.floating_model,
+        )
 
     def point_world(self, data: pin.Data) -> np.ndarray:
         """World position of the push point (needs forward kinematics)."""

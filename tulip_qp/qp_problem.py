@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from tulip_qp.dynamics import foot_weight_wrench
 from tulip_qp.model import Robot
 
 
@@ -149,14 +150,14 @@ def step_state(
     rotation = np.array(data.oMi[robot.trunk_joint].rotation)
     zero = np.zeros(nq)
     bias = np.array(pin.rnea(model, data, q, v, zero))
-    wrench_bias = _ankle_wrench(robot, data, ankle_id)
+    wrench_bias = _ankle_wrench(robot, data, ankle_id) + foot_weight_wrench(robot)
     mass_matrix = np.empty((nq, nq))
     wrench_matrix = np.empty((3, nq))
     unit = np.zeros(nq)
     for j in range(nq):
         unit[j] = 1.0
         mass_matrix[:, j] = np.array(pin.rnea(model, data, q, v, unit)) - bias
-        wrench_matrix[:, j] = _ankle_wrench(robot, data, ankle_id) - wrench_bias
+        wrench_matrix[:, j] = _ankle_wrench(robot, data, ankle_id) + foot_weight_wrench(robot) - wrench_bias
         unit[j] = 0.0
     if external is not None:
         bias = bias - external

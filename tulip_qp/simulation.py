@@ -1,29 +1,33 @@
-"""Push simulator: fixed flat foot, Pinocchio forward dynamics, fixed-step RK4.
+"""The push simulator: one run loop over a plant of the chosen engine and contact mode.
 
-One control step (period ``dt``, zero-order hold) is split into ``substeps``
-RK4 steps of the joint state (q, v). At the start of each RK4 step:
+Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
 
-- joint torques saturate at the URDF effort limits;
-- the ground-reaction wrench [F_x, F_z, M_y] on the massless foot is computed
-  from the dynamics (ABA for the accelerations, then RNEA's ankle joint
-  wrench), not assumed to be m g;
-- a flat foot can only transmit an ankle torque whose CoP lies between heel
-  and toe: if the CoP leaves the foot the ankle torque is saturated to the
-  limit with the *true* F_z (the thesis's eq. 7-2 with F_z = m g). The wrench
-  is affine in the ankle torque, so the limit is exact;
-- lift-off (F_z <= 0) and slipping (|F_x| > mu F_z) are flagged.
+- ``contact="fixed"`` (default): the foot is welded to the ground; a flat foot
+  can only transmit an ankle torque whose CoP lies between heel and toe, so
+  the plant saturates the ankle torque there (:mod:`tulip_qp.plants.fixed_foot`);
+- ``contact="foot"``: the foot is a body of its own on compliant ground with
+  unilateral Coulomb contact at heel and toe (:mod:`tulip_qp.plants.foot_contact`,
+  :mod:`tulip_qp.contact`); it tips, slides or lifts when asked for more than
+  it can transmit;
+- ``engine="pinocchio"`` (default, RK4 on Pinocchio's ABA) or ``"mujoco"``
+  (MuJoCo's own dynamics and soft contact, MJCF generated from the URDF's
+  numbers, :mod:`tulip_qp.plants.mujoco_plant`).
 
-Mechanical stops: joints named in ``SimulationConfig.stop_joints`` (the
-knee) get a stiff unilateral spring-damper beyond their range, so TULip can
-stand with its knee straight against the 0 rad stop as the thesis does.
+Each control step (period ``dt``, zero-order hold) the loop reads the plant's
+state, asks the controller for torques (controllers see the joint state, and
+the foot's state where they use it), clips them at the URDF effort, steps the
+plant, and logs what the plant measured. Mechanical stops
+(:mod:`tulip_qp.stops`) are part of the robot in every engine.
 
 Outcome criterion, the same for every controller: the robot **fell** as soon
 as a joint leaves its URDF range (a stop joint: by more than
-``stop_tolerance``), the CoM projection
-leaves the foot, or the foot would lift off (F_z <= 0, the fixed-foot model
-no longer holds); it **recovered** if none of that happened and, 3 s after
-the push ended (c + 3 sigma), the ICP is within 2 cm of the desired ICP.
-Runs stop early on a fall.
+``stop_tolerance``), and, on the fixed foot, when the CoM projection leaves
+the foot or the foot would lift off (F_z <= 0, the fixed-foot model no longer
+holds); on a free foot when the foot pitches by more than
+``foot_pitch_limit`` or the hip drops below ``hip_height_fraction`` of its
+initial height. It **recovered** if none of that happened and, 3 s after the
+push ended (c + 3 sigma), the ICP is within 2 cm of the desired ICP (in the
+foot frame). Runs stop early on a fall.
 """
 
 from __future__ import annotations
@@ -37,12 +41,15 @@ import numpy as np
 import pinocchio as pin
 
 from tulip_qp.capture import cop_from_wrench, icp, omega
+from tulip_qp.contact import ContactParameters
 from tulip_qp.controllers.base import MODES
-from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
+CONTACTS = ("fixed", "foot")
+ENGINES = ("pinocchio", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -53,25 +60,37 @@ class SimulationConfig:
     ----------
     dt : float
         Control period (s), 1 kHz by default as on TULip.
-    substeps : int
-        RK4 steps per control step.
+    substeps : int or None
+        Physics steps per control step; None: 1 on the fixed foot, 4 on a free foot (0.25 ms,
+        what the stiff compliant contact needs).
+    contact : str
+        ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on compliant ground).
+    engine : str
+        ``"pinocchio"`` or ``"mujoco"`` (``pip install -e '.[mujoco]'``).
     friction : float
-        Friction coefficient mu for the slip flag.
+        Friction coefficient mu: the slip flag on the fixed foot, the Coulomb cone of a free foot.
+    contact_stiffness, contact_damping : float
+        Pinocchio free-foot contact, per heel/toe point, normal and tangential (N/m, N s/m),
+        see :mod:`tulip_qp.contact`.
+    mujoco_solref, mujoco_solimp : tuple
+        MuJoCo's contact softness for the free foot (its defaults).
+    foot_pitch_limit : float
+        A free foot pitched by more than this has tipped over: a fall (rad).
+    hip_height_fraction : float
+        A hip lower than this fraction of its initial height is a fall (-).
     settle_time : float
         Time after the push's end at which recovery is judged (s).
     icp_tolerance : float
         Recovered if |x_ICP - x_ICP_des| is below this then (m).
     stop_joints : tuple of str
-        Joints whose range ends are mechanical stops, modelled as stiff
-        unilateral spring-dampers (the TULip knee stands straight against
-        its 0 rad stop). Other joints' ranges are failure limits.
+        Joints whose range ends are mechanical stops (:mod:`tulip_qp.stops`; the TULip knee
+        stands straight against its 0 rad stop). Other joints' ranges are failure limits.
     stop_stiffness, stop_damping : float
         Stop model (N m / rad, N m s / rad).
     stop_tolerance : float
-        How far a stop joint may press into its stop before it counts as
-        leaving its range (rad).
+        How far a stop joint may press into its stop before it counts as leaving its range (rad).
     cop_limit : str
-        ``"true-fz"`` (default, correct physics): the ankle torque is limited
+        Fixed foot only. ``"true-fz"`` (default, correct physics): the ankle torque is limited
         so that the CoP computed from the true ground wrench stays in the foot.
         ``"thesis-mg"``: the thesis's eq. (7-2) with F_z = m g, i.e. the ankle
         torque is clipped to [m g x_heel, m g x_toe] whatever the true F_z;
@@ -80,8 +99,16 @@ class SimulationConfig:
     """
 
     dt: float = 1e-3
-    substeps: int = 1
+    substeps: int | None = None
+    contact: str = "fixed"
+    engine: str = "pinocchio"
     friction: float = 0.7
+    contact_stiffness: float = 2e5
+    contact_damping: float = 300.0
+    mujoco_solref: tuple[float, float] = (0.02, 1.0)
+    mujoco_solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
+    foot_pitch_limit: float = 0.2
+    hip_height_fraction: float = 0.5
     settle_time: float = 3.0
     icp_tolerance: float = 0.02
     stop_joints: tuple[str, ...] = ("knee_pitch",)
@@ -91,12 +118,48 @@ class SimulationConfig:
     cop_limit: str = "true-fz"
 
     def __post_init__(self) -> None:
-        if self.cop_limit not in COP_LIMITS:
-            raise ValueError(f"cop_limit must be one of {COP_LIMITS}, got '{self.cop_limit}'")
-        if not (self.dt > 0 and math.isfinite(self.dt)):
+        for name, value, known in (
+            ("cop_limit", self.cop_limit, COP_LIMITS),
+            ("contact", self.contact, CONTACTS),
+            ("engine", self.engine, ENGINES),
+        ):
+            if value not in known:
+                raise ValueError(f"{name} must be one of {', '.join(known)}, got '{value}'")
+        if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt must be > 0 s, got {self.dt}")
+        if self.substeps is None:
+            object.__setattr__(self, "substeps", 1 if self.contact == "fixed" else 4)
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps}")
+        for name in ("friction", "foot_pitch_limit", "settle_time", "icp_tolerance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value}")
+        if not 0.0 < self.hip_height_fraction < 1.0:
+            raise ValueError(f"hip_height_fraction must lie in (0, 1), got {self.hip_height_fraction}")
+        self.contact_parameters  # noqa: B018 - validates the contact constants here, where they enter
+
+    @property
+    def contact_parameters(self) -> ContactParameters:
+        """The Pinocchio free-foot contact constants (:mod:`tulip_qp.contact`)."""
+        return ContactParameters(
+            self.contact_stiffness, self.contact_damping, self.contact_stiffness, self.contact_damping, self.friction
+        )
+
+
+def make_plant(robot: Robot, config: SimulationConfig):
+    """The plant of ``config.engine`` and ``config.contact`` for ``robot`` (:mod:`tulip_qp.plants`)."""
+    if config.engine == "mujoco":
+        from tulip_qp.plants.mujoco_plant import MujocoFixedFoot, MujocoFootContact
+
+        return MujocoFootContact(robot, config) if config.contact == "foot" else MujocoFixedFoot(robot, config)
+    if config.contact == "foot":
+        from tulip_qp.plants.foot_contact import PinocchioFootContact
+
+        return PinocchioFootContact(robot, config)
+    from tulip_qp.plants.fixed_foot import PinocchioFixedFoot
+
+    return PinocchioFixedFoot(robot, config)
 
 
 @dataclass
@@ -107,6 +170,10 @@ class Outcome:
     reason: str
     time: float
     fell: bool = False
+
+
+#: Log fields of the foot (width per step); zeros in logs of older versions.
+FOOT_FIELDS = {"foot_q": 3, "foot_v": 3, "contact_forces": 4, "sole_height": 2}
 
 
 @dataclass
@@ -120,7 +187,13 @@ class RunLog:
     ``push_force`` (N); ``push_point`` [x, z] (m); ``mode`` (index into
     :data:`tulip_qp.controllers.base.MODES`); flags ``ankle_saturated``,
     ``torque_saturated``, ``lift_off``, ``slipping``, ``solver_failed``.
-    ``meta`` holds model, controller, push, configuration and outcome.
+    The foot: ``foot_q`` [x, z, pitch] and ``foot_v`` (m, rad; zeros on the
+    fixed foot), ``contact_forces`` [f_x, f_z] of heel then toe (N), and
+    ``sole_height`` of heel and toe above the ground (m; > 0: lifted, < 0: the
+    compliant ground's sinking). With a free foot, ``com``, ``icp``, ``cop``,
+    ``cop_desired`` and ``push_point`` x are relative to the foot's x, as the
+    thesis measures them from the ankle. ``meta`` holds model, controller,
+    push, configuration and outcome.
     """
 
     t: np.ndarray
@@ -142,6 +215,10 @@ class RunLog:
     lift_off: np.ndarray
     slipping: np.ndarray
     solver_failed: np.ndarray
+    foot_q: np.ndarray
+    foot_v: np.ndarray
+    contact_forces: np.ndarray
+    sole_height: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @property
@@ -164,6 +241,8 @@ class RunLog:
             "slipping_steps": int(self.slipping.sum()),
             "solver_failed_steps": int(self.solver_failed.sum()),
             "max_icp_m": float(np.nanmax(self.icp)),
+            "max_foot_pitch_rad": float(np.max(np.abs(self.foot_q[:, 2]))),
+            "max_sole_lift_m": float(max(0.0, np.max(self.sole_height))),
             "hip_range_rad": [
                 float(self.q[:, self.meta["hip_index"]].min()),
                 float(self.q[:, self.meta["hip_index"]].max()),
@@ -186,6 +265,9 @@ class RunLog:
                 meta = json.loads(str(archive["meta"]))
         except (OSError, KeyError, ValueError) as error:
             raise ValueError(f"{path}: not a tulip_qp run log ({error})") from error
+        steps = len(fields.get("t", ()))
+        for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
+            fields.setdefault(name, np.zeros((steps, width)))
         missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
         if missing:
             raise ValueError(f"{path}: run log lacks {sorted(missing)}")
@@ -193,92 +275,26 @@ class RunLog:
 
 
 class Simulator:
-    """Fixed-foot push simulator for one robot (see module docstring)."""
+    """The push simulator for one robot: run loop over the configured plant (module docstring)."""
 
     def __init__(self, robot: Robot, config: SimulationConfig | None = None) -> None:
         self.robot = robot
         self.config = config or SimulationConfig()
-        self.data = robot.data()
-        self.stop_indices = [index for index, name in enumerate(robot.joint_names) if name in self.config.stop_joints]
+        self.plant = make_plant(robot, self.config)
+        self.stops = MechanicalStops(
+            robot, self.config.stop_joints, self.config.stop_stiffness, self.config.stop_damping
+        )
+        self.stop_indices = self.stops.indices
+        # every logged quantity comes from the free-foot model (the fixed foot: foot coordinates 0)
+        self.model = robot.floating_model
+        self.data = self.model.createData()
+        self.ankle_joint = self.model.getJointId("ankle_pitch")
+        self.hip_joint = self.model.getJointId("hip_pitch")
+        self.sole_frames = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Torque of the mechanical stops (N m): k (limit - q) - d v beyond a limit, never pulling."""
-        tau = np.zeros(self.robot.nq)
-        config = self.config
-        for index in self.stop_indices:
-            for limit, side in ((self.robot.lower[index], 1.0), (self.robot.upper[index], -1.0)):
-                depth = side * (limit - q[index])
-                if depth > 0.0:
-                    tau[index] += side * max(0.0, config.stop_stiffness * depth - side * config.stop_damping * v[index])
-        return tau
-
-    def _inputs(self, applicator: PushApplicator, q: np.ndarray, force_x: float):
-        """Extra generalised torque, ABA external forces, RNEA external forces, ankle correction."""
-        robot, data = self.robot, self.data
-        pin.forwardKinematics(robot.model, data, q)
-        if force_x == 0.0:
-            return None, None, None, 0.0
-        physical = applicator.external_forces(data, force_x)
-        if applicator.push.model == "force":
-            return None, physical, physical, 0.0
-        printed = applicator.generalised_force(data, q, force_x)
-        true = applicator.generalised_force_physical(data, q, force_x)
-        pin.forwardKinematics(robot.model, data, q)
-        return printed, None, physical, float(printed[robot.ankle] - true[robot.ankle])
-
-    def _acceleration(self, applicator: PushApplicator, q, v, tau, t) -> np.ndarray:
-        extra, fext, _, _ = self._inputs(applicator, q, applicator.push.force(t))
-        total = tau + self.stop_torque(q, v) if self.stop_indices else tau
-        total = total if extra is None else total + extra
-        if fext is None:
-            return pin.aba(self.robot.model, self.data, q, v, total)
-        return pin.aba(self.robot.model, self.data, q, v, total, fext)
-
-    def contact(self, applicator: PushApplicator, q, v, tau, t):
-        """Saturate the ankle torque so the CoP stays in the foot; return (tau, wrench, saturated)."""
-        robot, data, model = self.robot, self.data, self.robot.model
-
-        def wrench_for(torques: np.ndarray) -> np.ndarray:
-            extra, fext, fext_rnea, correction = self._inputs(applicator, q, applicator.push.force(t))
-            total = torques + self.stop_torque(q, v) if self.stop_indices else torques
-            total = total if extra is None else total + extra
-            a = pin.aba(model, data, q, v, total) if fext is None else pin.aba(model, data, q, v, total, fext)
-            return ground_wrench(robot, data, q, v, a, fext_rnea, correction)
-
-        if self.config.cop_limit == "thesis-mg":
-            weight = robot.mass * robot.gravity
-            limited = tau.copy()
-            limited[robot.ankle] = float(np.clip(tau[robot.ankle], weight * robot.heel_x, weight * robot.toe_x))
-            return limited, wrench_for(limited), bool(limited[robot.ankle] != tau[robot.ankle])
-        wrench = wrench_for(tau)
-        cop = cop_from_wrench(wrench, robot.sole_z)
-        if wrench[1] > 0.0 and robot.heel_x <= cop <= robot.toe_x:
-            return tau, wrench, False
-        # The wrench is affine in the ankle torque: find the ankle torque range that keeps the CoP in the foot.
-        probe = tau.copy()
-        probe[robot.ankle] += 1.0
-        slope = wrench_for(probe) - wrench
-        ankle = tau[robot.ankle]
-
-        def margins(w: np.ndarray) -> np.ndarray:
-            moment = robot.sole_z * w[0] - w[2]  # = x_CoP F_z
-            return np.array([robot.toe_x * w[1] - moment, moment - robot.heel_x * w[1]])
-
-        base, rate = margins(wrench), margins(slope + wrench) - margins(wrench)
-        low, high = -np.inf, np.inf
-        for value, derivative in zip(base, rate, strict=True):
-            if abs(derivative) < 1e-12:
-                continue
-            bound = ankle - value / derivative
-            if derivative > 0:
-                low = max(low, bound)
-            else:
-                high = min(high, bound)
-        if low > high:
-            return tau, wrench, True
-        limited = tau.copy()
-        limited[robot.ankle] = float(np.clip(ankle, low, high))
-        return limited, wrench + slope * (limited[robot.ankle] - ankle), True
+        """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.stops`)."""
+        return self.stops.torque(q, v)
 
     def run(
         self,
@@ -288,12 +304,12 @@ class Simulator:
         v0: np.ndarray | None = None,
         duration: float | None = None,
     ) -> RunLog:
-        """Simulate one push from (q0, v0) and return the log (see :class:`RunLog`).
+        """Simulate one push from joint state (q0, v0) and return the log (see :class:`RunLog`).
 
         Raises ``ValueError`` if the initial state is not finite or has the
         wrong size; nothing raises inside the loop.
         """
-        robot, config = self.robot, self.config
+        robot, config, plant = self.robot, self.config, self.plant
         q = np.array(q0, dtype=float)
         v = np.zeros(robot.nq) if v0 is None else np.array(v0, dtype=float)
         for name, value in (("q0", q), ("v0", v)):
@@ -302,19 +318,22 @@ class Simulator:
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"{name} is not finite: {value}")
         applicator = PushApplicator(robot, push)
+        plant.reset(q, v, push)
         controller.reset()
         end_time = push.end_time + config.settle_time if duration is None else duration
         steps = int(round(end_time / config.dt)) + 1
         log = _empty_log(steps, robot.nq)
-        h = config.dt / config.substeps
         icp_desired = getattr(controller, "icp_desired", robot.foot_middle_x)
-        data = self.data
+        hip_height0 = None
         outcome = None
         k = 0
         for k in range(steps):
             t = k * config.dt
+            q, v = plant.joint_state()
+            foot_q, foot_v = plant.foot_state()
             try:
-                command = np.asarray(controller(q, v), dtype=float)
+                raw = controller(q, v, foot=(foot_q, foot_v)) if plant.free_foot else controller(q, v)
+                command = np.asarray(raw, dtype=float)
                 if command.shape != (robot.nq,) or not np.all(np.isfinite(command)):
                     raise ValueError("controller returned a non-finite torque")
             except Exception:  # noqa: BLE001 - a controller bug must not stop the run; it is logged
@@ -323,34 +342,35 @@ class Simulator:
             status = getattr(controller, "status", None)
             limited = np.clip(command, -robot.effort_limit, robot.effort_limit)
             log["torque_saturated"][k] = bool(np.any(limited != command))
-            pin.centerOfMass(robot.model, data, q, v)
-            com, com_velocity = np.array(data.com[0]), np.array(data.vcom[0])
-            applied, wrench, saturated = self.contact(applicator, q, v, limited, t)
+            com, com_velocity, hip, push_point, sole_height = self._kinematics(foot_q, foot_v, q, v, applicator)
+            hip_height0 = hip[1] if hip_height0 is None else hip_height0
+            report = plant.step(limited, t)
+            wrench = report.wrench
+            origin = foot_q[0]  # logged positions are relative to the foot, as the thesis's
             log["t"][k] = t
             log["q"][k], log["v"][k] = q, v
-            log["tau_command"][k], log["tau_applied"][k] = command, applied
+            log["foot_q"][k], log["foot_v"][k] = foot_q, foot_v
+            log["tau_command"][k], log["tau_applied"][k] = command, report.tau_applied
             log["wrench"][k] = wrench
-            log["com"][k] = com[[0, 2]]
-            log["com_velocity"][k] = com_velocity[[0, 2]]
-            log["icp"][k] = icp(com[0], com_velocity[0], omega(com[2] - robot.sole_z, robot.gravity))
-            log["cop"][k] = cop_from_wrench(wrench, robot.sole_z)
+            log["contact_forces"][k] = report.contact_forces
+            log["sole_height"][k] = sole_height
+            log["com"][k] = com[0] - origin, com[1]
+            log["com_velocity"][k] = com_velocity
+            log["icp"][k] = icp(com[0], com_velocity[0], omega(com[1] - robot.sole_z, robot.gravity)) - origin
+            log["cop"][k] = cop_from_wrench(wrench, robot.sole_z) - origin
             log["cop_desired"][k] = status.desired_cop if status is not None else math.nan
             log["mode"][k] = MODES.index(status.mode) if status is not None and status.mode in MODES else 0
             log["solver_failed"][k] |= bool(status.solver_failed) if status is not None else False
             log["push_force"][k] = push.force(t)
-            log["push_point"][k] = applicator.point_world(data)[[0, 2]]
-            log["ankle_saturated"][k] = saturated
+            log["push_point"][k] = push_point[0] - origin, push_point[1]
+            log["ankle_saturated"][k] = report.ankle_saturated
             log["lift_off"][k] = wrench[1] <= 0.0
-            log["slipping"][k] = abs(wrench[0]) > config.friction * max(wrench[1], 0.0)
-            outcome = _fall(robot, q, com, wrench, t, self.stop_indices, config.stop_tolerance)
+            log["slipping"][k] = _slipping(report.contact_forces, wrench, config.friction, plant.free_foot)
+            outcome = self._fall(q, log["com"][k], wrench, foot_q, hip[1], hip_height0, t)
             if outcome is not None:
                 break
-            for substep in range(config.substeps):
-                if substep > 0:
-                    applied, _, again = self.contact(applicator, q, v, limited, t + substep * h)
-                    log["ankle_saturated"][k] |= again
-                q, v = self._rk4(applicator, q, v, applied, t + substep * h, h)
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            q_next, v_next = plant.joint_state()
+            if not (np.all(np.isfinite(q_next)) and np.all(np.isfinite(v_next))):
                 outcome = Outcome(False, "state became non-finite", t, True)
                 break
         count = k + 1
@@ -382,38 +402,58 @@ class Simulator:
         }
         return RunLog(meta=meta, **trimmed)
 
-    def _rk4(self, applicator, q, v, tau, t, h):
-        def f(qs, vs, ts):
-            return vs, self._acceleration(applicator, qs, vs, tau, ts)
-
-        k1q, k1v = f(q, v, t)
-        k2q, k2v = f(q + 0.5 * h * k1q, v + 0.5 * h * k1v, t + 0.5 * h)
-        k3q, k3v = f(q + 0.5 * h * k2q, v + 0.5 * h * k2v, t + 0.5 * h)
-        k4q, k4v = f(q + h * k3q, v + h * k3v, t + h)
-        return (
-            q + h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q),
-            v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v),
+    def _kinematics(self, foot_q, foot_v, q, v, applicator: PushApplicator):
+        """World CoM [x, z] and velocity of the bodies above the foot, hip [x, z], push point, sole heights."""
+        model, data = self.model, self.data
+        configuration = np.concatenate([foot_q, q])
+        pin.centerOfMass(model, data, configuration, np.concatenate([foot_v, v]))
+        # the bodies above the foot: the whole CoM minus the foot's (data.com[j] of a subtree is in joint j's frame)
+        foot = self.robot.foot_inertia
+        placement, motion = data.oMi[1], data.v[1]
+        foot_com = placement.act(foot.lever)
+        foot_com_velocity = placement.rotation @ (motion.linear + np.cross(motion.angular, foot.lever))
+        total, mass = self.robot.mass + foot.mass, self.robot.mass
+        com = ((total * data.com[0] - foot.mass * foot_com) / mass)[[0, 2]]
+        com_velocity = ((total * data.vcom[0] - foot.mass * foot_com_velocity) / mass)[[0, 2]]
+        hip = np.array(data.oMi[self.hip_joint].translation)[[0, 2]]
+        frame = model.frames[applicator.floating_frame_id]
+        push_point = (data.oMi[frame.parentJoint] * frame.placement).act(applicator.point)[[0, 2]]
+        sole_height = np.array(
+            [pin.updateFramePlacement(model, data, f).translation[2] - self.robot.sole_z for f in self.sole_frames]
         )
+        return com, com_velocity, hip, push_point, sole_height
+
+    def _fall(self, q, com, wrench, foot_q, hip_z, hip_z0, t) -> Outcome | None:
+        """The fall part of the outcome criterion (module docstring); None while standing."""
+        robot, config = self.robot, self.config
+        for index, name in enumerate(robot.joint_names):
+            tolerance = config.stop_tolerance if index in self.stop_indices else 1e-9
+            if q[index] < robot.lower[index] - tolerance or q[index] > robot.upper[index] + tolerance:
+                return Outcome(False, f"joint {name} left its range ({q[index]:.3f} rad) at t = {t:.3f} s", t, True)
+        if self.plant.free_foot:
+            if abs(foot_q[2]) > config.foot_pitch_limit:
+                return Outcome(False, f"foot tipped over (pitch {foot_q[2]:.3f} rad) at t = {t:.3f} s", t, True)
+            if hip_z - robot.sole_z < config.hip_height_fraction * (hip_z0 - robot.sole_z):
+                return Outcome(False, f"hip dropped to z = {hip_z:.3f} m at t = {t:.3f} s", t, True)
+            return None
+        if not robot.heel_x <= com[0] <= robot.toe_x:
+            return Outcome(False, f"CoM left the foot (x_G = {com[0]:.3f} m) at t = {t:.3f} s", t, True)
+        if wrench[1] <= 0.0:
+            return Outcome(False, f"foot lift-off (F_z = {wrench[1]:.1f} N) at t = {t:.3f} s", t, True)
+        return None
 
 
-def _fall(
-    robot: Robot, q: np.ndarray, com: np.ndarray, wrench: np.ndarray, t: float, stops: list, stop_tolerance: float
-) -> Outcome | None:
-    """The fall part of the outcome criterion (module docstring); None while standing."""
-    for index, name in enumerate(robot.joint_names):
-        tolerance = stop_tolerance if index in stops else 1e-9
-        if q[index] < robot.lower[index] - tolerance or q[index] > robot.upper[index] + tolerance:
-            return Outcome(False, f"joint {name} left its range ({q[index]:.3f} rad) at t = {t:.3f} s", t, True)
-    if not robot.heel_x <= com[0] <= robot.toe_x:
-        return Outcome(False, f"CoM left the foot (x_G = {com[0]:.3f} m) at t = {t:.3f} s", t, True)
-    if wrench[1] <= 0.0:
-        return Outcome(False, f"foot lift-off (F_z = {wrench[1]:.1f} N) at t = {t:.3f} s", t, True)
-    return None
+def _slipping(contact_forces: np.ndarray, wrench: np.ndarray, mu: float, free_foot: bool) -> bool:
+    """Fixed foot: the wrench leaves the cone |F_x| <= mu F_z; free foot: a loaded point is on its cone."""
+    if not free_foot:
+        return bool(abs(wrench[0]) > mu * max(wrench[1], 0.0))
+    forces = contact_forces.reshape(2, 2)
+    return bool(np.any((forces[:, 1] > 0.0) & (np.abs(forces[:, 0]) >= mu * forces[:, 1] * (1.0 - 1e-9))))
 
 
 def _empty_log(steps: int, nq: int) -> dict:
     vector = (steps, nq)
-    return {
+    log = {
         "t": np.zeros(steps),
         "q": np.zeros(vector),
         "v": np.zeros(vector),
@@ -434,6 +474,8 @@ def _empty_log(steps: int, nq: int) -> dict:
         "slipping": np.zeros(steps, dtype=bool),
         "solver_failed": np.zeros(steps, dtype=bool),
     }
+    log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
+    return log
 
 
 def simulate(

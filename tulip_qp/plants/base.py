@@ -17,6 +17,7 @@ heel and toe edges.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -84,3 +85,25 @@ def two_point_split(wrench: np.ndarray, heel_x: float, toe_x: float, sole_z: flo
     heel_z = force_z - toe_z
     share = heel_z / force_z if force_z != 0.0 else 0.5
     return np.array([share * force_x, heel_z, (1.0 - share) * force_x, toe_z])
+
+
+def rk4_step(
+    acceleration: Callable[[np.ndarray, np.ndarray, np.ndarray, float], np.ndarray],
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    t: float,
+    h: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One classical Runge-Kutta step of length h of ``qdot = v, vdot = acceleration(q, v, tau, t)``.
+
+    ``tau`` is held over the step (zero-order hold); q must be Euclidean (true of every planar chain here).
+    """
+    k1q, k1v = v, acceleration(q, v, tau, t)
+    k2q = v + 0.5 * h * k1v
+    k2v = acceleration(q + 0.5 * h * k1q, k2q, tau, t + 0.5 * h)
+    k3q = v + 0.5 * h * k2v
+    k3v = acceleration(q + 0.5 * h * k2q, k3q, tau, t + 0.5 * h)
+    k4q = v + h * k3v
+    k4v = acceleration(q + h * k3q, k4q, tau, t + h)
+    return q + h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q), v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)

@@ -1,0 +1,141 @@
+"""Fixed flat foot in Pinocchio: forward dynamics of the fixed-base chain, fixed-step RK4.
+
+One control step (period ``dt``, zero-order hold) is split into ``substeps``
+RK4 steps of the joint state (q, v). At the start of each RK4 step:
+
+- the ground-reaction wrench [F_x, F_z, M_y] on the fixed foot is computed
+  from the dynamics (ABA for the accelerations, then RNEA's ankle joint
+  wrench plus the foot's weight), not assumed to be m g;
+- a flat foot can only transmit an ankle torque whose CoP lies between heel
+  and toe: if the CoP leaves the foot the ankle torque is saturated to the
+  limit with the *true* F_z (the thesis's eq. 7-2 with F_z = m g). The wrench
+  is affine in the ankle torque, so the limit is exact. ``cop_limit
+  "thesis-mg"`` clips it with m g instead, as the thesis did.
+
+Mechanical stops (:mod:`tulip_qp.stops`) add their torque in every stage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.capture import cop_from_wrench
+from tulip_qp.dynamics import ground_wrench
+from tulip_qp.model import Robot
+from tulip_qp.plants.base import StepReport, rk4_step, two_point_split
+from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.stops import MechanicalStops
+
+
+class PinocchioFixedFoot:
+    """The fixed-foot plant (module docstring); ``config`` is a :class:`tulip_qp.simulation.SimulationConfig`."""
+
+    free_foot = False
+
+    def __init__(self, robot: Robot, config) -> None:
+        self.robot = robot
+        self.config = config
+        self.data = robot.data()
+        self.stops = MechanicalStops(robot, config.stop_joints, config.stop_stiffness, config.stop_damping)
+        self.q = np.zeros(robot.nq)
+        self.v = np.zeros(robot.nq)
+        self.applicator: PushApplicator | None = None
+
+    def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
+        """Start at joint state (q, v) with ``push`` to come."""
+        self.q, self.v = np.array(q, dtype=float), np.array(v, dtype=float)
+        self.applicator = PushApplicator(self.robot, push)
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (rad) and velocities (rad/s)."""
+        return self.q.copy(), self.v.copy()
+
+    def foot_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The foot does not move: zeros."""
+        return np.zeros(3), np.zeros(3)
+
+    def step(self, tau: np.ndarray, t: float) -> StepReport:
+        """``substeps`` RK4 steps with the CoP-limited torques of each step's start (module docstring)."""
+        robot, config = self.robot, self.config
+        h = config.dt / config.substeps
+        report = None
+        for substep in range(config.substeps):
+            time = t + substep * h
+            applied, wrench, saturated = self.contact(self.q, self.v, tau, time)
+            if report is None:
+                split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
+                report = StepReport(applied, wrench, split, saturated)
+            report.ankle_saturated |= saturated
+            self.q, self.v = rk4_step(self.acceleration, self.q, self.v, applied, time, h)
+        return report
+
+    def _inputs(self, q: np.ndarray, force_x: float):
+        """Extra generalised torque, ABA external forces, RNEA external forces, ankle correction."""
+        robot, data, applicator = self.robot, self.data, self.applicator
+        pin.forwardKinematics(robot.model, data, q)
+        if force_x == 0.0:
+            return None, None, None, 0.0
+        physical = applicator.external_forces(data, force_x)
+        if applicator.push.model == "force":
+            return None, physical, physical, 0.0
+        printed = applicator.generalised_force(data, q, force_x)
+        true = applicator.generalised_force_physical(data, q, force_x)
+        pin.forwardKinematics(robot.model, data, q)
+        return printed, None, physical, float(printed[robot.ankle] - true[robot.ankle])
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+        """Joint accelerations (rad/s^2) by ABA with the stops and the push at time t."""
+        extra, fext, _, _ = self._inputs(q, self.applicator.push.force(t))
+        total = tau + self.stops.torque(q, v) if self.stops else tau
+        total = total if extra is None else total + extra
+        if fext is None:
+            return pin.aba(self.robot.model, self.data, q, v, total)
+        return pin.aba(self.robot.model, self.data, q, v, total, fext)
+
+    def wrench(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+        """Ground wrench [F_x, F_z, M_y] (N, N m) at state (q, v) with joint torques ``tau``."""
+        robot, data, model = self.robot, self.data, self.robot.model
+        extra, fext, fext_rnea, correction = self._inputs(q, self.applicator.push.force(t))
+        total = tau + self.stops.torque(q, v) if self.stops else tau
+        total = total if extra is None else total + extra
+        a = pin.aba(model, data, q, v, total) if fext is None else pin.aba(model, data, q, v, total, fext)
+        return ground_wrench(robot, data, q, v, a, fext_rnea, correction)
+
+    def contact(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Saturate the ankle torque so the CoP stays in the foot; return (tau, wrench, saturated)."""
+        robot = self.robot
+        if self.config.cop_limit == "thesis-mg":
+            weight = robot.mass * robot.gravity
+            limited = tau.copy()
+            limited[robot.ankle] = float(np.clip(tau[robot.ankle], weight * robot.heel_x, weight * robot.toe_x))
+            return limited, self.wrench(q, v, limited, t), bool(limited[robot.ankle] != tau[robot.ankle])
+        wrench = self.wrench(q, v, tau, t)
+        cop = cop_from_wrench(wrench, robot.sole_z)
+        if wrench[1] > 0.0 and robot.heel_x <= cop <= robot.toe_x:
+            return tau, wrench, False
+        # The wrench is affine in the ankle torque: find the ankle torque range that keeps the CoP in the foot.
+        probe = tau.copy()
+        probe[robot.ankle] += 1.0
+        slope = self.wrench(q, v, probe, t) - wrench
+        ankle = tau[robot.ankle]
+
+        def margins(w: np.ndarray) -> np.ndarray:
+            moment = robot.sole_z * w[0] - w[2]  # = x_CoP F_z
+            return np.array([robot.toe_x * w[1] - moment, moment - robot.heel_x * w[1]])
+
+        base, rate = margins(wrench), margins(slope + wrench) - margins(wrench)
+        low, high = -np.inf, np.inf
+        for value, derivative in zip(base, rate, strict=True):
+            if abs(derivative) < 1e-12:
+                continue
+            bound = ankle - value / derivative
+            if derivative > 0:
+                low = max(low, bound)
+            else:
+                high = min(high, bound)
+        if low > high:
+            return tau, wrench, True
+        limited = tau.copy()
+        limited[robot.ankle] = float(np.clip(ankle, low, high))
+        return limited, wrench + slope * (limited[robot.ankle] - ankle), True
