@@ -10,7 +10,7 @@ import pytest
 from tulip_qp.capture import cop_from_wrench, icp, omega
 from tulip_qp.controllers import make_controller
 from tulip_qp.controllers.base import ControllerStatus
-from tulip_qp.dynamics import ground_wrench
+from tulip_qp.dynamics import foot_weight_wrench, ground_wrench
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture, nominal_posture
 from tulip_qp.push import GaussianPush, PushApplicator
@@ -75,7 +75,8 @@ def test_ground_wrench_sign_convention_by_centroidal_dynamics(name):
     fext = applicator.external_forces(data, push[0])
     point = applicator.point_world(data)
     a = pin.aba(model, data, q, v, tau, fext).copy()
-    wrench = ground_wrench(robot, data, q, v, a, fext)
+    # the fixed foot's own weight rests on the ground as well
+    wrench = ground_wrench(robot, data, q, v, a, fext) - foot_weight_wrench(robot)
     # momentum about the foot-frame origin: dh/dt = sum of external wrenches
     pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
     com = data.com[0].copy()
@@ -89,8 +90,11 @@ def test_ground_wrench_sign_convention_by_centroidal_dynamics(name):
     # at rest, upright: F_z = m g and the CoP under the CoM
     q_rest = nominal_posture(robot)
     static = ground_wrench(robot, data, q_rest, np.zeros(robot.nq), np.zeros(robot.nq))
-    assert static[1] == pytest.approx(robot.mass * robot.gravity)
-    assert cop_from_wrench(static, robot.sole_z) == pytest.approx(robot.foot_middle_x, abs=1e-9)
+    assert static[1] == pytest.approx((robot.mass + robot.foot_mass) * robot.gravity)
+    # the CoP under the CoM of robot and foot (the foot's CoM lies at the foot's middle)
+    foot_x = float(robot.foot_inertia.lever[0])
+    both = (robot.mass * robot.foot_middle_x + robot.foot_mass * foot_x) / (robot.mass + robot.foot_mass)
+    assert cop_from_wrench(static, robot.sole_z) == pytest.approx(both, abs=1e-9)
 
 
 def recompute_cop(robot, log, k):

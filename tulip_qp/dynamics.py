@@ -32,9 +32,14 @@ def push_forces(
     frame = model.frames[frame_id]
     placement = data.oMi[frame.parentJoint] * frame.placement
     point = placement.translation if point_local is None else placement.act(point_local)
-    world = pin.Force(force_world, np.cross(point, force_world))
+    world = pin.Force(force_world, cross(point, force_world))
     fext[frame.parentJoint] = data.oMi[frame.parentJoint].actInv(world)
     return fext
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (numpy's general ``np.cross`` costs ~20 us a call in the inner loop)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def point_jacobian_x(robot: Robot, data: pin.Data, q: np.ndarray, frame_id: int, point_local: np.ndarray) -> np.ndarray:
@@ -114,3 +119,23 @@ def _joint_axis(robot: Robot, index: int) -> np.ndarray:
 def gravity_torque(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """Static joint torques (N m) that hold configuration q against gravity."""
     return np.array(pin.computeGeneralizedGravity(robot.model, data, q))
+
+
+def com_above_foot(
+    robot: Robot, model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World CoM ``[x, z]`` (m) and velocity (m/s) of the bodies above the foot, on the free-foot model.
+
+    The thesis's m and CoM: the whole model's CoM minus the foot's (Pinocchio's subtree CoMs
+    ``data.com[j]`` are in joint j's frame, so the foot is taken out explicitly). Runs the forward
+    kinematics of (q, v) on ``data``.
+    """
+    pin.centerOfMass(model, data, q, v)
+    foot = robot.foot_inertia
+    placement, motion = data.oMi[1], data.v[1]
+    foot_com = placement.act(foot.lever)
+    foot_com_velocity = placement.rotation @ (motion.linear + cross(motion.angular, foot.lever))
+    total, mass = robot.mass + foot.mass, robot.mass
+    com = (total * data.com[0] - foot.mass * foot_com) / mass
+    com_velocity = (total * data.vcom[0] - foot.mass * foot_com_velocity) / mass
+    return com[[0, 2]], com_velocity[[0, 2]]

@@ -1,26 +1,36 @@
-"""External-torque observer: what the robot's own state history says about an unknown push.
+"""Push observer: a generalised-momentum disturbance observer on the joint rows.
 
-The controllers see only (q, v), as on the robot, but a controller may
-remember its past states and the torques it sent. Over the last control
-period the mean acceleration is a = (v_k - v_{k-1}) / dt, and the equation of
-motion at the period's midpoint gives the generalised force that the
-commanded torques do not explain:
+De Luca & Mattone (2005), Haddadin, De Luca & Albu-Schaeffer (2017, sec. 4.2).
+With the generalised momentum ``p = M(q) v`` of the free-foot model, the
+equation of motion gives
 
-    tau_ext = RNEA(q_mid, v_mid, a) - tau_{k-1}
+    pdot = S^T tau + J_c^T f + tau_ext - beta(q, v),    beta = g(q) - C(q, v)^T v
 
-(Pinocchio RNEA; q_mid, v_mid the midpoint averages). It is the estimate of
-a push's generalised force one period late; a Gaussian push of 6 N s changes
-by at most about 8 N per millisecond, so the lag is small.
+(Pinocchio: CRBA, Coriolis matrix, generalised gravity). The ground's forces
+act on the foot only, and the foot is the root of the chain, so the *joint*
+rows of ``J_c^T f`` are zero: on those rows everything but the push is known.
+The observer's residual on the joint rows,
+
+    r(t) = K_O (p_j(t) - p_j(0) - integral_0^t (tau + r - beta_j) ds),
+
+obeys ``rdot = K_O (tau_ext,j - r)``: a first-order low-pass of the joint
+rows of the push with bandwidth ``K_O`` (rad/s), whatever the foot and the
+ground do. Discretised at the control period ``dt`` (``beta`` by the
+trapezoidal rule, the torques held over the period), ``K_O dt = 1`` is the
+one-period finite difference, ``K_O dt < 1`` a filter; stable for
+``K_O dt < 2``.
+
+Why the joint rows only: the previous estimate used the fixed-foot model,
+whose every row contains the ground's reaction, so a foot rocking on a
+compliant floor was read as a push and fed back with a loop gain above 1.
 
 Assuming the push is a horizontal force on the trunk, the ankle and hip rows
-also give its size and height (:func:`horizontal_force_on_trunk`): the size
-is what the friction rows need, and for a joint resting on a mechanical stop
-(whose residual mixes the push with the stop's own torque, which the QP
-models separately) the push's share is taken from that force. If the new
-state does not follow from the previous one (positions off the trapezoidal
-rule q_k = q_{k-1} + dt (v_k + v_{k-1}) / 2 by more than ``tolerance``: a
-reset, a test, a jump), the estimate is zero. This is a finite-difference version of the
-momentum-based disturbance observers used on torque-controlled robots.
+give its size and height (:func:`horizontal_force_on_trunk`): the size is
+what the friction rows need, and from it come the push's share in the foot
+rows and, for a joint resting on a mechanical stop (whose residual mixes the
+push with the stop's own torque), in that joint's row. If the new state does
+not follow from the previous one (positions off the trapezoidal rule by more
+than ``tolerance``: a reset, a test, a jump) the observer starts afresh.
 """
 
 from __future__ import annotations
@@ -30,67 +40,113 @@ import pinocchio as pin
 
 from tulip_qp.model import Robot
 
+FOOT = 3
+
 
 def horizontal_force_on_trunk(
-    robot: Robot, data: pin.Data, q: np.ndarray, external: np.ndarray
+    robot: Robot, data: pin.Data, configuration: np.ndarray, external: np.ndarray
 ) -> tuple[float, np.ndarray]:
     """Horizontal force F (N) on the trunk that explains the ankle and hip rows of ``external``.
 
-    A horizontal force F at height dz above the hip gives joint j the torque
+    ``configuration`` and ``external`` belong to the free-foot model (foot first). A horizontal
+    force F at height dz above the hip gives coordinate j the force
     F (dx_hip/dq_j + domega_y/dq_j dz) (Pinocchio joint Jacobian of the hip). The hip row gives
-    F dz, the ankle row then F. Returns F and the generalised force it implies on every joint
-    (used for joints on a stop, whose own row the observer cannot read). (0, zeros) where
-    the ankle's lever vanishes.
+    F dz, the ankle row then F. Returns F and the generalised force it implies on every
+    coordinate, the foot's included. (0, zeros) where the ankle's lever vanishes.
     """
-    model = robot.model
-    pin.computeJointJacobians(model, data, q)
-    jacobian = pin.getJointJacobian(model, data, robot.trunk_joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    model = robot.floating_model
+    pin.computeJointJacobians(model, data, configuration)
+    jacobian = pin.getJointJacobian(model, data, robot.trunk_joint + 1, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     linear, angular = jacobian[0], jacobian[4]
-    ankle, hip = robot.ankle, robot.hip
+    ankle, hip = FOOT + robot.ankle, FOOT + robot.hip
     if abs(linear[ankle]) < 1e-6 or abs(angular[hip]) < 1e-12:
-        return 0.0, np.zeros(robot.nq)
+        return 0.0, np.zeros(model.nv)
     force_times_height = external[hip] / angular[hip]
     force = (external[ankle] - angular[ankle] * force_times_height) / linear[ankle]
     return float(force), force * linear + angular * force_times_height
 
 
-class ExternalTorqueObserver:
-    """Estimates the external generalised force (N m per joint) from consecutive states and torques."""
+class MomentumObserver:
+    """Estimates the push's generalised force from the state history and the torques sent (module docstring).
 
-    def __init__(self, robot: Robot, dt: float, tolerance: float = 1e-4) -> None:
+    Parameters
+    ----------
+    robot
+        The robot (its free-foot model).
+    dt
+        Control period (s).
+    bandwidth
+        ``K_O`` (rad/s); ``1 / dt`` is the one-period finite difference.
+    tolerance
+        Largest jump (rad or m) off the trapezoidal rule before the history is dropped.
+    """
+
+    def __init__(self, robot: Robot, dt: float, bandwidth: float = 250.0, tolerance: float = 1e-4) -> None:
+        if not 0.0 < bandwidth * dt < 2.0:
+            raise ValueError(f"observer bandwidth must satisfy 0 < K_O dt < 2, got K_O = {bandwidth} 1/s")
         self.robot = robot
         self.dt = dt
+        self.bandwidth = bandwidth
         self.tolerance = tolerance
-        self.data = robot.data()
+        self.model = robot.floating_model
+        self.data = self.model.createData()
         self.reset()
 
     def reset(self) -> None:
         """Forget the history."""
-        self.previous: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self.estimate = np.zeros(self.robot.nq)
+        self.previous: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.residual = np.zeros(self.robot.nq)
+        self.estimate = np.zeros(self.model.nv)
         self.force_x = 0.0
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def update(self, q: np.ndarray, v: np.ndarray, stops: list[int]) -> np.ndarray:
-        """Estimate for the coming step from the new state; call :meth:`commit` with the torques sent."""
+    def _momentum_and_beta(self, configuration: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint rows of ``p = M v`` and of ``beta = g - C^T v``."""
+        model, data = self.model, self.data
+        mass = pin.crba(model, data, configuration)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        coriolis = pin.computeCoriolisMatrix(model, data, configuration, velocity)
+        gravity = pin.computeGeneralizedGravity(model, data, configuration)
+        return (mass @ velocity)[FOOT:], (gravity - coriolis.T @ velocity)[FOOT:]
+
+    def update(self, configuration: np.ndarray, velocity: np.ndarray, stops: list[int]) -> np.ndarray:
+        """Estimate (free-foot coordinates) from the new state; then call :meth:`commit` with the torques sent."""
+        momentum, beta = self._momentum_and_beta(configuration, velocity)
         self.force_x = 0.0
+        if self.previous is not None:
+            q_previous, v_previous, beta_previous, tau_previous = self.previous
+            jump = np.max(np.abs(configuration - q_previous - 0.5 * self.dt * (velocity + v_previous)), initial=0.0)
+            if jump > self.tolerance or not np.all(np.isfinite(momentum)):
+                self.previous = None
         if self.previous is None:
-            self.estimate = np.zeros(self.robot.nq)
+            self.residual = np.zeros(self.robot.nq)
+            self.estimate = np.zeros(self.model.nv)
+            self.momentum = momentum
+            self._pending = (configuration, velocity, beta)
             return self.estimate
-        q_previous, v_previous, tau_previous = self.previous
-        if np.max(np.abs(q - q_previous - 0.5 * self.dt * (v + v_previous)), initial=0.0) > self.tolerance:
-            self.estimate = np.zeros(self.robot.nq)
+        predicted = self.momentum + self.dt * (tau_previous + self.residual - 0.5 * (beta_previous + beta))
+        residual = self.residual + self.bandwidth * (momentum - predicted)
+        self.momentum = momentum
+        self._pending = (configuration, velocity, beta)
+        if not np.all(np.isfinite(residual)):
+            self.reset()
             return self.estimate
-        acceleration = (v - v_previous) / self.dt
-        needed = pin.rnea(self.robot.model, self.data, 0.5 * (q + q_previous), 0.5 * (v + v_previous), acceleration)
-        estimate = np.array(needed) - tau_previous
-        if not np.all(np.isfinite(estimate)):
-            self.estimate = np.zeros(self.robot.nq)
-            return self.estimate
-        self.force_x, implied = horizontal_force_on_trunk(self.robot, self.data, q, estimate)
-        estimate[stops] = implied[stops]  # a stop's own row mixes the push with the stop torque
+        self.residual = residual
+        external = np.concatenate([np.zeros(FOOT), residual])
+        self.force_x, implied = horizontal_force_on_trunk(self.robot, self.data, configuration, external)
+        estimate = implied.copy()  # foot rows from the fitted force: their measured rows hold the ground's forces
+        joints = [j for j in range(self.robot.nq) if j not in stops]  # a stop's row mixes the push with the stop
+        estimate[[FOOT + j for j in joints]] = residual[joints]
         self.estimate = estimate
         return self.estimate
 
-    def commit(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> None:
-        """Remember the state and the torques sent at it."""
-        self.previous = (np.array(q, dtype=float), np.array(v, dtype=float), np.array(tau, dtype=float))
+    @property
+    def pending(self) -> bool:
+        """True after an :meth:`update` that awaits its :meth:`commit`."""
+        return self._pending is not None
+
+    def commit(self, tau: np.ndarray) -> None:
+        """Remember the torques sent at the state of the last :meth:`update`."""
+        configuration, velocity, beta = self._pending
+        self.previous = (configuration, velocity, beta, np.array(tau, dtype=float))
+        self._pending = None

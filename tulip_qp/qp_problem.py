@@ -1,31 +1,35 @@
 """One control step's QP: the state quantities it is built from and the stacked rows.
 
-Decision variables (the reduced choice of this package)
--------------------------------------------------------
-``x = [a, lambda]``: the joint accelerations ``a`` (rad/s^2, one per joint)
-and, for each joint resting on a mechanical stop (the TULip knee on its 0 rad
-stop), the stop's torque ``lambda >= 0`` (N m). Everything else is an affine
-function of ``x`` through the fixed-foot dynamics, so it needs no variable
-and no equality row:
+Model (TSID / IHMC momentum-based control)
+------------------------------------------
+The controller models the foot as a body of its own: Pinocchio's
+``robot.floating_model``, the foot free in the sagittal plane (coordinates
+``[x, z, pitch]``) with its URDF mass and inertia, the joints above it. The
+ground acts on it at the heel and toe points with forces
+``f = [f_x_heel, f_z_heel, f_x_toe, f_z_toe]`` (N, world axes). The foot's
+acceleration is held at zero while it stands flat, ``a_foot = 0``, so the
+equation of motion ``M a + h = S^T tau + J_c^T f + tau_ext`` splits into
 
-- joint torques ``tau = M(q) a + h(q, v) - S^T lambda`` (the equation of
-  motion of the fixed-base model, ``S`` selecting the stop joints);
-- ground-reaction wrench on the massless foot ``w = [F_x, F_z, M_y] = A_w a + b_w``
-  (about the foot-frame origin, ``M_y`` about +y). The foot is the fixed base,
-  so the wrench is not a free variable of the physics: it is the wrench the
-  ankle joint transmits, i.e. the rate of change of the robot's spatial
-  momentum minus gravity, linear in ``a`` (Newton-Euler; Koolen et al. 2016,
-  eq. (3): ``A(q) a + Adot v = W_grav + W_ground``). The stop torque is
-  internal to the chain and does not appear in ``w``.
+    foot rows (3):   M_fj a_j + h_f - tau_ext,f = B f                 (equality rows)
+    joint rows (n):  tau = M_jj a_j + h_j - tau_ext,j - S_stop^T lambda
 
-Why not ``[a, tau, w]`` with equality rows: the reduced set has 2-4
-variables instead of 8-10, the equalities hold exactly (not to the solver's
-tolerance), and the dense QP is a few microseconds.
+``B`` maps the contact forces to the foot's generalised force: total force
+and moment about the foot's origin, ``[sum f_x, sum f_z, sum(r_z f_x - r_x f_z)]``
+with ``r`` the point's offset from that origin (world axes). ``B f`` is the
+ground wrench ``[F_x, F_z, M_y]`` about the foot's origin, linear in ``f``;
+the CoP condition becomes ``f_z_heel, f_z_toe >= 0`` (:mod:`tulip_qp.constraints.contact_forces`).
 
-``M, h, A_w, b_w`` come from ``nq + 1`` Pinocchio RNEA calls (:func:`step_state`):
-RNEA with ``a = 0`` gives ``h`` and ``b_w`` (the ankle joint wrench, as in
-:func:`tulip_qp.dynamics.ground_wrench`), RNEA with ``a = e_j`` gives column
-``j`` of ``M`` and of ``A_w`` (the problem is affine in ``a``).
+Decision variables ``x = [a_j, lambda, f]``: joint accelerations (rad/s^2),
+for each joint on a mechanical stop (the TULip knee) the stop's torque
+``lambda >= 0`` (N m), and the four contact forces. Torques are an affine
+map of ``x`` (no variable, no row), the foot rows are 3 equality rows
+(:mod:`tulip_qp.constraints.dynamics`). On the fixed foot the controller sees
+the foot at rest at ``[0, 0, 0]`` and the same model holds: the ground then
+carries the foot's weight too.
+
+``M`` and ``h`` come from Pinocchio's CRBA and nonlinear effects on the
+free-foot model; ``tau_ext`` is the push observer's estimate of the
+generalised force of an unknown push (:mod:`tulip_qp.observer`).
 
 A QP is ``min 1/2 x^T H x + g^T x`` s.t. ``A_eq x = b_eq``, ``l <= C x <= u``.
 Costs are added as weighted least squares ``w ||A x - b||^2``.
@@ -38,28 +42,36 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.dynamics import foot_weight_wrench
+from tulip_qp.dynamics import com_above_foot
 from tulip_qp.model import Robot
+
+FOOT = 3  # foot coordinates [x, z, pitch] ahead of the joints in the free-foot model
+CONTACT_FORCES = 4  # [f_x_heel, f_z_heel, f_x_toe, f_z_toe]
 
 
 @dataclass
 class StepState:
-    """Quantities of the current state (foot frame, SI units), computed once per control step.
+    """Quantities of the current state (world axes, SI units), computed once per control step.
 
     Attributes
     ----------
     q, v : ndarray
         Joint positions (rad) and velocities (rad/s).
+    foot_q, foot_v : ndarray
+        Foot ``[x, z, pitch]`` and rates (zeros on the fixed foot).
     mass_matrix, bias : ndarray
-        ``M(q)`` (kg m^2) and ``h(q, v)`` (N m): ``tau = M a + h``.
-    wrench_matrix, wrench_bias : ndarray
-        ``A_w`` (3 x nq) and ``b_w`` (3): ground wrench ``[F_x, F_z, M_y] = A_w a + b_w``.
+        Joint block ``M_jj`` (kg m^2) and ``h_j - tau_ext,j`` (N m): ``tau = M_jj a_j + bias - S^T lambda``.
+    foot_matrix, foot_bias : ndarray
+        ``M_fj`` (3 x nq) and ``h_f - tau_ext,f`` (3): the foot rows ``M_fj a_j + foot_bias = B f``.
+    contact_matrix : ndarray
+        ``B`` (3 x 4): the ground wrench ``[F_x, F_z, M_y]`` about the foot's origin is ``B f``.
     com, com_velocity : ndarray
-        CoM position (m) and velocity (m/s), 3-vectors.
+        CoM [x, z] of the bodies above the foot, x relative to the foot's origin (m), and its
+        world velocity (m/s).
     trunk_pitch, trunk_rate : float
         Trunk angle in the world and its rate (rad, rad/s, thesis sign: positive tilts back).
     trunk_row : ndarray
-        ``d trunk_pitch / d q`` (planar chain: the pitch signs of the joints below the trunk).
+        ``d trunk_pitch / d q`` over the joints (planar chain: pitch signs of the joints below the trunk).
     stops : list of int
         Joints resting on a mechanical stop this step (one ``lambda`` each).
     external_force_x : float
@@ -68,10 +80,13 @@ class StepState:
 
     q: np.ndarray
     v: np.ndarray
+    foot_q: np.ndarray
+    foot_v: np.ndarray
     mass_matrix: np.ndarray
     bias: np.ndarray
-    wrench_matrix: np.ndarray
-    wrench_bias: np.ndarray
+    foot_matrix: np.ndarray
+    foot_bias: np.ndarray
+    contact_matrix: np.ndarray
     com: np.ndarray
     com_velocity: np.ndarray
     trunk_pitch: float
@@ -88,15 +103,16 @@ class StepState:
 
     @property
     def nx(self) -> int:
-        """Number of decision variables ``[a, lambda]``."""
-        return len(self.q) + len(self.stops)
+        """Number of decision variables ``[a, lambda, f]``."""
+        return len(self.q) + len(self.stops) + CONTACT_FORCES
 
-    def acceleration_map(self) -> np.ndarray:
-        """``a = P x`` (nq x nx)."""
-        return np.eye(self.nq, self.nx)
+    @property
+    def force_columns(self) -> slice:
+        """Columns of ``f`` in ``x``."""
+        return slice(self.nx - CONTACT_FORCES, self.nx)
 
     def torque_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """``tau = T x + t`` (N m): ``T = [M, -S^T]``, ``t = h`` (built once per step; do not modify)."""
+        """``tau = T x + t`` (N m): ``T = [M_jj, -S^T, 0]``, ``t = bias`` (built once per step; do not modify)."""
         if "torque" not in self._maps:
             T = np.zeros((self.nq, self.nx))
             T[:, : self.nq] = self.mass_matrix
@@ -106,21 +122,12 @@ class StepState:
         return self._maps["torque"]
 
     def wrench_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """``w = W x + w0`` (N, N m): ``W = [A_w, 0]``, ``w0 = b_w`` (built once per step; do not modify)."""
+        """Ground wrench about the foot's origin ``w = W x + w0`` (N, N m): ``W = [0, 0, B]``, ``w0 = 0``."""
         if "wrench" not in self._maps:
             W = np.zeros((3, self.nx))
-            W[:, : self.nq] = self.wrench_matrix
-            self._maps["wrench"] = (W, self.wrench_bias)
+            W[:, self.force_columns] = self.contact_matrix
+            self._maps["wrench"] = (W, np.zeros(3))
         return self._maps["wrench"]
-
-
-def _ankle_wrench(robot: Robot, data: pin.Data, ankle_id: int) -> np.ndarray:
-    """World ``[F_x, F_z, M_y]`` of the ankle joint wrench after an RNEA (see :func:`tulip_qp.dynamics.ground_wrench`).
-
-    ``data.oMi`` must hold the forward kinematics of the same q (RNEA does not update it).
-    """
-    world = data.oMi[ankle_id].act(data.f[ankle_id])
-    return np.array([world.linear[0], world.linear[2], world.angular[1]])
 
 
 def step_state(
@@ -131,53 +138,53 @@ def step_state(
     stops: list[int] | None = None,
     external: np.ndarray | None = None,
     external_force_x: float = 0.0,
+    foot: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> StepState:
-    """Build the :class:`StepState` of (q, v) with Pinocchio (``nq + 1`` RNEA calls and one CoM pass).
+    """Build the :class:`StepState` of (q, v) and the foot's state with Pinocchio (CRBA, NLE, one CoM pass).
 
-    ``external`` (N m, one per joint) is an estimate of the generalised force of an unknown
-    *horizontal* external force (a push, see :class:`tulip_qp.controllers.qp.ExternalForceObserver`):
-    ``tau = M a + h - external``. A horizontal force leaves F_z = m (zddot_G + g) unchanged and
-    moves the ankle moment with the ankle torque, so ``M_y`` shifts by the ankle's share;
-    ``external_force_x`` (N), the push's own size, takes the share of F_x that the ground no
-    longer has to provide: F_x = m xddot_G - F_push.
+    ``data`` belongs to ``robot.floating_model``. ``external`` (one value per coordinate of that
+    model, foot first) estimates the generalised force of an unknown push
+    (:class:`tulip_qp.observer.MomentumObserver`); ``external_force_x`` (N) is the push's size,
+    the share of F_x the ground no longer has to provide. ``foot`` is ``(foot_q, foot_v)``;
+    None: the foot at rest at the origin (fixed foot).
     """
-    model = robot.model
+    model = robot.floating_model
     nq = robot.nq
-    ankle_id = model.getJointId("ankle_pitch")
-    # forward kinematics (data.oMi) and the CoM first: RNEA does not update data.oMi
-    pin.centerOfMass(model, data, q, v)
-    com, com_velocity = np.array(data.com[0]), np.array(data.vcom[0])
-    rotation = np.array(data.oMi[robot.trunk_joint].rotation)
-    zero = np.zeros(nq)
-    bias = np.array(pin.rnea(model, data, q, v, zero))
-    wrench_bias = _ankle_wrench(robot, data, ankle_id) + foot_weight_wrench(robot)
-    mass_matrix = np.empty((nq, nq))
-    wrench_matrix = np.empty((3, nq))
-    unit = np.zeros(nq)
-    for j in range(nq):
-        unit[j] = 1.0
-        mass_matrix[:, j] = np.array(pin.rnea(model, data, q, v, unit)) - bias
-        wrench_matrix[:, j] = _ankle_wrench(robot, data, ankle_id) + foot_weight_wrench(robot) - wrench_bias
-        unit[j] = 0.0
+    foot_q, foot_v = (np.zeros(FOOT), np.zeros(FOOT)) if foot is None else (np.asarray(foot[0]), np.asarray(foot[1]))
+    configuration = np.concatenate([foot_q, q])
+    velocity = np.concatenate([foot_v, v])
+    com, com_velocity = com_above_foot(robot, model, data, configuration, velocity)  # also forward kinematics
+    mass_matrix = pin.crba(model, data, configuration)
+    mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+    bias = np.array(pin.nonLinearEffects(model, data, configuration, velocity))
     if external is not None:
         bias = bias - external
-        wrench_bias = wrench_bias.copy()
-        wrench_bias[2] += robot.pitch_sign(robot.ankle) * external[robot.ankle]
-        wrench_bias[0] -= external_force_x
+    origin = data.oMi[1].translation
+    contact_matrix = np.zeros((3, CONTACT_FORCES))
+    for column, name in ((0, "heel"), (2, "toe")):
+        offset = pin.updateFramePlacement(model, data, model.getFrameId(name)).translation - origin
+        contact_matrix[:, column] = 1.0, 0.0, offset[2]
+        contact_matrix[:, column + 1] = 0.0, 1.0, -offset[0]
+    rotation = np.array(data.oMi[robot.trunk_joint + 1].rotation)
     trunk_row = np.array([robot.pitch_sign(j) if j in _chain_below_trunk(robot) else 0.0 for j in range(nq)])
-    # thesis sign: positive tilts back = rotation about -y; R[0, 2] = sin(pitch about +y)
+    # thesis sign: positive tilts back = rotation about -y; R[0, 2] = sin(pitch about +y); the foot's
+    # pitch (about +y) is in the world rotation already, and in the rate with the opposite sign
     trunk_pitch = -float(np.arctan2(rotation[0, 2], rotation[2, 2]))
+    com = np.array([com[0] - foot_q[0], com[1]])
     return StepState(
         q=np.array(q, dtype=float),
         v=np.array(v, dtype=float),
-        mass_matrix=0.5 * (mass_matrix + mass_matrix.T),
-        bias=bias,
-        wrench_matrix=wrench_matrix,
-        wrench_bias=wrench_bias,
+        foot_q=foot_q,
+        foot_v=foot_v,
+        mass_matrix=mass_matrix[FOOT:, FOOT:],
+        bias=bias[FOOT:],
+        foot_matrix=mass_matrix[:FOOT, FOOT:],
+        foot_bias=bias[:FOOT],
+        contact_matrix=contact_matrix,
         com=com,
         com_velocity=com_velocity,
         trunk_pitch=trunk_pitch,
-        trunk_rate=float(trunk_row @ v),
+        trunk_rate=float(trunk_row @ v) - float(foot_v[2]),
         trunk_row=trunk_row,
         stops=list(stops or []),
         external_force_x=float(external_force_x),

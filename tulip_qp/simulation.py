@@ -43,12 +43,14 @@ import pinocchio as pin
 from tulip_qp.capture import cop_from_wrench, icp, omega
 from tulip_qp.contact import ContactParameters
 from tulip_qp.controllers.base import MODES
+from tulip_qp.dynamics import com_above_foot
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
 CONTACTS = ("fixed", "foot")
+CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
 
 
@@ -64,13 +66,16 @@ class SimulationConfig:
         Physics steps per control step; None: 1 on the fixed foot, 4 on a free foot (0.25 ms,
         what the stiff compliant contact needs).
     contact : str
-        ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on compliant ground).
+        ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on the ground).
+    contact_model : str
+        Pinocchio free foot: ``"rigid"`` (time-stepping impulses, :mod:`tulip_qp.rigid_contact`)
+        or ``"compliant"`` (spring-dampers, :mod:`tulip_qp.contact`).
     engine : str
         ``"pinocchio"`` or ``"mujoco"`` (``pip install -e '.[mujoco]'``).
     friction : float
         Friction coefficient mu: the slip flag on the fixed foot, the Coulomb cone of a free foot.
     contact_stiffness, contact_damping : float
-        Pinocchio free-foot contact, per heel/toe point, normal and tangential (N/m, N s/m),
+        Pinocchio compliant free-foot contact, per heel/toe point, normal and tangential (N/m, N s/m),
         see :mod:`tulip_qp.contact`.
     mujoco_solref, mujoco_solimp : tuple
         MuJoCo's contact softness for the free foot (its defaults).
@@ -101,6 +106,7 @@ class SimulationConfig:
     dt: float = 1e-3
     substeps: int | None = None
     contact: str = "fixed"
+    contact_model: str = "rigid"
     engine: str = "pinocchio"
     friction: float = 0.7
     contact_stiffness: float = 2e5
@@ -121,6 +127,7 @@ class SimulationConfig:
         for name, value, known in (
             ("cop_limit", self.cop_limit, COP_LIMITS),
             ("contact", self.contact, CONTACTS),
+            ("contact_model", self.contact_model, CONTACT_MODELS),
             ("engine", self.engine, ENGINES),
         ):
             if value not in known:
@@ -405,16 +412,9 @@ class Simulator:
     def _kinematics(self, foot_q, foot_v, q, v, applicator: PushApplicator):
         """World CoM [x, z] and velocity of the bodies above the foot, hip [x, z], push point, sole heights."""
         model, data = self.model, self.data
-        configuration = np.concatenate([foot_q, q])
-        pin.centerOfMass(model, data, configuration, np.concatenate([foot_v, v]))
-        # the bodies above the foot: the whole CoM minus the foot's (data.com[j] of a subtree is in joint j's frame)
-        foot = self.robot.foot_inertia
-        placement, motion = data.oMi[1], data.v[1]
-        foot_com = placement.act(foot.lever)
-        foot_com_velocity = placement.rotation @ (motion.linear + np.cross(motion.angular, foot.lever))
-        total, mass = self.robot.mass + foot.mass, self.robot.mass
-        com = ((total * data.com[0] - foot.mass * foot_com) / mass)[[0, 2]]
-        com_velocity = ((total * data.vcom[0] - foot.mass * foot_com_velocity) / mass)[[0, 2]]
+        com, com_velocity = com_above_foot(
+            self.robot, model, data, np.concatenate([foot_q, q]), np.concatenate([foot_v, v])
+        )
         hip = np.array(data.oMi[self.hip_joint].translation)[[0, 2]]
         frame = model.frames[applicator.floating_frame_id]
         push_point = (data.oMi[frame.parentJoint] * frame.placement).act(applicator.point)[[0, 2]]

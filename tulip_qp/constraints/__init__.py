@@ -1,8 +1,8 @@
 """QP constraints (hard rows), one class per module; each adds its rows to a QpProblem."""
 
 from tulip_qp.constraints.base import Constraint
-from tulip_qp.constraints.cop import CopConstraint
-from tulip_qp.constraints.dynamics import FixedFootDynamics
+from tulip_qp.constraints.contact_forces import ContactForceConstraint
+from tulip_qp.constraints.dynamics import FootDynamics
 from tulip_qp.constraints.friction import FrictionConstraint
 from tulip_qp.constraints.joint_limits import JointLimitConstraint, acceleration_bounds, viability_upper_bound
 from tulip_qp.constraints.knee_stop import MechanicalStopConstraint
@@ -11,8 +11,8 @@ from tulip_qp.constraints.torque_limits import TorqueLimitConstraint
 
 __all__ = [
     "Constraint",
-    "CopConstraint",
-    "FixedFootDynamics",
+    "ContactForceConstraint",
+    "FootDynamics",
     "FrictionConstraint",
     "JointLimitConstraint",
     "MechanicalStopConstraint",

@@ -1,23 +1,17 @@
-"""The rigid-body dynamics and the ground wrench of the fixed-foot model, as exact affine maps.
+"""The foot's equation of motion with its contact forces: three equality rows (TSID's dynamics constraint).
 
-The equation of motion of the fixed-base chain (Featherstone; the thesis's
-eq. B-7 for the DIPM),
+With the foot held still while it stands flat (``a_foot = 0``, TSID's and
+IHMC's contact condition), the foot rows of
+``M a + h = S^T tau + J_c^T f + tau_ext`` read
 
-    M(q) a + h(q, v) = tau + S^T lambda,
+    M_fj a_j - B f = -(h_f - tau_ext,f)
 
-and the ground-reaction wrench on the massless foot,
-
-    w = [F_x, F_z, M_y] = A_w(q) a + b_w(q, v)
-
-(Newton-Euler of the whole chain about the foot-frame origin, ``M_y`` about
-+y; Koolen et al. 2016 eq. (3) with the foot as the only contact), are the
-hard equalities of the QP. With the reduced decision variables
-``x = [a, lambda]`` of :mod:`tulip_qp.qp_problem` they hold *by construction*:
-``tau`` and ``w`` are not variables but affine functions of ``x``, so this
-constraint adds no rows; it builds the maps (:meth:`FixedFootDynamics.state`)
-that the other constraints and tasks use. The foot stays flat as long as the
-CoP, friction and normal-force constraints hold (:mod:`.cop`,
-:mod:`.friction`, :mod:`.normal_force`).
+(Featherstone; Del Prete et al. 2016, TSID; the contact-force form of
+Koolen et al. 2016 eq. (3)): the ground's forces at heel and toe must
+provide exactly the momentum rate the joint accelerations ask of the whole
+robot, against gravity, with the foot's own mass in it. The joint rows need
+no equality: the torques are an affine map of ``x``
+(:meth:`tulip_qp.qp_problem.StepState.torque_map`).
 """
 
 from __future__ import annotations
@@ -28,14 +22,14 @@ from tulip_qp.model import Robot
 from tulip_qp.qp_problem import QpProblem, StepState, step_state
 
 
-class FixedFootDynamics:
-    """Builds the :class:`StepState` (``M, h, A_w, b_w``) of each step with Pinocchio; no rows of its own."""
+class FootDynamics:
+    """Builds each step's :class:`StepState` with Pinocchio and adds the three foot rows."""
 
     name = "dynamics"
 
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
-        self.data = robot.data()
+        self.data = robot.floating_model.createData()
 
     def state(
         self,
@@ -44,9 +38,14 @@ class FixedFootDynamics:
         stops: list[int] | None = None,
         external: np.ndarray | None = None,
         external_force_x: float = 0.0,
+        foot: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> StepState:
         """The step's dynamic quantities (see :func:`tulip_qp.qp_problem.step_state`)."""
-        return step_state(self.robot, self.data, q, v, stops, external, external_force_x)
+        return step_state(self.robot, self.data, q, v, stops, external, external_force_x, foot)
 
     def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Nothing to add: the dynamics are exact in the variable choice (module docstring)."""
+        """``[M_fj, 0, -B] x = -foot_bias``."""
+        rows = np.zeros((3, state.nx))
+        rows[:, : state.nq] = state.foot_matrix
+        rows[:, state.force_columns] = -state.contact_matrix
+        problem.add_equality(rows, -state.foot_bias)

@@ -1,4 +1,4 @@
-"""Coulomb friction at the foot: ``|F_x| <= mu F_z`` as two rows linear in the wrench."""
+"""Coulomb friction at the heel and toe: ``|f_x| <= mu f_z`` at each point, two rows per point."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ from tulip_qp.qp_problem import QpProblem, StepState
 
 
 class FrictionConstraint:
-    """``F_x - mu F_z <= 0`` and ``-F_x - mu F_z <= 0`` (mu dimensionless, default the simulator's 0.7).
+    """``f_x - mu' f_z <= 0`` and ``-f_x - mu' f_z <= 0`` per contact point, ``mu' = margin * mu``.
 
-    ``margin`` (< 1) tightens mu to ``margin * mu``.
+    The planar friction cone of each point (mu dimensionless, default the simulator's 0.7);
+    ``margin`` (< 1) keeps the forces off the cone's edge, where a real foot starts to slide.
     """
 
     name = "friction"
@@ -20,9 +21,12 @@ class FrictionConstraint:
         self.margin = margin
 
     def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Two rows in ``w = W x + w0``."""
-        W, w0 = state.wrench_map()
+        """Four rows on the contact-force columns of ``x``."""
         mu = self.mu * self.margin
-        rows = np.vstack([W[0] - mu * W[1], -W[0] - mu * W[1]])
-        offsets = np.array([w0[0] - mu * w0[1], -w0[0] - mu * w0[1]])
-        problem.add_inequality(rows, np.full(2, -np.inf), -offsets)
+        rows = np.zeros((4, state.nx))
+        first = state.force_columns.start
+        for point in range(2):
+            tangential, normal = first + 2 * point, first + 2 * point + 1
+            rows[2 * point, [tangential, normal]] = 1.0, -mu
+            rows[2 * point + 1, [tangential, normal]] = -1.0, -mu
+        problem.add_inequality(rows, np.full(4, -np.inf), np.zeros(4))

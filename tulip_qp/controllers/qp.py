@@ -4,13 +4,15 @@ One QP per control step (thesis section 10-5-5: an online optimisation that
 takes the CoP constraints and the current state into account), built from
 Pinocchio quantities of the current (q, v) only; the push is unknown.
 
-Decision variables ``x = [a, lambda]`` (joint accelerations; stop torque of
-a joint on its mechanical stop): torques and ground wrench are exact affine
-functions of ``x`` (:mod:`tulip_qp.qp_problem`, :mod:`tulip_qp.constraints.dynamics`).
+Decision variables ``x = [a, lambda, f]`` (joint accelerations; stop torque
+of a joint on its mechanical stop; the ground's forces at heel and toe): the
+foot is modelled with its URDF mass and held still while flat, its three
+equations of motion are equality rows, the torques an affine map of ``x``
+(:mod:`tulip_qp.qp_problem`, :mod:`tulip_qp.constraints.dynamics`).
 
 Hard constraints (:mod:`tulip_qp.constraints`)
-    CoP in ``[heel + margin, toe - margin]`` (two rows in the wrench),
-    ``F_z >= F_min``, ``|F_x| <= mu F_z``, ``|tau| <= effort`` (URDF), Del
+    heel and toe normal forces ``>= f_min`` (the CoP condition, two rows),
+    ``F_z >= F_min``, ``|f_x| <= mu f_z`` per point, ``|tau| <= effort`` (URDF), Del
     Prete's position/velocity/viability bounds on ``a`` (relaxable), and the
     knee-stop rows for a joint on its stop.
 
@@ -55,8 +57,8 @@ import numpy as np
 import pinocchio as pin
 
 from tulip_qp.constraints import (
-    CopConstraint,
-    FixedFootDynamics,
+    ContactForceConstraint,
+    FootDynamics,
     FrictionConstraint,
     JointLimitConstraint,
     MechanicalStopConstraint,
@@ -66,7 +68,7 @@ from tulip_qp.constraints import (
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp_solver import QpSolver
 from tulip_qp.model import Robot
-from tulip_qp.observer import ExternalTorqueObserver
+from tulip_qp.observer import MomentumObserver
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp_problem import QpProblem, StepState, step_state
 from tulip_qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
@@ -93,9 +95,8 @@ class QpController:
         Task weights.
     trunk_stiffness, trunk_damping, posture_stiffness, posture_damping, hip_lock_stiffness, hip_lock_damping
         PD gains of the trunk, posture and hip-lock tasks (1/s^2, 1/s).
-    cop_margin, cop_force_margin
-        Inset of the CoP range from heel and toe (m) and the F_z drop it must tolerate (N), see
-        :mod:`tulip_qp.constraints.cop`.
+    contact_force_minimum
+        Least normal force at heel and at toe (N), :mod:`tulip_qp.constraints.contact_forces`.
     mu, friction_margin
         Friction coefficient and the fraction of it used.
     min_normal_force
@@ -109,6 +110,8 @@ class QpController:
     observe_push
         Estimate unknown external torques from the state history (:mod:`tulip_qp.observer`) and
         include them in the dynamics, so the CoP, torque and joint-limit rows hold during a push.
+    observer_bandwidth
+        Bandwidth ``K_O`` of the momentum observer (rad/s).
     """
 
     def __init__(
@@ -131,8 +134,7 @@ class QpController:
         hip_lock_stiffness: float = 100.0,
         hip_lock_damping: float = 20.0,
         vertical_damping: float = 5.0,
-        cop_margin: float = 0.0005,
-        cop_force_margin: float = 1.0,
+        contact_force_minimum: float = 1.0,
         mu: float = 0.7,
         friction_margin: float = 0.95,
         min_normal_force: float = 10.0,
@@ -143,6 +145,7 @@ class QpController:
         saturation_tolerance: float = 1e-3,
         lunge_acceleration: float = 1.0,
         observe_push: bool = True,
+        observer_bandwidth: float = 250.0,
     ) -> None:
         self.robot = robot
         self.hip_locked = hip_locked
@@ -154,16 +157,16 @@ class QpController:
         self.lunge_acceleration = lunge_acceleration
         self.solver = QpSolver(solver)
         self.data = robot.data()
-        self.observer = ExternalTorqueObserver(robot, dt) if observe_push else None
+        self.observer = MomentumObserver(robot, dt, observer_bandwidth) if observe_push else None
         stops = tuple(i for i, name in enumerate(robot.joint_names) if name in stop_joints)
 
-        self.dynamics = FixedFootDynamics(robot)
+        self.dynamics = FootDynamics(robot)
         self.momentum = IcpMomentumTask(
             robot, self.icp_desired, icp_gain, momentum_weight, vertical_weight, vertical_damping
         )
         # references consistent with rest: the nominal standing posture (CoM above the desired ICP)
         nominal = nominal_posture(robot, self.icp_desired)
-        trunk_reference = step_state(robot, self.data, nominal, np.zeros(robot.nq)).trunk_pitch
+        trunk_reference = step_state(robot, self.dynamics.data, nominal, np.zeros(robot.nq)).trunk_pitch
         posture_joints = [i for i in range(robot.nq) if i != robot.ankle]
         reference = nominal[posture_joints]
         self.tasks = [
@@ -176,11 +179,11 @@ class QpController:
             self.tasks.append(
                 PostureTask([robot.hip], np.zeros(1), hip_lock_weight, hip_lock_stiffness, hip_lock_damping)
             )
-        self.cop = CopConstraint(robot, cop_margin, cop_force_margin)
+        self.contact_forces = ContactForceConstraint(contact_force_minimum)
         self.stop = MechanicalStopConstraint(robot, stops)
         self.constraints = [
             self.dynamics,
-            self.cop,
+            self.contact_forces,
             NormalForceConstraint(min_normal_force),
             FrictionConstraint(mu, friction_margin),
             TorqueLimitConstraint(robot),
@@ -200,10 +203,15 @@ class QpController:
         self.last_state: StepState | None = None
 
     def build(
-        self, q: np.ndarray, v: np.ndarray, external: np.ndarray | None = None, external_force_x: float = 0.0
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        external: np.ndarray | None = None,
+        external_force_x: float = 0.0,
+        foot: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[QpProblem, StepState]:
-        """The QP of state (q, v) (exposed for tests and benchmarks); ``external``: observed push torques."""
-        state = self.dynamics.state(q, v, self.stop.in_contact(q), external, external_force_x)
+        """The QP of state (q, v) and foot (exposed for tests and benchmarks); ``external``: observed push."""
+        state = self.dynamics.state(q, v, self.stop.in_contact(q), external, external_force_x, foot)
         problem = QpProblem(state.nx)
         for task in self.tasks:
             task.add_to(problem, state)
@@ -211,17 +219,25 @@ class QpController:
             constraint.add_to(problem, state)
         return problem, state
 
-    def __call__(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Joint torques (N m) from (q, v); never raises on a solver failure (module docstring)."""
+    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Joint torques (N m) from (q, v) and the foot's ``(pose, rates)`` (None: fixed foot).
+
+        Never raises on a solver failure (module docstring).
+        """
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
+        foot_q, foot_v = (np.zeros(3), np.zeros(3)) if foot is None else (np.asarray(foot[0]), np.asarray(foot[1]))
         failed = False
         x = None
         state = None
         try:
-            external = self.observer.update(q, v, self.stop.in_contact(q)) if self.observer is not None else None
-            force_x = self.observer.force_x if self.observer is not None else 0.0
-            problem, state = self.build(q, v, external, force_x)
+            if self.observer is not None:
+                stops = self.stop.in_contact(q)
+                external = self.observer.update(np.concatenate([foot_q, q]), np.concatenate([foot_v, v]), stops)
+                force_x = self.observer.force_x
+            else:
+                external, force_x = None, 0.0
+            problem, state = self.build(q, v, external, force_x, (foot_q, foot_v))
             x = self.solver.solve(*problem.matrices(), robust=True)
             if x is None:
                 failed = True
@@ -245,20 +261,18 @@ class QpController:
             tau = self._fallback_torque(q)
             cop, mode = math.nan, "fallback"
         self.previous_tau = tau
-        if self.observer is not None:
-            self.observer.commit(q, v, tau)
+        if self.observer is not None and self.observer.pending:
+            self.observer.commit(tau)
         self.status = ControllerStatus(
             mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp), solver_failed=failed
         )
         return tau
 
     def _mode(self, wrench: np.ndarray, x: np.ndarray) -> str:
-        """``"lunge"`` if the CoP is at an edge and the hip accelerates (module docstring), else ``"ankle"``."""
-        heel, toe = self.cop.bounds()
-        moment = self.robot.sole_z * wrench[0] - wrench[2]
-        force_z = wrench[1] - self.cop.force_margin  # the CoP rows' F_z (constraints/cop.py)
-        tolerance = self.saturation_tolerance * force_z
-        saturated = moment >= toe * force_z - tolerance or moment <= heel * force_z + tolerance
+        """``"lunge"`` if heel or toe is at its least force and the hip accelerates, else ``"ankle"``."""
+        forces = x[-4:]
+        floor = self.contact_forces.minimum + self.saturation_tolerance * wrench[1]
+        saturated = forces[1] <= floor or forces[3] <= floor
         hip_used = abs(x[self.robot.hip]) > self.lunge_acceleration
         return "lunge" if saturated and hip_used else "ankle"
 

@@ -135,8 +135,12 @@ class VmcController:
             return (1.0 - blend) * lunge + blend * lock
         return lock
 
-    def __call__(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Joint torques (N m) from the state only."""
+    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None) -> np.ndarray:
+        """Joint torques (N m) from the joint state only.
+
+        ``foot`` (the foot's pose and rates, where the simulator offers it) is ignored: the thesis's
+        VMC assumes a flat foot on the ground and measures everything from the ankle.
+        """
         robot, model, data = self.robot, self.robot.model, self.data
         pin.centerOfMass(model, data, q, v)
         com, com_velocity = data.com[0], data.vcom[0]

@@ -1,17 +1,24 @@
-"""Free foot on compliant ground in Pinocchio: the foot-contact mode's own engine.
+"""Free foot on the ground in Pinocchio: the foot-contact mode's own engine.
 
 The robot is :attr:`tulip_qp.model.Robot.floating_model`: the foot is a body
 free in the sagittal plane (coordinates ``[x, z, pitch]``, pitch about +y)
 with its URDF mass and inertia, the joints above it as in the fixed model.
-The ground acts on the heel and toe points through
-:class:`tulip_qp.contact.CompliantContact`; those forces and the push enter
-Pinocchio's ABA as external forces, the torques and the mechanical stops as
-joint torques. RK4 with the stiction anchors held within a step and dragged
-after it; ``config.substeps`` RK4 steps per control step (0.25 ms by default).
+The ground acts on the heel and toe points; the push enters as an external
+force, the torques and the mechanical stops as joint torques. Two contact
+laws (``config.contact_model``), ``config.substeps`` steps per control step
+(0.25 ms by default):
 
-``reset`` puts the foot at its static equilibrium under the robot at rest
-(foot x = 0, height and pitch solved so the foot's accelerations vanish with
-gravity-compensating joint torques), so a robot at rest starts at rest.
+- ``"rigid"`` (default): time stepping with contact impulses
+  (:mod:`tulip_qp.rigid_contact`), semi-implicit Euler: ``v+ = v + h ABA(q, v,
+  tau) + M^-1 J^T lambda``, ``q+ = q + h v+``. The foot does not sink; it
+  stays flat until the ground cannot hold it, then tips about an edge,
+  slides or lifts. A hard floor, the QP's own assumption;
+- ``"compliant"``: heel and toe on spring-dampers with stiction
+  (:mod:`tulip_qp.contact`), RK4 with the anchors held within a step. A soft
+  sole whose stiffness can be swept; ``reset`` then puts the foot at its
+  static equilibrium (height and pitch solved so the foot's accelerations
+  vanish with gravity-compensating joint torques), so a robot at rest starts
+  at rest.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from tulip_qp.contact import CompliantContact
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, rk4_step
 from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.rigid_contact import RigidContact
 from tulip_qp.stops import MechanicalStops
 
 BASE = 3  # foot coordinates ahead of the joints
@@ -40,7 +48,10 @@ class PinocchioFootContact:
         self.model = robot.floating_model
         self.data = self.model.createData()
         self.stops = MechanicalStops(robot, config.stop_joints, config.stop_stiffness, config.stop_damping)
+        self.rigid = config.contact_model == "rigid"
         self.contact = CompliantContact(config.contact_parameters, robot.sole_z)
+        self.solver = RigidContact(config.friction)
+        self.contact_work = 0.0  # J, work of the rigid contact's impulses since reset (never positive)
         self.points = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
         self.foot_joint = 1
         self.q = np.zeros(self.model.nq)
@@ -53,6 +64,11 @@ class PinocchioFootContact:
             raise ValueError(f"contact mode 'foot' supports only push model 'force', got '{push.model}'")
         self.applicator = PushApplicator(self.robot, push)
         joints = np.array(q, dtype=float)
+        self.contact_work = 0.0
+        if self.rigid:  # a hard floor: the foot rests flat at its nominal pose
+            self.q = np.concatenate([np.zeros(BASE), joints])
+            self.v = np.concatenate([np.zeros(BASE), np.array(v, dtype=float)])
+            return
         rest = np.zeros(self.model.nv)
         self.contact.reset(np.array([self.robot.heel_x, self.robot.toe_x]))
 
@@ -89,20 +105,22 @@ class PinocchioFootContact:
             velocities[i] = velocity[[0, 2]]
         return points, velocities
 
-    def _acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float | None) -> np.ndarray:
-        """Accelerations (ABA) with contact forces, stops and the push at time t (None: no push)."""
+    def _acceleration(
+        self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float | None, contact: bool = True
+    ) -> np.ndarray:
+        """Accelerations (ABA) with the compliant contact's forces (if ``contact``), stops, push at t (None: none)."""
         model, data = self.model, self.data
         points, velocities = self.point_states(q, v)  # also leaves data.oMi at q
-        forces, _ = self.contact.forces(points, velocities)
+        forces = self.contact.forces(points, velocities)[0] if contact else np.zeros((2, 2))
         fext = [pin.Force.Zero() for _ in range(model.njoints)]
         if t is not None:
             force_x = self.applicator.push.force(t)
             if force_x != 0.0:
                 fext = self.applicator.floating_external_forces(data, force_x)
-        total = pin.Force.Zero()
-        for point, force in zip(points, forces, strict=True):
-            linear = np.array([force[0], 0.0, force[1]])
-            total += pin.Force(linear, np.cross(np.array([point[0], 0.0, point[1]]), linear))
+        # planar forces (f_x, 0, f_z) at (x, 0, z): moment (0, z f_x - x f_z, 0) about the world origin
+        linear = np.array([forces[:, 0].sum(), 0.0, forces[:, 1].sum()])
+        moment = float(points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1])
+        total = pin.Force(linear, np.array([0.0, moment, 0.0]))
         fext[self.foot_joint] = fext[self.foot_joint] + data.oMi[self.foot_joint].actInv(total)
         generalised = tau.copy()
         if self.stops:
@@ -110,21 +128,54 @@ class PinocchioFootContact:
         return np.array(pin.aba(model, data, q, v, generalised, fext))
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
-        """``substeps`` RK4 steps with ``tau`` (N m) held; reports the contact at the step start."""
-        points, velocities = self.point_states(self.q, self.v)
-        forces, _ = self.contact.forces(points, velocities)
-        moment = sum(point[1] * force[0] - point[0] * force[1] for point, force in zip(points, forces, strict=True))
-        wrench = np.array([forces[:, 0].sum(), forces[:, 1].sum(), moment])
+        """``substeps`` steps with ``tau`` (N m) held; reports the contact of the first (rigid) or its start."""
         generalised = np.concatenate([np.zeros(BASE), tau])
         h = self.config.dt / self.config.substeps
+        report = None
         for substep in range(self.config.substeps):
-            self.q, self.v = rk4_step(self._acceleration, self.q, self.v, generalised, t + substep * h, h)
-            self.contact.slide_anchors(*self.point_states(self.q, self.v))
-        return StepReport(np.array(tau, dtype=float), wrench, forces.reshape(-1))
+            time = t + substep * h
+            if self.rigid:
+                points, forces = self._rigid_step(generalised, time, h)
+            else:
+                points, velocities = self.point_states(self.q, self.v)
+                forces, _ = self.contact.forces(points, velocities)
+                self.q, self.v = rk4_step(self._acceleration, self.q, self.v, generalised, time, h)
+                self.contact.slide_anchors(*self.point_states(self.q, self.v))
+            if report is None:
+                wrench = np.array(
+                    [forces[:, 0].sum(), forces[:, 1].sum(), points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1]]
+                )
+                report = StepReport(np.array(tau, dtype=float), wrench, forces.reshape(-1))
+        return report
+
+    def _rigid_step(self, tau: np.ndarray, t: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One time step of the rigid contact; returns the points (before it) and their mean forces (N)."""
+        model, data = self.model, self.data
+        q, v = self.q, self.v
+        free_acceleration = self._acceleration(q, v, tau, t, contact=False)
+        pin.computeJointJacobians(model, data, q)
+        jacobian = np.vstack(
+            [
+                pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[[0, 2]]
+                for frame in self.points
+            ]
+        )
+        points = np.array([pin.updateFramePlacement(model, data, f).translation[[0, 2]] for f in self.points])
+        inverse = pin.computeMinverse(model, data, q)
+        inverse = np.triu(inverse) + np.triu(inverse, 1).T
+        mapped = inverse @ jacobian.T
+        v_free = v + h * free_acceleration
+        c_free = jacobian @ v_free
+        impulses = self.solver.solve(jacobian @ mapped, c_free, points[:, 1] - self.robot.sole_z, h)
+        self.v = v_free + mapped @ impulses
+        self.q = q + h * self.v
+        self.contact_work += self.solver.work(impulses, c_free, jacobian @ self.v)
+        return points, impulses.reshape(2, 2) / h
 
     def energy(self) -> float:
-        """Kinetic + gravitational + contact-spring energy (J) of the current state."""
+        """Kinetic + gravitational (+ compliant contact's spring) energy (J) of the current state."""
         model, data = self.model, self.data
         kinetic = pin.computeKineticEnergy(model, data, self.q, self.v)
         potential = pin.computePotentialEnergy(model, data, self.q)
-        return float(kinetic + potential + self.contact.stored_energy(self.point_states(self.q, self.v)[0]))
+        stored = 0.0 if self.rigid else self.contact.stored_energy(self.point_states(self.q, self.v)[0])
+        return float(kinetic + potential + stored)

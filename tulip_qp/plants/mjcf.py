@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.model import Robot
+from tulip_qp.model import ModelError, Robot
 
 #: Names of the free foot's joints in MuJoCo, in Pinocchio's floating-root order [x, z, pitch].
 FOOT_JOINTS = ("foot_x", "foot_z", "foot_pitch")
@@ -60,9 +60,7 @@ def _inertial(inertia: pin.Inertia) -> str:
     """``<inertial>`` of a Pinocchio inertia: mass, CoM lever, inertia about the CoM (frame of the body)."""
     matrix = np.asarray(inertia.inertia)
     full = [matrix[0, 0], matrix[1, 1], matrix[2, 2], matrix[0, 1], matrix[0, 2], matrix[1, 2]]
-    return (
-        f'<inertial pos="{_numbers(inertia.lever)}" mass="{float(inertia.mass)!r}" fullinertia="{_numbers(full)}"/>'
-    )
+    return f'<inertial pos="{_numbers(inertia.lever)}" mass="{float(inertia.mass)!r}" fullinertia="{_numbers(full)}"/>'
 
 
 def _joint(model: pin.Model, joint_id: int) -> str:
@@ -119,8 +117,15 @@ def mjcf_from_robot(
     -------
     str
         The MJCF document.
+
+    Raises
+    ------
+    ModelError
+        For a free foot without mass: MuJoCo rejects a moving body without mass and inertia.
     """
     model = robot.model
+    if free_foot and not robot.foot_mass > 0.0:
+        raise ModelError(f"{robot.path}: MuJoCo needs a foot link with mass for a free foot; it has none")
     roots = [joint_id for joint_id in range(1, model.njoints) if model.parents[joint_id] == 0]
     lines = [
         f'<mujoco model="{robot.name}">',
@@ -145,10 +150,7 @@ def mjcf_from_robot(
             f'    <geom name="floor" type="plane" pos="0 0 {robot.sole_z!r}" size="0 0 1" '
             f'contype="0" conaffinity="1" {contact}/>',
             f'    <body name="{FOOT_BODY}" pos="0 0 0">',
-        ]
-        if robot.foot_mass > 0.0:
-            lines.append(f"      {_inertial(robot.foot_inertia)}")
-        lines += [
+            f"      {_inertial(robot.foot_inertia)}",
             f'      <joint name="{FOOT_JOINTS[0]}" type="slide" axis="1 0 0"/>',
             f'      <joint name="{FOOT_JOINTS[1]}" type="slide" axis="0 0 1"/>',
             f'      <joint name="{FOOT_JOINTS[2]}" type="hinge" axis="0 1 0"/>',

@@ -11,7 +11,7 @@ thesis (eq. 6-4) with a large gain ``k``,
 so that the ICP is pushed back hard, and the task asks the ground force for
 
     F_x / m = xddot_G_des = omega_0^2 (x_G - x_CMP_des),
-    F_z / m - g = zddot_G_des = -d_z zdot_G.
+    (F_z - m_foot g) / m - g = zddot_G_des = -d_z zdot_G.
 
 (``F = m cddot_G - m g``: the linear part of Koolen et al. 2016 eq. (3).) The
 desired CMP is not projected into the foot: when it lies beyond the toe, the
@@ -73,11 +73,11 @@ class IcpMomentumTask:
     def desired_acceleration(self, state: StepState) -> tuple[float, float]:
         """(xddot_G_des, zddot_G_des) (m/s^2); stores the ICP and desired CMP it used."""
         robot = self.robot
-        omega0 = omega(max(state.com[2] - robot.sole_z, 1e-3), robot.gravity)
+        omega0 = omega(max(state.com[1] - robot.sole_z, 1e-3), robot.gravity)
         icp_x = icp(state.com[0], state.com_velocity[0], omega0)
         cmp_x = icp_x + self.icp_gain * (icp_x - self.icp_desired)
         self.last_icp, self.last_cmp = icp_x, cmp_x
-        return omega0**2 * (state.com[0] - cmp_x), -self.vertical_damping * state.com_velocity[2]
+        return omega0**2 * (state.com[0] - cmp_x), -self.vertical_damping * state.com_velocity[1]
 
     def add_to(self, problem: QpProblem, state: StepState) -> None:
         """Rows ``F_x / m = xddot_des`` (weight) and ``F_z / m - g = zddot_des`` (vertical weight)."""
@@ -87,4 +87,6 @@ class IcpMomentumTask:
         mass = robot.mass
         # the CoM accelerates with the ground force plus the observed push: m xddot_G = F_x + F_push
         problem.add_cost(W[0] / mass, np.array([x_des - (w0[0] + state.external_force_x) / mass]), self.weight)
-        problem.add_cost(W[1] / mass, np.array([z_des + robot.gravity - w0[1] / mass]), self.vertical_weight)
+        # the ground also carries the (resting) foot: m zddot_G = F_z - (m + m_foot) g
+        carried = (mass + robot.foot_mass) * robot.gravity
+        problem.add_cost(W[1] / mass, np.array([z_des - (w0[1] - carried) / mass]), self.vertical_weight)

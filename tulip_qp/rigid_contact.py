@@ -1,0 +1,160 @@
+"""Rigid heel/toe contact by time stepping: unilateral, Coulomb friction, solved for impulses each step.
+
+The velocity-level contact of Moreau, Stewart & Trinkle and Anitescu (the
+scheme behind MuJoCo's, Drake's and Pinocchio 4's constraint solvers), for
+the two sole edges of a flat foot. Over a time step h the contact impulses
+``lambda = [l_x_heel, l_z_heel, l_x_toe, l_z_toe]`` (N s, world axes) change
+the velocity from the contact-free ``v_free`` to
+
+    v+ = v_free + M^-1 J^T lambda,        c = J v+ = c_free + G lambda,
+
+with the heel and toe point Jacobians ``J`` (rows x and z, Pinocchio), the
+Delassus matrix ``G = J M^-1 J^T`` and ``c_free = J v_free``. Per point:
+
+- normal: ``l_z >= 0``, ``c_z >= c_min`` and ``l_z (c_z - c_min) = 0``
+  (Signorini at the velocity level). ``c_min = -gap / h`` for a point above
+  the ground (it may land within the step, not pass through), and
+  ``+beta depth / h`` for a point that has sunk in (a gentle push back, so
+  round-off does not accumulate into penetration);
+- tangential: ``|l_x| <= mu l_z``; sticking (``c_x = 0``) inside the cone,
+  sliding against ``c_x`` on its edge.
+
+Two points have 4 x 4 = 16 contact modes (each point off, sticking, or
+sliding either way); the solver tries them, the likeliest first (both
+sticking, then one edge off: the foot tipping), solves the mode's linear
+equations and keeps the first whose impulses and velocities satisfy every
+condition: the exact solution of the complementarity problem, to machine
+precision, with no iteration count to tune. If none does (possible for
+frictional contact, never seen here), projected Gauss-Seidel, the method
+of Pinocchio 4's ``PGSConstraintSolver``, gives the answer. The impulses do no
+positive work: with ``l_z (c_z - c_min) = 0`` and friction opposing
+sliding, ``lambda . (c_free + c) / 2 <= 0`` for a point that touches
+(:meth:`RigidContact.work`, tested).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MODES = ("stick", "off", "slide+", "slide-")  # slide+: the point slides towards +x, friction pushes -x
+
+
+class RigidContact:
+    """The two-point contact impulses by mode enumeration, PGS as a fallback (module docstring).
+
+    Parameters
+    ----------
+    friction
+        Coulomb coefficient mu (-).
+    baumgarte
+        ``beta`` (-), fraction of a penetration removed per step.
+    tolerance
+        Largest impulse change (N s) at which the iteration stops.
+    max_iterations
+        Cap on the sweeps (each sweep is exact on its point).
+    """
+
+    def __init__(
+        self, friction: float, baumgarte: float = 0.2, tolerance: float = 1e-12, max_iterations: int = 200
+    ) -> None:
+        self.friction = friction
+        self.baumgarte = baumgarte
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.iterations = 0
+        self.modes = [(heel, toe) for heel in MODES for toe in MODES]
+
+    def minimum_normal_velocity(self, gaps: np.ndarray, h: float) -> np.ndarray:
+        """``c_min`` (m/s) of each point from its gap above the ground (m; < 0: sunk in)."""
+        return np.where(gaps > 0.0, -gaps / h, -self.baumgarte * gaps / h)
+
+    def solve(self, delassus: np.ndarray, free_velocity: np.ndarray, gaps: np.ndarray, h: float) -> np.ndarray:
+        """Impulses ``[l_x_heel, l_z_heel, l_x_toe, l_z_toe]`` (N s) for one step of length h."""
+        c_min = self.minimum_normal_velocity(gaps, h)
+        for modes in self.modes:
+            impulses = self._mode_impulses(modes, delassus, free_velocity, c_min)
+            if impulses is not None:
+                self.iterations = 0
+                return impulses
+        return self._gauss_seidel(delassus, free_velocity, c_min)
+
+    def _mode_impulses(
+        self, modes: tuple[str, str], delassus: np.ndarray, free_velocity: np.ndarray, c_min: np.ndarray
+    ) -> np.ndarray | None:
+        """The impulses of one contact mode per point if they satisfy all conditions, else None."""
+        mu, slack = self.friction, 1e-12
+        # unknowns: l_z of each point not off, and l_x of each sticking point; l_x = -+mu l_z when sliding
+        columns, rows, targets = [], [], []
+        basis = np.zeros((4, 0))
+        for point, mode in enumerate(modes):
+            if mode == "off":
+                continue
+            tangential, normal = 2 * point, 2 * point + 1
+            direction = np.zeros(4)
+            direction[normal] = 1.0
+            if mode != "stick":
+                direction[tangential] = -mu if mode == "slide+" else mu
+            columns.append(direction)
+            rows.append(normal)
+            targets.append(c_min[point])
+            if mode == "stick":
+                direction = np.zeros(4)
+                direction[tangential] = 1.0
+                columns.append(direction)
+                rows.append(tangential)
+                targets.append(0.0)
+        if columns:
+            basis = np.array(columns).T
+            system = delassus[rows] @ basis
+            try:
+                unknowns = np.linalg.solve(system, np.array(targets) - free_velocity[rows])
+            except np.linalg.LinAlgError:
+                return None
+            impulses = basis @ unknowns
+        else:
+            impulses = np.zeros(4)
+        velocity = free_velocity + delassus @ impulses
+        for point, mode in enumerate(modes):
+            tangential, normal = 2 * point, 2 * point + 1
+            if mode == "off":
+                if velocity[normal] < c_min[point] - slack:
+                    return None
+                continue
+            if impulses[normal] < -slack:
+                return None
+            if mode == "stick" and abs(impulses[tangential]) > mu * impulses[normal] + slack:
+                return None
+            if mode == "slide+" and velocity[tangential] < -slack:
+                return None
+            if mode == "slide-" and velocity[tangential] > slack:
+                return None
+        return impulses
+
+    def _gauss_seidel(self, delassus: np.ndarray, free_velocity: np.ndarray, c_min: np.ndarray) -> np.ndarray:
+        """Projected Gauss-Seidel sweeps, each exact on its point, until the impulses settle."""
+        impulses = np.zeros(4)
+        iteration = 0
+        for iteration in range(self.max_iterations):  # noqa: B007 - the count is reported
+            change = 0.0
+            for point in range(2):
+                tangential, normal = 2 * point, 2 * point + 1
+                velocity = free_velocity[normal] + delassus[normal] @ impulses
+                value = max(0.0, impulses[normal] - (velocity - c_min[point]) / delassus[normal, normal])
+                change = max(change, abs(value - impulses[normal]))
+                impulses[normal] = value
+                velocity = free_velocity[tangential] + delassus[tangential] @ impulses
+                limit = self.friction * impulses[normal]
+                value = float(
+                    np.clip(impulses[tangential] - velocity / delassus[tangential, tangential], -limit, limit)
+                )
+                change = max(change, abs(value - impulses[tangential]))
+                impulses[tangential] = value
+            if change <= self.tolerance:
+                break
+        self.iterations = iteration + 1
+        return impulses
+
+    @staticmethod
+    def work(impulses: np.ndarray, free_velocity: np.ndarray, velocity: np.ndarray) -> float:
+        """Work (J) of the impulses over the step: ``lambda . (c_free + c) / 2``; never positive."""
+        return float(impulses @ (free_velocity + velocity) / 2.0)
