@@ -4,11 +4,17 @@ With no arguments, on ``dipm.urdf`` and ``tulip.urdf``:
 
 1. finds the largest allowable impulse of ``vmc-ankle``, ``vmc-hip-ankle``,
    ``qp-ankle`` and ``qp`` (push at the URDF's ``push`` frame: the trunk CoM
-   of the DIPM, 0.365 m above the hip on TULip; Gaussian, sigma = 0.08/6 s);
-2. prints the table with the thesis's numbers beside (Table 7-3);
-3. re-runs, on the first model, one push that the best VMC fails and the QP
-   survives, for every controller, and writes into the output folder the run
-   logs, the thesis-style plots and a self-contained meshcat HTML playback.
+   of the DIPM, 0.365 m above the hip on TULip; Gaussian, sigma = 0.08/6 s)
+   on the fixed foot and on a free foot (``contact="foot"``), each in
+   Pinocchio and, where ``mujoco`` is installed (``pip install -e '.[mujoco]'``),
+   in MuJoCo;
+2. prints the limits side by side with the thesis's numbers (Table 7-3), and
+   the simulator's constraint counts with the foot's largest pitch and
+   heel/toe lift in recovered runs;
+3. re-runs, on the first model with the free foot, one push that the best
+   VMC fails (its foot tips over) and the QP survives, for every controller,
+   and writes into the output folder the run logs, the thesis-style plots and
+   a self-contained meshcat HTML playback.
 
 Run ``python examples/compare_vmc_qp.py --help`` for the options.
 """
@@ -23,8 +29,11 @@ from pathlib import Path
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
-from tulip_qp.simulation import simulate
+from tulip_qp.simulation import SimulationConfig, simulate
 from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
+
+#: (contact, engine) columns of the table.
+SETTINGS = (("fixed", "pinocchio"), ("fixed", "mujoco"), ("foot", "pinocchio"), ("foot", "mujoco"))
 
 
 def parse_arguments() -> argparse.Namespace:
@@ -46,7 +55,56 @@ def parse_arguments() -> argparse.Namespace:
     parser.add_argument("--json", default=None, help="write the table as JSON (the sweep's format)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--no-playback", action="store_true", help="skip the playback runs, plots and HTML")
+    parser.add_argument(
+        "--engines", nargs="+", default=["pinocchio", "mujoco"], choices=["pinocchio", "mujoco"], help="engines"
+    )
+    parser.add_argument("--contacts", nargs="+", default=["fixed", "foot"], choices=["fixed", "foot"], help="modes")
     return parser.parse_args()
+
+
+def mujoco_installed() -> bool:
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def side_by_side(results, settings) -> str:
+    """Limits (N s) per model and controller, one column per (contact, engine)."""
+    limits = {(r.model, r.controller, r.contact, r.engine): r.max_impulse_Ns for r in results}
+    rows = sorted({(r.model, r.controller) for r in results}, key=lambda key: (key[0], CONTROLLERS.index(key[1])))
+    header = f"{'model':<8} {'controller':<15}" + "".join(f" {c + ' / ' + e:>18}" for c, e in settings)
+    lines = [header]
+    for model, controller in rows:
+        cells = "".join(f" {limits.get((model, controller, c, e), float('nan')):>18.2f}" for c, e in settings)
+        lines.append(f"{model:<8} {controller:<15}" + cells)
+    return "\n".join(lines)
+
+
+def checks_table(results) -> str:
+    """The simulator's independent counts per search: CoP saturation, fallbacks, the free foot's pitch and lift."""
+    header = (
+        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'steps':>7} {'CoP sat.':>8} {'torque>':>8}"
+        f" {'slip':>5} {'min F_z':>8} {'range':>5} {'fallbk':>6} {'pitch rec.':>10} {'lift rec.':>9} {'tipped':>6}"
+    )
+    lines = [header]
+    for r in results:
+        c = r.checks
+        pitch = c.get("max_foot_pitch_recovered_rad")
+        lift = c.get("max_sole_lift_recovered_m")
+        lines.append(
+            f"{r.model:<8} {r.controller:<15} {r.contact:<7} {r.engine:<9} {c.get('steps', 0):>7}"
+            f" {c.get('ankle_saturated_steps', 0):>8} {c.get('torque_saturated_steps', 0):>8}"
+            f" {c.get('slipping_steps', 0):>5} {c.get('min_normal_force_N', float('nan')):>8.1f}"
+            f" {c.get('joint_range_exits', 0):>5} {c.get('solver_failed_steps', 0):>6}"
+            + (
+                f" {pitch * 1e3:>7.2f} mr {lift * 1e3:>6.2f} mm {c.get('tipped_recovered_runs', 0):>6}"
+                if pitch is not None
+                else ""
+            )
+        )
+    return "\n".join(lines)
 
 
 def controller_options(name: str, solver: str) -> tuple:
@@ -70,6 +128,10 @@ def main() -> None:
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    settings = [(c, e) for c, e in SETTINGS if c in args.contacts and e in args.engines]
+    if "mujoco" in args.engines and not mujoco_installed():
+        print("mujoco is not installed (pip install -e '.[mujoco]'): the MuJoCo columns are left out")
+        settings = [(c, e) for c, e in settings if e != "mujoco"]
     jobs = [
         SweepJob(
             model,
@@ -79,7 +141,9 @@ def main() -> None:
             sigma=args.sigma,
             controller_options=controller_options(controller, args.solver),
             step=args.step,
+            config=SimulationConfig(contact=contact, engine=engine),
         )
+        for contact, engine in settings
         for model in args.models
         for controller in args.controllers
     ]
@@ -87,23 +151,34 @@ def main() -> None:
     table = format_table(results)
     print("\nLargest allowable impulse (thesis: Table 7-3, DIPM in Matlab with the printed push model B-7d)")
     print(table)
+    summary = side_by_side(results, settings)
+    checks = checks_table(results)
+    print("\nLargest allowable impulse [N s] by contact mode and engine")
+    print(summary)
+    print("\nConstraint checks by the simulator over every step of every run of each search")
+    print(checks)
     write_json(results, out / "largest_impulse.json")
     if args.json:
         write_json(results, args.json)
-    (out / "largest_impulse.txt").write_text(table + "\n")
+    (out / "largest_impulse.txt").write_text(table + "\n\n" + summary + "\n\n" + checks + "\n")
 
     if not args.no_playback:
         from tulip_qp.viz.meshcat_export import write_html
         from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
 
         model = args.models[0]
-        impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(results, model)
+        contact = "foot" if "foot" in args.contacts else "fixed"
+        played = [r for r in results if r.contact == contact and r.engine == "pinocchio"] or results
+        impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(played, model)
         robot = load_robot(model)
         logs = []
         for controller in args.controllers:
             push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
             log = simulate(
-                robot, make_controller(controller, robot, **dict(controller_options(controller, args.solver))), push
+                robot,
+                make_controller(controller, robot, **dict(controller_options(controller, args.solver))),
+                push,
+                SimulationConfig(contact=contact),
             )
             path = log.save(out / f"run_{model}_{controller}_{impulse:.2f}Ns.npz")
             logs.append(log)
@@ -111,7 +186,7 @@ def main() -> None:
                 f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}"
                 f" ({log.outcome.reason}) -> {path}"
             )
-        print(f"playback push {impulse:.2f} N s on {model}: {why}")
+        print(f"playback push {impulse:.2f} N s on {model} ({contact} foot, Pinocchio): {why}")
         figures = plot_runs(logs, out) + plot_largest_impulse([asdict(result) for result in results], out)
         html = out / "playback.html"
         write_html(logs, html)

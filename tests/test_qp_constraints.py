@@ -6,12 +6,12 @@ RNEA (:func:`tulip_qp.dynamics.ground_wrench`), and the CoP, friction,
 normal force, torque limits and the joint-limit viability condition are
 checked on that, not on the QP's variables.
 
-Pushes: the controller does not see the push, but its external-torque
-observer (:mod:`tulip_qp.observer`) infers it from the state history. The
-property test therefore runs two control steps: the first from the random
-state with the push acting (1 ms, constant push), the second, checked, from
-the state that follows. Pushes up to 200 N, the peak of the largest pushes
-of the sweep.
+Pushes: the controller does not see the push, but its momentum observer
+(:mod:`tulip_qp.observer`, a first-order filter of bandwidth K_O) infers it
+from the state history. The property test therefore runs ``SETTLE_STEPS``
+control steps from the random state with a constant push acting, and checks
+the last one, once the observer's estimate has converged to (1 - K_O dt)^n
+of the push. Pushes up to 200 N, the peak of the largest pushes of the sweep.
 """
 
 import math
@@ -27,10 +27,12 @@ from tulip_qp.constraints import acceleration_bounds
 from tulip_qp.controllers import make_controller
 from tulip_qp.dynamics import ground_wrench, push_forces
 from tulip_qp.model import load_robot
+from tulip_qp.plants.base import two_point_split
 from tulip_qp.qp_problem import step_state
 
 ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
 MAX_TEST_PUSH = 200.0  # N: the peak force of a 6.7 N s push (sigma = 0.08 / 6 s)
+SETTLE_STEPS = 12  # observer residual (1 - 0.5)^12 = 0.02 % of the push
 
 
 def _state(robot, ankle, hip, knee, rates):
@@ -66,19 +68,24 @@ def _realised(robot, controller, q, v, tau, push):
 
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
-def test_wrench_and_torque_maps_match_rnea(name):
+def test_foot_rows_and_torque_map_match_fixed_foot_rnea(name):
+    """Free-foot model at a flat resting foot: foot rows = fixed-foot RNEA ground wrench, torques = RNEA."""
     robot = ROBOTS[name]
     data = robot.data()
     rng = np.random.default_rng(3)
     for _ in range(10):
         q = rng.uniform(0.5 * robot.lower, 0.5 * robot.upper)
         v, a = rng.normal(size=robot.nq), rng.normal(size=robot.nq) * 5
-        state = step_state(robot, robot.data(), q, v)
-        W, w0 = state.wrench_map()
+        state = step_state(robot, robot.floating_model.createData(), q, v)
         pin.forwardKinematics(robot.model, data, q)  # ground_wrench needs data.oMi of q
+        wrench = ground_wrench(robot, data, q, v, a)  # ankle wrench + the foot's weight
+        assert state.foot_matrix @ a + state.foot_bias == pytest.approx(wrench, abs=1e-9)
         T, t = state.torque_map()
-        assert W @ a + w0 == pytest.approx(ground_wrench(robot, data, q, v, a), abs=1e-9)
-        assert T @ a + t == pytest.approx(np.array(pin.rnea(robot.model, data, q, v, a)), abs=1e-9)
+        x = np.concatenate([a, rng.normal(size=state.nx - robot.nq)])  # the forces do not enter the torques
+        assert T @ x + t == pytest.approx(np.array(pin.rnea(robot.model, data, q, v, a)), abs=1e-9)
+        # B maps heel/toe forces to the wrench about the foot origin: the two-point split inverts it
+        split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
+        assert state.contact_matrix @ split == pytest.approx(wrench, abs=1e-9)
 
 
 def test_viability_bound_stops_inside_range():
@@ -107,11 +114,12 @@ def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip,
     data = robot.data()
     com = pin.centerOfMass(robot.model, data, q)
     assume(robot.heel_x + 0.01 <= com[0] <= robot.toe_x - 0.01)  # a reachable standing state
-    # first step: the push acts for 1 ms; the controller's observer sees its effect afterwards
-    tau = controller(q, v)
-    assume(not controller.status.solver_failed)
-    a, _ = _realised(robot, controller, q, v, tau, push)
-    q, v = q + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
+    # the push acts from the start; the observer's estimate converges within SETTLE_STEPS steps
+    for _ in range(SETTLE_STEPS):
+        tau = controller(q, v)
+        assume(not controller.status.solver_failed)
+        a, _ = _realised(robot, controller, q, v, tau, push)
+        q, v = q + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
     tau = controller(q, v)
     assert np.all(np.isfinite(tau))
     assert np.all(np.abs(tau) <= robot.effort_limit + 1e-9)

@@ -18,7 +18,7 @@ from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import PRESETS, preset
 from tulip_qp.model import ModelError, load_robot
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
-from tulip_qp.simulation import COP_LIMITS, SimulationConfig, simulate
+from tulip_qp.simulation import CONTACT_MODELS, CONTACTS, COP_LIMITS, ENGINES, SimulationConfig, simulate
 
 #: Modules that add their own subcommands through ``register(subparsers)``.
 PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli")
@@ -64,11 +64,36 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         choices=COP_LIMITS,
         help="true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g",
     )
-    parser.add_argument("--substeps", type=int, default=1, help="RK4 steps per 1 ms control step")
+    parser.add_argument(
+        "--substeps", type=int, default=None, help="physics steps per 1 ms control step (default 1, free foot 4)"
+    )
+    parser.add_argument(
+        "--contact",
+        default="fixed",
+        choices=CONTACTS,
+        help="fixed: the foot welded to the ground; foot: a free foot that can tip, slide or lift (default fixed)",
+    )
+    parser.add_argument(
+        "--engine", default="pinocchio", choices=ENGINES, help="physics engine (mujoco: pip install -e '.[mujoco]')"
+    )
+    parser.add_argument(
+        "--contact-model",
+        default="rigid",
+        choices=CONTACT_MODELS,
+        help="Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers)",
+    )
+    parser.add_argument("--friction", type=float, default=0.7, help="Coulomb friction coefficient (default 0.7)")
 
 
 def _config(args: argparse.Namespace) -> SimulationConfig:
-    return SimulationConfig(substeps=args.substeps, cop_limit=args.cop_limit)
+    return SimulationConfig(
+        substeps=args.substeps,
+        cop_limit=args.cop_limit,
+        contact=args.contact,
+        engine=args.engine,
+        contact_model=args.contact_model,
+        friction=args.friction,
+    )
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -228,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         args.impulse = 5.0
     try:
         return int(args.func(args) or 0)
-    except (ModelError, ValueError, FileNotFoundError) as error:
+    except (ModelError, ValueError, FileNotFoundError, ImportError) as error:
         print(f"tulip-qp {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -81,7 +81,7 @@ class MomentumObserver:
         Largest jump (rad or m) off the trapezoidal rule before the history is dropped.
     """
 
-    def __init__(self, robot: Robot, dt: float, bandwidth: float = 250.0, tolerance: float = 1e-4) -> None:
+    def __init__(self, robot: Robot, dt: float, bandwidth: float = 500.0, tolerance: float = 1e-4) -> None:
         if not 0.0 < bandwidth * dt < 2.0:
             raise ValueError(f"observer bandwidth must satisfy 0 < K_O dt < 2, got K_O = {bandwidth} 1/s")
         self.robot = robot

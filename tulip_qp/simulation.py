@@ -63,8 +63,9 @@ class SimulationConfig:
     dt : float
         Control period (s), 1 kHz by default as on TULip.
     substeps : int or None
-        Physics steps per control step; None: 1 on the fixed foot, 4 on a free foot (0.25 ms,
-        what the stiff compliant contact needs).
+        Physics steps per control step; None: 1 for Pinocchio's fixed foot (RK4 at 1 ms), else 4
+        (0.25 ms: the free foot's contact, and MuJoCo, which holds the knee stop's torque over a
+        step and needs steps under 0.8 ms for it).
     contact : str
         ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on the ground).
     contact_model : str
@@ -135,7 +136,8 @@ class SimulationConfig:
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"dt must be > 0 s, got {self.dt}")
         if self.substeps is None:
-            object.__setattr__(self, "substeps", 1 if self.contact == "fixed" else 4)
+            fine = self.contact == "foot" or self.engine == "mujoco"
+            object.__setattr__(self, "substeps", 4 if fine else 1)
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps}")
         for name in ("friction", "foot_pitch_limit", "settle_time", "icp_tolerance"):

@@ -21,6 +21,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from tulip_qp.controllers import make_controller
@@ -31,6 +32,9 @@ from tulip_qp.simulation import SimulationConfig, Simulator
 
 #: Thesis results for comparison (N s): Table 7-3 (DIPM simulation) and Table 5-5 (simple models).
 THESIS_TABLE_7_3 = {"vmc-ankle": 7.82, "vmc-hip-ankle": 9.12}
+#: A free foot "tipped" when a sole edge rose this far above the ground (m): far above the rigid
+#: contact's round-off, below a visible lift.
+TIP_HEIGHT = 1e-4
 
 
 @dataclass(frozen=True)
@@ -62,7 +66,9 @@ class SweepResult:
     measured independently of the controller (:class:`tulip_qp.simulation.RunLog` flags): steps
     where it had to saturate the ankle to keep the RNEA CoP in the foot, steps where commanded
     torques exceeded the URDF effort, slipping and lift-off steps, steps where a QP solve failed
-    and fell back, the smallest F_z, and the runs that ended with a joint out of its range.
+    and fell back, the smallest F_z, and the runs that ended with a joint out of its range; with a
+    free foot also the largest foot pitch and heel/toe lift in recovered runs, and the recovered
+    runs in which an edge lifted more than :data:`TIP_HEIGHT` (the foot tipped).
     """
 
     model: str
@@ -76,6 +82,8 @@ class SweepResult:
     runs: int
     fall_reason: str
     thesis_Ns: float | None = None
+    contact: str = "fixed"
+    engine: str = "pinocchio"
     options: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
 
@@ -108,6 +116,12 @@ class _Evaluator:
             "min_normal_force_N": float(log.wrench[:, 1].min()),
             "joint_range_exits": int("left its range" in log.outcome.reason),
         }
+        if self.simulator.plant.free_foot:
+            recovered = log.outcome.recovered
+            lift = float(max(0.0, log.sole_height.max()))
+            checks["max_foot_pitch_recovered_rad"] = float(np.abs(log.foot_q[:, 2]).max()) if recovered else 0.0
+            checks["max_sole_lift_recovered_m"] = lift if recovered else 0.0
+            checks["tipped_recovered_runs"] = int(recovered and lift > TIP_HEIGHT)
         return log.outcome.recovered, log.outcome.reason, checks
 
 
@@ -136,6 +150,8 @@ class _Search:
         for key, value in (checks or {}).items():
             if key.startswith("min_"):
                 self.checks[key] = min(self.checks.get(key, math.inf), value)
+            elif key.startswith("max_"):
+                self.checks[key] = max(self.checks.get(key, 0.0), value)
             else:
                 self.checks[key] = self.checks.get(key, 0) + value
         if self.scanning:
@@ -202,6 +218,8 @@ class _Search:
             runs=len(self.results),
             fall_reason=self.reason,
             thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
+            contact=job.config.contact,
+            engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
             checks=dict(self.checks),
         )
@@ -275,15 +293,16 @@ def format_table(results: list[SweepResult]) -> str:
     saturate the ankle to keep the RNEA CoP in the foot; ``fallbacks`` the failed QP solves.
     """
     header = (
-        f"{'model':<8} {'controller':<15} {'push':<10} {'push model':<15} {'max impulse':>12} {'thesis':>7}"
-        f" {'CoP sat.':>9} {'fallbacks':>9}  first fall"
+        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'push':<10} {'push model':<15}"
+        f" {'max impulse':>12} {'thesis':>7} {'CoP sat.':>9} {'fallbacks':>9}  first fall"
     )
     lines = [header]
     for result in results:
         thesis = f"{result.thesis_Ns:.2f}" if result.thesis_Ns is not None else "-"
         checks = result.checks
         lines.append(
-            f"{result.model:<8} {result.controller:<15} {result.push_frame:<10} {result.push_model:<15} "
+            f"{result.model:<8} {result.controller:<15} {result.contact:<7} {result.engine:<9} "
+            f"{result.push_frame:<10} {result.push_model:<15} "
             f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
             f"{checks.get('solver_failed_steps', 0):>9}  {result.fall_reason}"
         )

@@ -145,7 +145,7 @@ class QpController:
         saturation_tolerance: float = 1e-3,
         lunge_acceleration: float = 1.0,
         observe_push: bool = True,
-        observer_bandwidth: float = 250.0,
+        observer_bandwidth: float = 500.0,
     ) -> None:
         self.robot = robot
         self.hip_locked = hip_locked

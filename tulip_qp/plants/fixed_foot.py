@@ -20,10 +20,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.capture import cop_from_wrench
 from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import Robot
-from tulip_qp.plants.base import StepReport, rk4_step, two_point_split
+from tulip_qp.plants.base import StepReport, cop_limited, rk4_step, two_point_split
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.stops import MechanicalStops
 
@@ -104,38 +103,4 @@ class PinocchioFixedFoot:
 
     def contact(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, bool]:
         """Saturate the ankle torque so the CoP stays in the foot; return (tau, wrench, saturated)."""
-        robot = self.robot
-        if self.config.cop_limit == "thesis-mg":
-            weight = robot.mass * robot.gravity
-            limited = tau.copy()
-            limited[robot.ankle] = float(np.clip(tau[robot.ankle], weight * robot.heel_x, weight * robot.toe_x))
-            return limited, self.wrench(q, v, limited, t), bool(limited[robot.ankle] != tau[robot.ankle])
-        wrench = self.wrench(q, v, tau, t)
-        cop = cop_from_wrench(wrench, robot.sole_z)
-        if wrench[1] > 0.0 and robot.heel_x <= cop <= robot.toe_x:
-            return tau, wrench, False
-        # The wrench is affine in the ankle torque: find the ankle torque range that keeps the CoP in the foot.
-        probe = tau.copy()
-        probe[robot.ankle] += 1.0
-        slope = self.wrench(q, v, probe, t) - wrench
-        ankle = tau[robot.ankle]
-
-        def margins(w: np.ndarray) -> np.ndarray:
-            moment = robot.sole_z * w[0] - w[2]  # = x_CoP F_z
-            return np.array([robot.toe_x * w[1] - moment, moment - robot.heel_x * w[1]])
-
-        base, rate = margins(wrench), margins(slope + wrench) - margins(wrench)
-        low, high = -np.inf, np.inf
-        for value, derivative in zip(base, rate, strict=True):
-            if abs(derivative) < 1e-12:
-                continue
-            bound = ankle - value / derivative
-            if derivative > 0:
-                low = max(low, bound)
-            else:
-                high = min(high, bound)
-        if low > high:
-            return tau, wrench, True
-        limited = tau.copy()
-        limited[robot.ankle] = float(np.clip(ankle, low, high))
-        return limited, wrench + slope * (limited[robot.ankle] - ankle), True
+        return cop_limited(self.robot, self.config.cop_limit, tau, lambda torques: self.wrench(q, v, torques, t))

@@ -26,7 +26,7 @@ wrench on the foot is the interaction wrench that the world passes to the
 ankle body (MuJoCo's ``cfrc_int``, [torque, force] about the subtree CoM c_s,
 world axes; moved to the world origin, M_o = M_c + c_s x F) plus the foot's
 weight; the ankle torque is saturated so the CoP stays in the foot exactly as
-:class:`tulip_qp.plants.fixed_foot.PinocchioFixedFoot` does (:func:`cop_limited`).
+:class:`tulip_qp.plants.fixed_foot.PinocchioFixedFoot` does (:func:`tulip_qp.plants.base.cop_limited`).
 
 Free foot (:class:`MujocoFootContact`): the foot is a body on the floor
 under MuJoCo's soft contact (``config.mujoco_solref``, ``mujoco_solimp``,
@@ -37,16 +37,14 @@ force has no point of application.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import partial
 
 import numpy as np
 from scipy.optimize import root
 
-from tulip_qp.capture import cop_from_wrench
 from tulip_qp.dynamics import foot_weight_wrench
 from tulip_qp.model import Robot
-from tulip_qp.plants.base import StepReport, two_point_split
+from tulip_qp.plants.base import StepReport, cop_limited, two_point_split
 from tulip_qp.plants.mjcf import FOOT_BODY, FOOT_JOINTS, body_name, mjcf_from_robot
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.stops import MechanicalStops
@@ -59,51 +57,6 @@ except ImportError:  # only engine "mujoco" needs it; the plants say how to inst
 DEFAULT_SOLREF = (0.02, 1.0)
 DEFAULT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 MISSING = "engine 'mujoco' needs the mujoco package: install the mujoco extra: pip install -e '.[mujoco]'"
-
-
-def cop_limited(
-    robot: Robot, cop_limit: str, tau: np.ndarray, wrench_of: Callable[[np.ndarray], np.ndarray]
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Saturate the ankle torque so a flat fixed foot can transmit it; return (tau, wrench, saturated).
-
-    ``wrench_of(tau)`` is the ground wrench [F_x, F_z, M_y] (N, N m, about the world origin) that the
-    torques produce at the current state. ``"true-fz"``: keep heel_x <= x_CoP <= toe_x with
-    x_CoP = (sole_z F_x - M_y) / F_z. The wrench is affine in the ankle torque tau_a, so the margins
-    toe_x F_z - x_CoP F_z and x_CoP F_z - heel_x F_z are affine in it too and each gives one exact
-    bound. ``"thesis-mg"``: clip tau_a to [m g heel_x, m g toe_x], the thesis's eq. (7-2).
-    """
-    if cop_limit == "thesis-mg":
-        weight = robot.mass * robot.gravity
-        limited = tau.copy()
-        limited[robot.ankle] = float(np.clip(tau[robot.ankle], weight * robot.heel_x, weight * robot.toe_x))
-        return limited, wrench_of(limited), bool(limited[robot.ankle] != tau[robot.ankle])
-    wrench = wrench_of(tau)
-    cop = cop_from_wrench(wrench, robot.sole_z)
-    if wrench[1] > 0.0 and robot.heel_x <= cop <= robot.toe_x:
-        return tau, wrench, False
-    probe = tau.copy()
-    probe[robot.ankle] += 1.0
-    slope = wrench_of(probe) - wrench  # d wrench / d tau_a
-
-    def margins(w: np.ndarray) -> np.ndarray:
-        moment = robot.sole_z * w[0] - w[2]  # = x_CoP F_z
-        return np.array([robot.toe_x * w[1] - moment, moment - robot.heel_x * w[1]])
-
-    ankle = tau[robot.ankle]
-    low, high = -np.inf, np.inf
-    for value, rate in zip(margins(wrench), margins(wrench + slope) - margins(wrench), strict=True):
-        if abs(rate) < 1e-12:
-            continue
-        bound = ankle - value / rate
-        if rate > 0:
-            low = max(low, bound)
-        else:
-            high = min(high, bound)
-    if low > high:  # no ankle torque keeps the CoP in the foot: leave it, the fall criterion decides
-        return tau, wrench, True
-    limited = tau.copy()
-    limited[robot.ankle] = float(np.clip(ankle, low, high))
-    return limited, wrench + slope * (limited[robot.ankle] - ankle), True
 
 
 class _MujocoPlant:

@@ -2,16 +2,23 @@
 
 A run log stops at the fall. To keep a fall visible in the playback, the last
 logged posture is frozen and the whole robot, foot included, is turned as one
-rigid body about the edge it tips over (the toe if the last ICP lies ahead of
-the foot's middle, else the heel) under gravity:
+rigid body about the edge it tips over under gravity:
 
     I_p theta'' = m g (x_G(theta) - x_p),     theta about +y, at the edge p,
 
 with I_p the composite inertia about the edge and the initial rate from the
 angular momentum about the edge, both from Pinocchio (``ccrba``). The ground
 stops it turning the other way (theta keeps the tipping sign), and it stops
-when the CoM comes down to the sole height (lying on the ground). This is a
+when the CoM comes down to the edge's height (lying on the ground). This is a
 picture of the fall, not a simulation of it.
+
+On the fixed foot the edge is the toe if the last ICP lies ahead of the foot's
+middle, else the heel, at the sole height; the model is ``robot.model``. With
+a free foot (``foot_q`` given) the motion continues from the logged floating
+state: ``robot.floating_model`` at ``[foot_q, q]`` (its mass and momentum
+include the foot's), turned about the world position of the edge the foot
+tips over (the toe if its pitch is positive, the heel if negative, the ICP
+rule while the foot is flat).
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from tulip_qp.model import Robot
 
 @dataclass(frozen=True)
 class Tipping:
-    """A rigid tipping motion about the edge ``pivot_x`` (m, foot frame, at the sole height).
+    """A rigid tipping motion about the edge at (``pivot_x``, ``pivot_z``) (m, world frame).
 
     Attributes
     ----------
@@ -36,9 +43,9 @@ class Tipping:
     theta : ndarray
         Rotation about +y of the whole robot about the edge (rad); > 0 tips forward.
     pivot_x : float
-        x of the edge (toe or heel) (m).
+        x of the edge (toe or heel) (m); on the fixed foot, in the foot frame.
     pivot_z : float
-        Sole height (m).
+        Height of the edge (m): the sole height on the fixed foot.
     """
 
     t: np.ndarray
@@ -47,7 +54,7 @@ class Tipping:
     pivot_z: float
 
     def transform(self, time: float) -> np.ndarray:
-        """Homogeneous 4x4 transform of the robot ``time`` s after the log's end (foot frame)."""
+        """Homogeneous 4x4 transform of the robot ``time`` s after the log's end (world frame)."""
         angle = float(np.interp(time, self.t, self.theta))
         return rotation_about_edge(angle, self.pivot_x, self.pivot_z)
 
@@ -63,8 +70,19 @@ def rotation_about_edge(theta: float, pivot_x: float, pivot_z: float) -> np.ndar
     return matrix
 
 
+#: Foot pitch (rad) above which a free foot tips over the edge it has turned towards.
+FOOT_TIPPED = 1e-3
+
+
 def tipping_motion(
-    robot: Robot, q: np.ndarray, v: np.ndarray, icp_x: float, duration: float = 1.0, dt: float = 1e-3
+    robot: Robot,
+    q: np.ndarray,
+    v: np.ndarray,
+    icp_x: float,
+    duration: float = 1.0,
+    dt: float = 1e-3,
+    foot_q: np.ndarray | None = None,
+    foot_v: np.ndarray | None = None,
 ) -> Tipping:
     """Rigid tipping of ``robot`` frozen at (q, v) about the toe or heel (module docstring).
 
@@ -75,21 +93,42 @@ def tipping_motion(
     q, v
         Last logged joint positions (rad) and velocities (rad/s).
     icp_x
-        Last logged ICP (m): ahead of the foot's middle tips over the toe, else the heel.
+        Last logged ICP (m, from the foot's x): ahead of the foot's middle tips over the toe, else the heel
+        (with a free foot only while it is flat).
     duration
         Length of the motion (s).
     dt
         Integration step (s).
+    foot_q, foot_v
+        Last logged free-foot pose [x, z, pitch] and its velocity (m, rad, m/s, rad/s); None: the fixed foot.
+
+    Returns
+    -------
+    Tipping
+        The rotation angle over time and the edge it turns about.
     """
-    model, data = robot.model, robot.data()
-    forward = icp_x >= robot.foot_middle_x
-    pivot_x = robot.toe_x if forward else robot.heel_x
-    pivot = np.array([pivot_x, 0.0, robot.sole_z])
-    pin.ccrba(model, data, q, v)
+    if foot_q is None:
+        model, data = robot.model, robot.data()
+        forward = icp_x >= robot.foot_middle_x
+        pivot_x = robot.toe_x if forward else robot.heel_x
+        pivot = np.array([pivot_x, 0.0, robot.sole_z])
+        mass = robot.mass
+        pin.ccrba(model, data, q, v)
+    else:
+        model = robot.floating_model
+        data = model.createData()
+        pitch = float(foot_q[2])
+        forward = pitch > 0.0 if abs(pitch) > FOOT_TIPPED else icp_x >= robot.foot_middle_x
+        configuration = robot.floating_configuration(q, foot_q)
+        velocity = np.concatenate([np.zeros(robot.base_dofs) if foot_v is None else foot_v, v])
+        pin.framesForwardKinematics(model, data, configuration)
+        pivot = np.array(data.oMf[model.getFrameId("toe" if forward else "heel")].translation)
+        pivot[1] = 0.0
+        mass = float(pin.computeTotalMass(model))
+        pin.ccrba(model, data, configuration, velocity)
     com = np.array(data.com[0])
     com_velocity = np.array(data.vcom[0])
     lever = com - pivot
-    mass = robot.mass
     inertia = float(data.Ig.inertia[1, 1]) + mass * (lever[0] ** 2 + lever[2] ** 2)
     momentum = float(data.hg.angular[1]) + mass * float(np.cross(lever, com_velocity)[1])
     sign = 1.0 if forward else -1.0
@@ -101,7 +140,7 @@ def tipping_motion(
         c, s = math.cos(angle), math.sin(angle)
         x = lever[0] * c + lever[2] * s
         z = -lever[0] * s + lever[2] * c
-        if z <= 0.0:  # the CoM came down to the sole: lying on the ground
+        if z <= 0.0:  # the CoM came down to the edge's height: lying on the ground
             rate = 0.0
         else:
             rate += dt * mass * robot.gravity * x / inertia
@@ -109,4 +148,4 @@ def tipping_motion(
         if sign * angle < 0.0:
             angle, rate = 0.0, 0.0
         theta[k + 1] = angle
-    return Tipping(t=np.arange(steps + 1) * dt, theta=theta, pivot_x=pivot_x, pivot_z=robot.sole_z)
+    return Tipping(t=np.arange(steps + 1) * dt, theta=theta, pivot_x=float(pivot[0]), pivot_z=float(pivot[2]))
