@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -53,3 +54,17 @@ def test_rotation_about_edge_keeps_the_edge_fixed(theta, pivot_x, pivot_z):
     # positive angles tip the top forward (+x)
     top_x = (matrix @ [pivot_x, 0.0, pivot_z + 1.0, 1.0])[0]
     np.testing.assert_allclose(top_x - pivot_x, math.sin(theta), atol=1e-12)
+
+
+def test_free_foot_tips_about_the_world_edge_it_stands_on():
+    q = np.array([-0.35, 0.0])
+    pitch = 0.2  # toe down: the foot turned about its toe, which stays on the ground at x = toe_x
+    foot_q = np.array([ROBOT.toe_x * (1.0 - math.cos(pitch)), ROBOT.toe_x * math.sin(pitch), pitch])
+    # the ICP behind the heel does not matter once the foot has tipped: it tips over the toe
+    motion = tipping_motion(ROBOT, q, np.zeros(2), icp_x=-1.0, duration=2.0, foot_q=foot_q, foot_v=np.zeros(3))
+    assert motion.edge == "toe"
+    np.testing.assert_allclose([motion.pivot_x, motion.pivot_z], [ROBOT.toe_x, ROBOT.sole_z], atol=1e-12)
+    assert np.all(np.diff(motion.theta) >= 0.0) and motion.theta[-1] > 0.5
+    # a flat free foot at rest follows the ICP, as the fixed foot does
+    flat = tipping_motion(ROBOT, q, np.zeros(2), icp_x=ROBOT.heel_x - 0.05, foot_q=np.zeros(3), foot_v=np.zeros(3))
+    assert flat.edge == "heel" and flat.pivot_x == pytest.approx(ROBOT.heel_x)

@@ -16,16 +16,15 @@ laws (``config.contact_model``), ``config.substeps`` steps per control step
 - ``"compliant"``: heel and toe on spring-dampers with stiction
   (:mod:`tulip_qp.contact`), RK4 with the anchors held within a step. A soft
   sole whose stiffness can be swept; ``reset`` then puts the foot at its
-  static equilibrium (height and pitch solved so the foot's accelerations
-  vanish with gravity-compensating joint torques), so a robot at rest starts
-  at rest.
+  static equilibrium on the springs (the sinking that carries the weight at
+  the CoM), so a robot at rest with gravity-compensating torques starts at
+  rest.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import fsolve
 
 from tulip_qp.contact import CompliantContact
 from tulip_qp.model import Robot
@@ -69,18 +68,23 @@ class PinocchioFootContact:
             self.q = np.concatenate([np.zeros(BASE), joints])
             self.v = np.concatenate([np.zeros(BASE), np.array(v, dtype=float)])
             return
-        rest = np.zeros(self.model.nv)
-        self.contact.reset(np.array([self.robot.heel_x, self.robot.toe_x]))
-
-        def residual(unknowns: np.ndarray) -> np.ndarray:
-            configuration = np.concatenate([[0.0, unknowns[0], unknowns[1]], joints])
-            tau = np.array(pin.computeGeneralizedGravity(self.model, self.data, configuration))
-            tau[:BASE] = 0.0
-            return self._acceleration(configuration, rest, tau, None)[1:BASE]
-
-        weight = (self.robot.mass + self.robot.foot_mass) * self.robot.gravity
-        sinking = weight / (2.0 * self.config.contact_parameters.stiffness)
-        solution = fsolve(residual, np.array([-sinking, 0.0]), xtol=1e-14)
+        # static equilibrium on two linear springs: normal forces from the whole CoM (weight W at x_G),
+        # f_heel + f_toe = W and x_heel f_heel + x_toe f_toe = x_G W, sinking d_i = f_i / k; repeated
+        # until the pitch settles, because the CoM moves with the pitch (a contraction: ~1e-3 per pass)
+        robot, stiffness = self.robot, self.config.contact_parameters.stiffness
+        weight = (robot.mass + robot.foot_mass) * robot.gravity
+        height, pitch = 0.0, 0.0
+        for _ in range(20):
+            configuration = np.concatenate([[0.0, height, pitch], joints])
+            com_x = float(pin.centerOfMass(self.model, self.data, configuration)[0])
+            # world x of the edges: RY(pitch) maps the sole point (x, sole_z) to x cos + sole_z sin
+            heel, toe = (x * np.cos(pitch) + robot.sole_z * np.sin(pitch) for x in (robot.heel_x, robot.toe_x))
+            toe_force = weight * (com_x - heel) / (toe - heel)
+            heel_force = weight - toe_force
+            # and to z = height + sole_z cos(pitch) - x sin(pitch); the ground is z = sole_z
+            pitch = float(np.arcsin((toe_force - heel_force) / stiffness / (robot.toe_x - robot.heel_x)))
+            height = robot.sole_z - heel_force / stiffness + robot.heel_x * np.sin(pitch) - robot.sole_z * np.cos(pitch)
+        solution = np.array([height, pitch])
         self.q = np.concatenate([[0.0, solution[0], solution[1]], joints])
         self.v = np.concatenate([np.zeros(BASE), np.array(v, dtype=float)])
         self.contact.reset(self.point_states(self.q, self.v)[0][:, 0])

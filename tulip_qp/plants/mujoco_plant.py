@@ -194,7 +194,8 @@ class MujocoFootContact(_MujocoPlant):
 
         Unknowns: foot height z (m) and pitch (rad). At zero velocity, with joint torques equal to the
         joint rows of ``qfrc_bias`` (gravity compensation), the foot's z and pitch accelerations must
-        vanish; the floor's soft contact then carries the robot's weight and moment.
+        vanish; the floor's soft contact then carries the robot's weight and moment. Where no such
+        pose exists (the CoM beyond an edge), the foot starts flat at the height that carries the weight.
         """
         super().reset(q, v, push)
         model, data = self.model, self.data
@@ -210,11 +211,13 @@ class MujocoFootContact(_MujocoPlant):
 
         # start inside the floor: at zero penetration MuJoCo's contact has no force and no gradient
         solution = root(residual, np.array([-1e-4, 0.0]), method="hybr", tol=1e-14)
+        pose = solution.x
         if not solution.success:
-            raise RuntimeError(
-                f"MuJoCo free foot: no static equilibrium, is the CoM over the sole? ({solution.message})"
-            )
-        data.qpos[self.foot_qpos] = [0.0, solution.x[0], solution.x[1]]
+            # no equilibrium (the CoM is not over the sole: the robot will tip): the foot starts flat,
+            # sunk in as far as carries the weight
+            height = root(lambda z: residual(np.array([z[0], 0.0]))[:1], np.array([-1e-4]), tol=1e-14)
+            pose = np.array([height.x[0], 0.0])
+        data.qpos[self.foot_qpos] = [0.0, pose[0], pose[1]]
         data.qvel[self.dof_index] = v
         data.qfrc_applied[:] = 0.0
         mujoco.mj_forward(model, data)

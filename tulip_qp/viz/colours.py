@@ -25,7 +25,8 @@ MODE_COLOURS: dict[str, str | None] = {
 #: Trunk colour of a robot after its fall.
 FALLEN_COLOUR = "#e0102f"
 
-#: Marker colours: centre of mass, instantaneous capture point, centre of pressure, desired CoP, support polygon, push.
+#: Marker colours: centre of mass, instantaneous capture point, centre of pressure, desired CoP, support polygon,
+#: push, and a free foot's sole edge (heel or toe) while it carries normal force and once it has lifted.
 MARKER_COLOURS: dict[str, str] = {
     "com": "#f5b800",
     "icp": "#e0102f",
@@ -33,6 +34,8 @@ MARKER_COLOURS: dict[str, str] = {
     "cop_desired": "#19b5c8",
     "support": "#3cb44b",
     "push": "#d01aa0",
+    "edge_carrying": "#17a317",
+    "edge_lifted": "#ff3c1a",
 }
 
 

@@ -46,12 +46,15 @@ class Tipping:
         x of the edge (toe or heel) (m); on the fixed foot, in the foot frame.
     pivot_z : float
         Height of the edge (m): the sole height on the fixed foot.
+    edge : str
+        Which edge it is, ``"toe"`` or ``"heel"``.
     """
 
     t: np.ndarray
     theta: np.ndarray
     pivot_x: float
     pivot_z: float
+    edge: str = "toe"
 
     def transform(self, time: float) -> np.ndarray:
         """Homogeneous 4x4 transform of the robot ``time`` s after the log's end (world frame)."""
@@ -148,4 +151,5 @@ def tipping_motion(
         if sign * angle < 0.0:
             angle, rate = 0.0, 0.0
         theta[k + 1] = angle
-    return Tipping(t=np.arange(steps + 1) * dt, theta=theta, pivot_x=float(pivot[0]), pivot_z=float(pivot[2]))
+    edge = "toe" if forward else "heel"
+    return Tipping(np.arange(steps + 1) * dt, theta, pivot_x=float(pivot[0]), pivot_z=float(pivot[2]), edge=edge)

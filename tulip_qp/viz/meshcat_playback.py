@@ -2,7 +2,12 @@
 
 Each :class:`~tulip_qp.simulation.RunLog` becomes one robot, drawn by
 Pinocchio's ``MeshcatVisualizer`` from the URDF's own visuals and offset
-sideways (along y) from the others, with:
+sideways (along y) from the others. Every robot is placed with its free-foot
+model (``robot.floating_model`` at ``robot.floating_configuration(q, foot_q)``),
+so that in foot-contact logs the foot, and everything on it, moves, tips and
+lifts as logged; fixed-foot logs (``foot_q`` zeros) stand exactly as on the
+fixed model. Markers are drawn in world coordinates (the foot's x added back
+to the logged foot-relative x of foot-contact logs). Each robot has:
 
 - a label above it: controller, model, impulse and outcome;
 - in a plane beside the robot (on the camera's side, so that the body does
@@ -10,11 +15,15 @@ sideways (along y) from the others, with:
   while it acts, its length proportional to the force (one scale for all
   runs); the CoM with a plumb line to the ground; ICP, CoP and desired CoP as
   spheres on the ground;
-- the foot's support polygon (heel to toe) as a green plate;
+- the foot's support polygon (heel to toe) as a green plate; for a free foot only
+  over the edges on the ground, with a green (carrying) or red (lifted) marker at
+  heel and toe (:mod:`tulip_qp.viz.sole_markers`);
 - the controller's mode as the trunk colour (:data:`~tulip_qp.viz.colours.MODE_COLOURS`:
   URDF colour in the ankle mode, purple while lunging, ...);
 - after a fall (the log ends there) the last posture is frozen, turned red and
-  tipped rigidly over the toe or heel for ``fall_time`` s (:mod:`tulip_qp.viz.fall`).
+  tipped rigidly over the toe or heel for ``fall_time`` s (:mod:`tulip_qp.viz.fall`);
+  for a free foot the tipping continues from the logged floating state, about the
+  edge the foot stands on.
 
 The frames are sampled offline (``fps``, real time by default) into a
 ``meshcat.animation.Animation`` and sent once with ``set_animation``: the
@@ -37,17 +46,24 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
 from tulip_qp.controllers.base import MODES
-from tulip_qp.model import Robot, load_robot
+from tulip_qp.model import Robot
 from tulip_qp.simulation import RunLog
-from tulip_qp.viz.colours import (
-    FALLEN_COLOUR,
-    MARKER_COLOURS,
-    MODE_COLOURS,
-    controller_colour,
-    hex_to_int,
-)
+from tulip_qp.viz.colours import FALLEN_COLOUR, MARKER_COLOURS, MODE_COLOURS, hex_to_int
 from tulip_qp.viz.fall import Tipping, tipping_motion
 from tulip_qp.viz.labels import label_png
+from tulip_qp.viz.meshcat_shapes import (
+    AlongX,
+    AlongZ,
+    facing_camera,
+    foot_half_width,
+    key_visible,
+    sphere,
+    textured_plane,
+    translation,
+    visual_extent,
+)
+from tulip_qp.viz.run_info import fell, legend_lines, robot_for_log, run_label
+from tulip_qp.viz.sole_markers import SoleMarkers, free_foot
 
 #: Scene paths (under meshcat's root ``/meshcat``).
 RUNS = "runs"
@@ -109,108 +125,6 @@ class SceneSummary:
         return {"frames": self.frames, "fps": self.fps, "duration_s": self.duration, "runs": self.runs}
 
 
-def robot_for_log(log: RunLog, cache: dict | None = None) -> Robot:
-    """The robot a log was simulated with: its URDF path, else the packaged model of the same file name."""
-    source = str(log.meta["model"])
-    if cache is not None and source in cache:
-        return cache[source]
-    path = Path(source)
-    robot = load_robot(path if path.is_file() else path.stem)
-    if cache is not None:
-        cache[source] = robot
-    return robot
-
-
-def run_label(log: RunLog) -> list[tuple[str, str]]:
-    """Label lines of a run: controller (in its colour), model and push, outcome."""
-    meta = log.meta
-    push = meta["push"]
-    model = Path(str(meta["model"])).stem
-    outcome = meta["outcome"]
-    direction = "forward" if push.get("direction", 1) > 0 else "backward"
-    if outcome["recovered"]:
-        result = "recovered"
-    elif fell(log):
-        result = f"fell at {float(outcome['time']):.2f} s"
-    else:
-        result = "not recovered (ICP off)"
-    return [
-        (str(meta["controller"]), controller_colour(str(meta["controller"]))),
-        (f"{model}, {float(push['impulse']):.2f} N s {direction}", ""),
-        (result, "#2a8a2a" if outcome["recovered"] else FALLEN_COLOUR),
-    ]
-
-
-def legend_lines() -> list[tuple[str, str]]:
-    """Legend of the scene's markers and trunk colours."""
-    lines = [("\u25cf CoM (plumb line to ground)", MARKER_COLOURS["com"])]
-    lines += [("\u25cf ICP", MARKER_COLOURS["icp"]), ("\u25cf CoP", MARKER_COLOURS["cop"])]
-    lines += [("\u25cf desired CoP", MARKER_COLOURS["cop_desired"])]
-    lines += [
-        ("\u25cf support polygon", MARKER_COLOURS["support"]),
-        ("\u25cf push (length ~ force)", MARKER_COLOURS["push"]),
-    ]
-    lines += [(f"\u25cf trunk: {mode}", colour) for mode, colour in MODE_COLOURS.items() if colour is not None]
-    lines += [("\u25cf trunk: fallen", FALLEN_COLOUR)]
-    return lines
-
-
-def _translation(x: float, y: float, z: float) -> np.ndarray:
-    matrix = np.eye(4)
-    matrix[:3, 3] = (x, y, z)
-    return matrix
-
-
-class _AlongZ(mg.Cylinder):
-    """A cylinder along +z from z = 0 to z = height (meshcat's own runs along y, centred).
-
-    meshcat writes an object's matrix row by row but three.js reads it column
-    by column, so the intrinsic transform is returned transposed.
-    """
-
-    def intrinsic_transform(self) -> np.ndarray:
-        return np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, self.height / 2], [0, 0, 0, 1]], dtype=float).T
-
-
-class _AlongX(mg.Cylinder):
-    """A cylinder (or cone, wide end first) along +x ending at x = 0, so a node's origin is the arrow tip."""
-
-    def intrinsic_transform(self) -> np.ndarray:
-        return np.array([[0, 1, 0, -self.height / 2], [-1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float).T
-
-
-def _visual_extent(robot: Robot, geom_model: pin.GeometryModel, q: np.ndarray) -> tuple[float, float]:
-    """Highest z and largest |y| of the robot's box / cylinder / sphere visuals at q (m)."""
-    data, geom_data = robot.data(), geom_model.createData()
-    pin.forwardKinematics(robot.model, data, q)
-    pin.updateGeometryPlacements(robot.model, data, geom_model, geom_data)
-    top, half_width = robot.sole_z, 0.0
-    for index, obj in enumerate(geom_model.geometryObjects):
-        shape = obj.geometry
-        if hasattr(shape, "halfSide"):
-            half = np.array(shape.halfSide)
-        elif hasattr(shape, "halfLength") and hasattr(shape, "radius"):
-            half = np.array([shape.radius, shape.radius, shape.halfLength])
-        elif hasattr(shape, "radius"):
-            half = np.full(3, shape.radius)
-        else:
-            half = np.zeros(3)
-        placement = geom_data.oMg[index]
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-        world = corners @ placement.rotation.T + placement.translation
-        top = max(top, float(world[:, 2].max()))
-        half_width = max(half_width, float(np.abs(world[:, 1]).max()))
-    return top, half_width
-
-
-def _foot_half_width(robot: Robot, geom_model: pin.GeometryModel, fallback: float) -> float:
-    """Half width (y) of the foot's visual box, the support polygon's width (m)."""
-    for obj in geom_model.geometryObjects:
-        if obj.parentJoint == 0 and hasattr(obj.geometry, "halfSide"):
-            return float(obj.geometry.halfSide[1])
-    return fallback
-
-
 @dataclass
 class _Run:
     """Everything one robot of the scene needs while frames are recorded."""
@@ -225,20 +139,8 @@ class _Run:
     overlay_states: list[str]
     tipping: Tipping | None
     end_time: float
+    sole: SoleMarkers | None = None
     visible_state: dict = field(default_factory=dict)
-
-
-def fell(log: RunLog) -> bool:
-    """True if the run ended at a fall rather than at its planned end.
-
-    Uses ``meta["outcome"]["fell"]`` when the log has it; otherwise a run that
-    was not recovered fell unless its outcome is the simulator's end-of-run
-    ICP verdict ("ICP still ... from desired").
-    """
-    outcome = log.meta["outcome"]
-    if "fell" in outcome:
-        return bool(outcome["fell"])
-    return not bool(outcome["recovered"]) and not str(outcome["reason"]).startswith("ICP")
 
 
 def build_scene(
@@ -267,9 +169,13 @@ def build_scene(
     cache: dict = {}
     robots = [robot_for_log(log, cache) for log in logs]
     geometries = {
-        id(robot): pin.buildGeomFromUrdf(robot.model, str(robot.path), pin.GeometryType.VISUAL) for robot in robots
+        id(robot): pin.buildGeomFromUrdf(robot.floating_model, str(robot.path), pin.GeometryType.VISUAL)
+        for robot in robots
     }
-    extents = [_visual_extent(robot, geometries[id(robot)], log.q[0]) for robot, log in zip(robots, logs, strict=True)]
+    extents = [
+        visual_extent(robot, robot.floating_model, geometries[id(robot)], _configuration(robot, log, 0))
+        for robot, log in zip(robots, logs, strict=True)
+    ]
     top = max(extent[0] for extent in extents)
     half_width = max(extent[1] for extent in extents)
     marker_offset = half_width + 0.05
@@ -327,34 +233,21 @@ def _set_view(
     offset = distance * np.array(
         [math.sin(azimuth) * math.cos(elevation), -math.cos(azimuth) * math.cos(elevation), math.sin(elevation)]
     )
-    vis["/Cameras/default"].set_transform(_translation(*target))
+    vis["/Cameras/default"].set_transform(translation(*target))
     # The camera's own position is in three.js's y-up frame: (x, z, -y).
     vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
-    png, aspect = label_png(legend_lines(), font_size=30)
+    png, aspect = label_png(legend_lines(any(free_foot(log) for log in logs)), font_size=30)
     height = 0.8
     legend = vis[LEGEND]
-    _textured_plane(legend, png, aspect * height, height)
+    textured_plane(legend, png, aspect * height, height)
     side = spacing * (len(logs) - 1) / 2.0 + spacing * 1.4
-    legend.set_transform(_facing_camera(target[0] + 0.15, side, 0.5 * top, azimuth))
+    legend.set_transform(facing_camera(target[0] + 0.15, side, 0.5 * top, azimuth))
     vis["/Axes"].set_property("visible", False)
 
 
-def _facing_camera(x: float, y: float, z: float, azimuth: float) -> np.ndarray:
-    """Transform of a label plane (drawn in the x-z plane) turned about z to face the camera."""
-    c, s = math.cos(azimuth), math.sin(azimuth)
-    matrix = _translation(x, y, z)
-    matrix[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return matrix
-
-
-def _textured_plane(node: meshcat.Visualizer, png: bytes, width: float, height: float) -> None:
-    texture = mg.ImageTexture(image=mg.PngImage(png))
-    material = mg.MeshBasicMaterial(map=texture, transparent=False)
-    node.set_object(mg.Box([width, 0.002, height]), material)  # opaque: the back face must not show through
-
-
-def _sphere(node: meshcat.Visualizer, radius: float, colour: str) -> None:
-    node.set_object(mg.Sphere(radius), mg.MeshLambertMaterial(color=hex_to_int(colour)))
+def _configuration(robot: Robot, log: RunLog, step: int) -> np.ndarray:
+    """Configuration of ``robot.floating_model`` at log step ``step``: [foot x, z, pitch, q...]."""
+    return robot.floating_configuration(log.q[step], log.foot_q[step])
 
 
 def _draw_run(
@@ -371,18 +264,20 @@ def _draw_run(
     """Static part of one robot: visuals, trunk overlays, support polygon, markers, label."""
     path = f"{RUNS}/run{index}"
     root = vis[path]
-    root.set_transform(_translation(0.0, y, 0.0))
-    viz = MeshcatVisualizer(robot.model, None, geom_model)
+    root.set_transform(translation(0.0, y, 0.0))
+    model = robot.floating_model
+    viz = MeshcatVisualizer(model, None, geom_model)
     viz.initViewer(viewer=root["body"])
     viz.loadViewerModel(rootNodeName="robot")
-    viz.display(log.q[0])
+    viz.display(_configuration(robot, log, 0))
 
     fallen = fell(log)
     modes = sorted({MODES[int(m)] for m in np.unique(log.mode)} - {"ankle"} if len(log.mode) else set())
     overlay_states = [mode for mode in modes if MODE_COLOURS.get(mode)] + (["fallen"] if fallen else [])
     trunk_visuals = []
+    trunk_joint = model.getJointId(robot.model.names[robot.trunk_joint])
     for obj in geom_model.geometryObjects:
-        if obj.parentJoint != robot.trunk_joint:
+        if obj.parentJoint != trunk_joint:
             continue
         shape = viz.loadPrimitive(obj)
         if shape is None:
@@ -394,35 +289,40 @@ def _draw_run(
             node.set_object(shape, mg.MeshPhongMaterial(color=hex_to_int(colour)))
             node.set_property("visible", False)
 
-    foot = _foot_half_width(robot, geom_model, marker_offset / 2.0)
+    foot = foot_half_width(model, geom_model, marker_offset / 2.0)
     plate_low, plate_high = -marker_offset - 0.05, foot + 0.02
     support = root["ground"]["support"]
     support.set_object(
         mg.Box([robot.toe_x - robot.heel_x, plate_high - plate_low, 0.004]),
         mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["support"]), opacity=0.55),
     )
-    support.set_transform(_translation(robot.foot_middle_x, 0.5 * (plate_low + plate_high), robot.sole_z + 0.002))
+    support.set_transform(translation(robot.foot_middle_x, 0.5 * (plate_low + plate_high), robot.sole_z + 0.002))
     markers = root["markers"]
-    _sphere(markers["com"], 0.022, MARKER_COLOURS["com"])
-    markers["plumb"].set_object(_AlongZ(1.0, 0.003), mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["com"])))
-    _sphere(markers["icp"], 0.016, MARKER_COLOURS["icp"])
-    _sphere(markers["cop"], 0.014, MARKER_COLOURS["cop"])
-    _sphere(markers["cop_desired"], 0.010, MARKER_COLOURS["cop_desired"])
+    sphere(markers["com"], 0.022, MARKER_COLOURS["com"])
+    markers["plumb"].set_object(AlongZ(1.0, 0.003), mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["com"])))
+    sphere(markers["icp"], 0.016, MARKER_COLOURS["icp"])
+    sphere(markers["cop"], 0.014, MARKER_COLOURS["cop"])
+    sphere(markers["cop_desired"], 0.010, MARKER_COLOURS["cop_desired"])
     push_material = mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["push"]))
-    markers["push"]["shaft"].set_object(_AlongX(1.0, 0.012), push_material)
-    markers["push"]["head"].set_object(_AlongX(0.07, radiusTop=0.0, radiusBottom=0.032), push_material)
+    markers["push"]["shaft"].set_object(AlongX(1.0, 0.012), push_material)
+    markers["push"]["head"].set_object(AlongX(0.07, radiusTop=0.0, radiusBottom=0.032), push_material)
     markers["push"].set_property("visible", False)
 
     png, aspect = label_png(run_label(log))
     height = 0.22
     label = root["label"]
-    _textured_plane(label, png, aspect * height, height)
-    label.set_transform(_facing_camera(robot.foot_middle_x, 0.0, top + 0.15, math.radians(VIEW_AZIMUTH_DEG)))
+    textured_plane(label, png, aspect * height, height)
+    label.set_transform(facing_camera(robot.foot_middle_x, 0.0, top + 0.15, math.radians(VIEW_AZIMUTH_DEG)))
 
     end_time = float(log.t[-1])
+    free = free_foot(log)
+    sole = SoleMarkers(root, robot, log, -foot - 0.012, 0.5 * (plate_low + plate_high)) if free else None
     tipping = None
     if fallen and options.fall_time > 0.0:
-        tipping = tipping_motion(robot, log.q[-1], log.v[-1], float(log.icp[-1]), duration=options.fall_time)
+        foot_state = {"foot_q": log.foot_q[-1], "foot_v": log.foot_v[-1]} if free else {}
+        tipping = tipping_motion(
+            robot, log.q[-1], log.v[-1], float(log.icp[-1]), duration=options.fall_time, **foot_state
+        )
     return _Run(
         log=log,
         robot=robot,
@@ -434,15 +334,8 @@ def _draw_run(
         overlay_states=overlay_states,
         tipping=tipping,
         end_time=end_time,
+        sole=sole,
     )
-
-
-def _set_visible(frame_vis, run: _Run, key: str, visible: bool) -> None:
-    """Key a visibility change (only when it changes: boolean tracks are step functions)."""
-    if run.visible_state.get(key) is visible:
-        return
-    run.visible_state[key] = visible
-    frame_vis[key].set_property("visible", "boolean", visible)
 
 
 def _record_frame(
@@ -453,47 +346,49 @@ def _record_frame(
     frame_vis = animation.at_frame(vis, frame)[run.path]
     after = time > run.end_time + 1e-9
     step = int(min(round(time / log.meta["config"]["dt"]), len(log.t) - 1))
-    q = log.q[step]
-    body = np.eye(4)
-    if after and run.tipping is not None:
-        body = run.tipping.transform(time - run.end_time)
+    tipping = run.tipping if after else None
+    body = np.eye(4) if tipping is None else tipping.transform(time - run.end_time)
     frame_vis["body"].set_transform(body)
 
     run.viz.viewer = frame_vis["body"]
-    run.viz.display(q)
+    run.viz.display(_configuration(robot, log, step))
     mode = MODES[int(log.mode[step])] if 0 <= int(log.mode[step]) < len(MODES) else "ankle"
     state = "fallen" if (after and run.tipping is not None) else mode
     for name in run.trunk_visuals:
         placement = run.viz.visual_data.oMg[run.viz.visual_model.getGeometryId(name)].homogeneous
-        _set_visible(frame_vis, run, f"body/robot/visuals/{name}", state not in run.overlay_states)
+        key_visible(frame_vis, run.visible_state, f"body/robot/visuals/{name}", state not in run.overlay_states)
         for overlay in run.overlay_states:
             key = f"body/overlay/{overlay}/{name}"
             frame_vis[key].set_transform(placement)
-            _set_visible(frame_vis, run, key, overlay == state)
+            key_visible(frame_vis, run.visible_state, key, overlay == state)
 
-    com = np.array([log.com[step][0], 0.0, log.com[step][1], 1.0])
+    if run.sole is not None:
+        run.sole.record(frame_vis, run.visible_state, step, body, tipping)
+    origin = float(log.foot_q[step][0]) if run.sole is not None else 0.0  # foot-contact x are from the foot's
+    com = np.array([log.com[step][0] + origin, 0.0, log.com[step][1], 1.0])
     com_world = body @ com
     y = run.marker_y
-    frame_vis["markers/com"].set_transform(_translation(com_world[0], y, com_world[2]))
-    plumb = _translation(com_world[0], y, robot.sole_z)
+    frame_vis["markers/com"].set_transform(translation(com_world[0], y, com_world[2]))
+    plumb = translation(com_world[0], y, robot.sole_z)
     frame_vis["markers/plumb"].set_transform(plumb)
     frame_vis["markers/plumb"].set_property("scale", "vector3", [1.0, 1.0, max(com_world[2] - robot.sole_z, 1e-3)])
     lane = robot.sole_z + 0.016
-    frame_vis["markers/icp"].set_transform(_translation(float(log.icp[step]), y - 0.03, lane))
-    frame_vis["markers/cop"].set_transform(_translation(float(log.cop[step]), y, lane))
+    frame_vis["markers/icp"].set_transform(translation(float(log.icp[step]) + origin, y - 0.03, lane))
+    frame_vis["markers/cop"].set_transform(translation(float(log.cop[step]) + origin, y, lane))
     cop_desired = float(log.cop_desired[step])
     has_desired = math.isfinite(cop_desired)
-    frame_vis["markers/cop_desired"].set_transform(_translation(cop_desired if has_desired else 0.0, y + 0.03, lane))
-    _set_visible(frame_vis, run, "markers/cop", not after)
-    _set_visible(frame_vis, run, "markers/cop_desired", has_desired and not after)
+    desired_x = cop_desired + origin if has_desired else 0.0
+    frame_vis["markers/cop_desired"].set_transform(translation(desired_x, y + 0.03, lane))
+    key_visible(frame_vis, run.visible_state, "markers/cop", not after)
+    key_visible(frame_vis, run.visible_state, "markers/cop_desired", has_desired and not after)
 
     force = float(log.push_force[step]) if not after else 0.0
     peak = float(np.max(np.abs(log.push_force))) if len(log.push_force) else 0.0
     acting = peak > 0.0 and abs(force) >= 0.02 * peak
-    _set_visible(frame_vis, run, "markers/push", acting)
+    key_visible(frame_vis, run.visible_state, "markers/push", acting)
     if acting:
         point = log.push_point[step]
-        arrow = _translation(float(point[0]), y, float(point[1]))
+        arrow = translation(float(point[0]) + origin, y, float(point[1]))
         if force < 0.0:
             arrow[:3, :3] = np.diag([-1.0, -1.0, 1.0])  # point the arrow along -x
         frame_vis["markers/push"].set_transform(arrow)

@@ -1,0 +1,146 @@
+"""The free foot: tips when the CoM is past the toe, stays put over the foot, never gains energy from the ground.
+
+Both Pinocchio contact laws (rigid time stepping and compliant springs) and MuJoCo (an independent
+engine with its own soft contact, same URDF, same initial state) are checked.
+"""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.plants.foot_contact import PinocchioFootContact
+from tulip_qp.posture import place_com
+from tulip_qp.push import GaussianPush
+from tulip_qp.simulation import SimulationConfig, Simulator
+
+
+class HoldPosture:
+    """Test controller: joints held at q_ref by gravity compensation plus a stiff PD (the same in every engine)."""
+
+    name = "hold"
+
+    def __init__(self, robot, q_ref, stiffness=400.0, damping=40.0):
+        self.robot, self.q_ref = robot, np.array(q_ref, dtype=float)
+        self.gravity = np.array(pin.computeGeneralizedGravity(robot.model, robot.data(), self.q_ref))
+        self.stiffness, self.damping = stiffness, damping
+        self.status = ControllerStatus()
+        self.icp_desired = robot.foot_middle_x
+
+    def reset(self):
+        pass
+
+    def __call__(self, q, v, foot=None):
+        return self.gravity + self.stiffness * (self.q_ref - q) - self.damping * v
+
+
+class Limp:
+    """Test controller: no torque at all."""
+
+    name = "limp"
+    status = ControllerStatus()
+
+    def reset(self):
+        pass
+
+    def __call__(self, q, v, foot=None):
+        return np.zeros(len(q))
+
+
+def leaning(robot, com_x):
+    """Straight posture with the CoM at x = com_x (m)."""
+    return place_com(robot, np.zeros(robot.nq), com_x)
+
+
+def tipping_time(log, pitch=0.1):
+    """First time (s) the foot pitch passes ``pitch`` (rad)."""
+    index = np.flatnonzero(np.abs(log.foot_q[:, 2]) >= pitch)
+    return float(log.t[index[0]]) if len(index) else np.inf
+
+
+@pytest.mark.parametrize("contact_model", ["rigid", "compliant"])
+def test_com_past_the_toe_tips_about_the_toe(dipm, contact_model):
+    q0 = leaning(dipm, dipm.toe_x + 0.02)
+    simulator = Simulator(dipm, SimulationConfig(contact="foot", contact_model=contact_model))
+    log = simulator.run(HoldPosture(dipm, q0), GaussianPush(0.0), q0, duration=1.5)
+    assert log.outcome.fell and "foot tipped over" in log.outcome.reason
+    assert log.foot_q[-1, 2] > 0.15  # positive pitch about +y: the toe down, the heel up
+    assert log.sole_height[-1, 0] > 0.02  # the heel has lifted
+    assert abs(log.sole_height[-1, 1]) < 2e-3  # the toe stays on the ground (compliant: sunk in)
+    assert np.all(log.contact_forces[-20:, 1] == 0.0)  # the heel carries nothing
+
+
+def test_com_over_the_foot_stays_put(dipm, tulip):
+    """Rigid floor: the joints held by a PD, 2 s, the foot and the joints stay put to 1e-6."""
+    for robot in (dipm, tulip):
+        q0 = leaning(robot, 0.05)
+        simulator = Simulator(robot, SimulationConfig(contact="foot"))
+        log = simulator.run(HoldPosture(robot, q0), GaussianPush(0.0), q0, duration=2.0)
+        assert not log.outcome.fell
+        assert np.max(np.abs(log.foot_q - log.foot_q[0])) < 1e-6
+        assert np.max(np.abs(log.q - q0)) < 1e-6
+        weight = (robot.mass + robot.foot_mass) * robot.gravity
+        assert log.wrench[-1, 1] == pytest.approx(weight, rel=1e-6)
+
+
+def test_com_over_the_foot_stays_put_on_compliant_ground(dipm):
+    """Compliant floor: the foot starts at its static sinking and stays there with gravity-compensating torques.
+
+    (A joint PD would not do here: any ankle damping above the sole's own, delayed by the 1 kHz
+    zero-order hold, drives the light foot's rocking mode on the springs unstable; see the README.)
+    """
+    q0 = leaning(dipm, 0.05)
+    plant = PinocchioFootContact(dipm, SimulationConfig(contact="foot", contact_model="compliant"))
+    plant.reset(q0, np.zeros(dipm.nq), GaussianPush(0.0))
+    start = plant.q.copy()
+    assert start[1] < -1e-4  # sunk in under the weight
+    tau = np.array(pin.computeGeneralizedGravity(plant.model, plant.data, start))[3:]
+    for k in range(2000):
+        plant.step(tau, k * 1e-3)
+    assert np.max(np.abs(plant.q - start)) < 1e-6
+
+
+def test_rigid_contact_impulses_do_no_positive_work(dipm):
+    """A limp robot dropped 5 mm onto its foot collapses; the impulses only ever take energy out."""
+    q0 = leaning(dipm, 0.09)
+    plant = PinocchioFootContact(dipm, SimulationConfig(contact="foot"))
+    plant.reset(q0, np.zeros(dipm.nq), GaussianPush(0.0))
+    plant.q[1] = 0.005  # lift the foot: the first contact is an impact
+    energy0, works = plant.energy(), []
+    for k in range(600):
+        before = plant.contact_work
+        plant.step(np.zeros(dipm.nq), k * 1e-3)
+        works.append(plant.contact_work - before)
+    assert max(works) <= 1e-9
+    assert plant.contact_work < -0.05  # the impact and the collapse dissipated energy
+    # semi-implicit Euler drifts a little in free flight; the ground took out far more than that
+    assert plant.energy() <= energy0 + 1e-3
+
+
+def test_compliant_contact_never_creates_energy(dipm):
+    """Kinetic + potential + spring energy of a limp robot dropped onto compliant ground never rises."""
+    q0 = leaning(dipm, 0.09)
+    plant = PinocchioFootContact(dipm, SimulationConfig(contact="foot", contact_model="compliant"))
+    plant.reset(q0, np.zeros(dipm.nq), GaussianPush(0.0))
+    plant.q[1] = 0.005
+    energies = [plant.energy()]
+    for k in range(600):
+        plant.step(np.zeros(dipm.nq), k * 1e-3)
+        energies.append(plant.energy())
+    changes = np.diff(energies)
+    # RK4's error at the non-smooth touch-down is a few microjoules; the ground takes out joules
+    assert np.max(changes) <= 2e-5
+    assert changes[changes > 0].sum() < 1e-3
+    assert energies[-1] < energies[0] - 0.05
+
+
+def test_tipping_time_agrees_with_mujoco(dipm):
+    pytest.importorskip("mujoco")
+    q0 = leaning(dipm, dipm.toe_x + 0.02)
+    times = {}
+    for engine in ("pinocchio", "mujoco"):
+        simulator = Simulator(dipm, SimulationConfig(contact="foot", engine=engine))
+        log = simulator.run(HoldPosture(dipm, q0), GaussianPush(0.0), q0, duration=1.5)
+        times[engine] = tipping_time(log)
+    assert np.isfinite(times["pinocchio"])
+    assert times["mujoco"] == pytest.approx(times["pinocchio"], rel=0.05)
