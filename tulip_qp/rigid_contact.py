@@ -106,14 +106,15 @@ class RigidContact:
         if columns:
             basis = np.array(columns).T
             system = delassus[rows] @ basis
-            try:
-                unknowns = np.linalg.solve(system, np.array(targets) - free_velocity[rows])
-            except np.linalg.LinAlgError:
-                return None
+            # both edges sticking constrain a rigid foot's x twice (G has rank 3): the least-norm
+            # impulses share the tangential one equally instead of squeezing the sole
+            unknowns = np.linalg.lstsq(system, np.array(targets) - free_velocity[rows], rcond=1e-10)[0]
             impulses = basis @ unknowns
         else:
             impulses = np.zeros(4)
         velocity = free_velocity + delassus @ impulses
+        if np.max(np.abs(velocity[rows] - np.array(targets)), initial=0.0) > 1e-9:
+            return None  # the mode's equations have no solution (lstsq returned a best fit)
         for point, mode in enumerate(modes):
             tangential, normal = 2 * point, 2 * point + 1
             if mode == "off":
