@@ -83,26 +83,32 @@ def side_by_side(results, settings) -> str:
 
 
 def checks_table(results) -> str:
-    """The simulator's independent counts per search: CoP saturation, fallbacks, the free foot's pitch and lift."""
+    """The simulator's own counts per search, over its recovered runs (and fallbacks over all its runs).
+
+    CoP sat.: steps where the fixed foot had to saturate the ankle (the CoP left the foot); torque>:
+    commands beyond the URDF effort; slip: steps with a foot force on its friction cone; fallbacks:
+    failed QP solves; with a free foot the largest pitch and heel/toe lift, and the runs where an
+    edge rose more than 0.1 mm (tipped).
+    """
     header = (
-        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'steps':>7} {'CoP sat.':>8} {'torque>':>8}"
-        f" {'slip':>5} {'min F_z':>8} {'range':>5} {'fallbk':>6} {'pitch rec.':>10} {'lift rec.':>9} {'tipped':>6}"
+        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'runs':>7} {'CoP sat.':>8} {'torque>':>8}"
+        f" {'slip':>5} {'min F_z':>8} {'fallbacks':>9} {'(all runs)':>10} {'pitch':>9} {'lift':>8} {'tipped':>6}"
     )
     lines = [header]
     for r in results:
         c = r.checks
         pitch = c.get("max_foot_pitch_recovered_rad")
-        lift = c.get("max_sole_lift_recovered_m")
+        foot = (
+            f" {pitch * 1e3:>6.2f} mr {c['max_sole_lift_recovered_m'] * 1e3:>5.2f} mm {c['tipped_recovered_runs']:>6}"
+            if pitch is not None
+            else ""
+        )
         lines.append(
-            f"{r.model:<8} {r.controller:<15} {r.contact:<7} {r.engine:<9} {c.get('steps', 0):>7}"
-            f" {c.get('ankle_saturated_steps', 0):>8} {c.get('torque_saturated_steps', 0):>8}"
-            f" {c.get('slipping_steps', 0):>5} {c.get('min_normal_force_N', float('nan')):>8.1f}"
-            f" {c.get('joint_range_exits', 0):>5} {c.get('solver_failed_steps', 0):>6}"
-            + (
-                f" {pitch * 1e3:>7.2f} mr {lift * 1e3:>6.2f} mm {c.get('tipped_recovered_runs', 0):>6}"
-                if pitch is not None
-                else ""
-            )
+            f"{r.model:<8} {r.controller:<15} {r.contact:<7} {r.engine:<9}"
+            f" {str(c.get('recovered_runs', 0)) + '/' + str(r.runs):>7}"
+            f" {c.get('ankle_saturated_steps_recovered', 0):>8} {c.get('torque_saturated_steps_recovered', 0):>8}"
+            f" {c.get('slipping_steps_recovered', 0):>5} {c.get('min_normal_force_recovered_N', float('nan')):>8.1f}"
+            f" {c.get('solver_failed_steps_recovered', 0):>9} {c.get('solver_failed_steps', 0):>10}" + foot
         )
     return "\n".join(lines)
 
@@ -155,7 +161,7 @@ def main() -> None:
     checks = checks_table(results)
     print("\nLargest allowable impulse [N s] by contact mode and engine")
     print(summary)
-    print("\nConstraint checks by the simulator over every step of every run of each search")
+    print("\nConstraint checks by the simulator over every step of the recovered runs of each search")
     print(checks)
     write_json(results, out / "largest_impulse.json")
     if args.json:

@@ -53,12 +53,32 @@ def test_simulate_writes_log_and_json(tmp_path, capsys):
         (["simulate", "--impulse", "-3"], "impulse must be finite"),
         (["simulate", "--push-frame", "nose"], "push frame 'nose' not found"),
         (["info", "--model", "nowhere/robot.urdf"], "nowhere/robot.urdf"),
+        (["simulate", "--contact", "foot", "--friction", "nan"], "friction must be a positive number, got nan"),
+        (["simulate", "--contact", "foot", "--friction", "0"], "friction must be a positive number, got 0.0"),
+        (["simulate", "--substeps", "0"], "substeps must be a positive integer, got 0"),
+        (
+            ["simulate", "--engine", "mujoco", "--push-model", "thesis-printed"],
+            "supports only push model 'force', got 'thesis-printed'",
+        ),
+        (
+            ["simulate", "--contact", "foot", "--push-model", "thesis-printed"],
+            "supports only push model 'force', got 'thesis-printed'",
+        ),
     ],
 )
 def test_bad_input_is_one_clear_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_simulate_on_a_free_foot_reports_the_foot(tmp_path):
+    summary = tmp_path / "run.json"
+    argv = ["simulate", "--model", "dipm", "--controller", "vmc-ankle", "--impulse", "7", "--contact", "foot"]
+    assert main([*argv, "--json", str(summary)]) == 0
+    data = json.loads(summary.read_text())
+    assert data["recovered"] is False and "foot tipped over" in data["reason"]
+    assert data["max_foot_pitch_rad"] > 0.19 and data["max_sole_lift_m"] > 0.02
 
 
 def test_python_dash_m_entry_point():

@@ -29,6 +29,7 @@ from tulip_qp.dynamics import ground_wrench, push_forces
 from tulip_qp.model import load_robot
 from tulip_qp.plants.base import two_point_split
 from tulip_qp.qp_problem import step_state
+from tulip_qp.simulation import TORQUE_TOLERANCE
 
 ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
 MAX_TEST_PUSH = 200.0  # N: the peak force of a 6.7 N s push (sigma = 0.08 / 6 s)
@@ -122,7 +123,7 @@ def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip,
         q, v = q + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
     tau = controller(q, v)
     assert np.all(np.isfinite(tau))
-    assert np.all(np.abs(tau) <= robot.effort_limit + 1e-9)
+    assert np.all(np.abs(tau) <= robot.effort_limit + TORQUE_TOLERANCE)  # the simulator counts beyond this
     assume(controller.status.mode != "fallback" or not controller.status.solver_failed)
     a, wrench = _realised(robot, controller, q, v, tau, push)
     force_x, force_z, _ = wrench

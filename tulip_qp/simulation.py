@@ -32,10 +32,8 @@ foot frame). Runs stop early on a fall.
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -46,9 +44,11 @@ from tulip_qp.controllers.base import MODES
 from tulip_qp.dynamics import com_above_foot
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.run_log import Outcome, RunLog, empty_log
 from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
+TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
@@ -171,118 +171,6 @@ def make_plant(robot: Robot, config: SimulationConfig):
     return PinocchioFixedFoot(robot, config)
 
 
-@dataclass
-class Outcome:
-    """Result of a run: ``recovered``, ``fell`` (a fall criterion was met, not just slow), a one-line reason."""
-
-    recovered: bool
-    reason: str
-    time: float
-    fell: bool = False
-
-
-#: Log fields of the foot (width per step); zeros in logs of older versions.
-FOOT_FIELDS = {"foot_q": 3, "foot_v": 3, "contact_forces": 4, "sole_height": 2}
-
-
-@dataclass
-class RunLog:
-    """Everything a run recorded, one row per control step (SI units, foot frame).
-
-    Arrays: ``t``; ``q``, ``v`` (rad, rad/s); ``tau_command`` (controller
-    output) and ``tau_applied`` (after effort and CoP saturation) (N m);
-    ``wrench`` [F_x, F_z, M_y] ground reaction (N, N m); ``com`` [x, z] and
-    ``com_velocity`` [x, z]; ``icp``, ``cop``, ``cop_desired`` (m);
-    ``push_force`` (N); ``push_point`` [x, z] (m); ``mode`` (index into
-    :data:`tulip_qp.controllers.base.MODES`); flags ``ankle_saturated``,
-    ``torque_saturated``, ``lift_off``, ``slipping``, ``solver_failed``.
-    The foot: ``foot_q`` [x, z, pitch] and ``foot_v`` (m, rad; zeros on the
-    fixed foot), ``contact_forces`` [f_x, f_z] of heel then toe (N), and
-    ``sole_height`` of heel and toe above the ground (m; > 0: lifted, < 0: the
-    compliant ground's sinking). With a free foot, ``com``, ``icp``, ``cop``,
-    ``cop_desired`` and ``push_point`` x are relative to the foot's x, as the
-    thesis measures them from the ankle. ``meta`` holds model, controller,
-    push, configuration and outcome.
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    tau_command: np.ndarray
-    tau_applied: np.ndarray
-    wrench: np.ndarray
-    com: np.ndarray
-    com_velocity: np.ndarray
-    icp: np.ndarray
-    cop: np.ndarray
-    cop_desired: np.ndarray
-    push_force: np.ndarray
-    push_point: np.ndarray
-    mode: np.ndarray
-    ankle_saturated: np.ndarray
-    torque_saturated: np.ndarray
-    lift_off: np.ndarray
-    slipping: np.ndarray
-    solver_failed: np.ndarray
-    foot_q: np.ndarray
-    foot_v: np.ndarray
-    contact_forces: np.ndarray
-    sole_height: np.ndarray
-    meta: dict = field(default_factory=dict)
-
-    @property
-    def outcome(self) -> Outcome:
-        """The run's outcome."""
-        return Outcome(**self.meta["outcome"])
-
-    def summary(self) -> dict:
-        """Counts and extremes for printing or JSON."""
-        return {
-            "model": self.meta["model"],
-            "controller": self.meta["controller"],
-            "impulse_Ns": self.meta["push"]["impulse"],
-            "recovered": self.meta["outcome"]["recovered"],
-            "reason": self.meta["outcome"]["reason"],
-            "steps": int(len(self.t)),
-            "ankle_saturated_steps": int(self.ankle_saturated.sum()),
-            "torque_saturated_steps": int(self.torque_saturated.sum()),
-            "lift_off_steps": int(self.lift_off.sum()),
-            "slipping_steps": int(self.slipping.sum()),
-            "solver_failed_steps": int(self.solver_failed.sum()),
-            "max_icp_m": float(np.nanmax(self.icp)),
-            "max_foot_pitch_rad": float(np.max(np.abs(self.foot_q[:, 2]))),
-            "max_sole_lift_m": float(max(0.0, np.max(self.sole_height))),
-            "hip_range_rad": [
-                float(self.q[:, self.meta["hip_index"]].min()),
-                float(self.q[:, self.meta["hip_index"]].max()),
-            ],
-        }
-
-    def save(self, path: str | Path) -> Path:
-        """Write the log to an ``.npz`` file (metadata as JSON)."""
-        path = Path(path)
-        arrays = {name: value for name, value in self.__dict__.items() if name != "meta"}
-        np.savez_compressed(path, meta=json.dumps(self.meta), **arrays)
-        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
-
-    @classmethod
-    def load(cls, path: str | Path) -> RunLog:
-        """Read a log written by :meth:`save`; raises ``ValueError`` naming the file if it is not one."""
-        try:
-            with np.load(path, allow_pickle=False) as archive:
-                fields = {name: archive[name] for name in archive.files if name != "meta"}
-                meta = json.loads(str(archive["meta"]))
-        except (OSError, KeyError, ValueError) as error:
-            raise ValueError(f"{path}: not a tulip_qp run log ({error})") from error
-        steps = len(fields.get("t", ()))
-        for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
-            fields.setdefault(name, np.zeros((steps, width)))
-        missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
-        if missing:
-            raise ValueError(f"{path}: run log lacks {sorted(missing)}")
-        return cls(meta=meta, **fields)
-
-
 class Simulator:
     """The push simulator for one robot: run loop over the configured plant (module docstring)."""
 
@@ -331,7 +219,7 @@ class Simulator:
         controller.reset()
         end_time = push.end_time + config.settle_time if duration is None else duration
         steps = int(round(end_time / config.dt)) + 1
-        log = _empty_log(steps, robot.nq)
+        log = empty_log(steps, robot.nq)
         icp_desired = getattr(controller, "icp_desired", robot.foot_middle_x)
         hip_height0 = None
         outcome = None
@@ -350,7 +238,8 @@ class Simulator:
                 log["solver_failed"][k] = True
             status = getattr(controller, "status", None)
             limited = np.clip(command, -robot.effort_limit, robot.effort_limit)
-            log["torque_saturated"][k] = bool(np.any(limited != command))
+            # beyond the effort by more than a QP solver's tolerance (1e-6 N m)
+            log["torque_saturated"][k] = bool(np.any(np.abs(command - limited) > TORQUE_TOLERANCE))
             com, com_velocity, hip, push_point, sole_height = self._kinematics(foot_q, foot_v, q, v, applicator)
             hip_height0 = hip[1] if hip_height0 is None else hip_height0
             report = plant.step(limited, t)
@@ -451,33 +340,6 @@ def _slipping(contact_forces: np.ndarray, wrench: np.ndarray, mu: float, free_fo
         return bool(abs(wrench[0]) > mu * max(wrench[1], 0.0))
     forces = contact_forces.reshape(2, 2)
     return bool(np.any((forces[:, 1] > 0.0) & (np.abs(forces[:, 0]) >= mu * forces[:, 1] * (1.0 - 1e-9))))
-
-
-def _empty_log(steps: int, nq: int) -> dict:
-    vector = (steps, nq)
-    log = {
-        "t": np.zeros(steps),
-        "q": np.zeros(vector),
-        "v": np.zeros(vector),
-        "tau_command": np.zeros(vector),
-        "tau_applied": np.zeros(vector),
-        "wrench": np.zeros((steps, 3)),
-        "com": np.zeros((steps, 2)),
-        "com_velocity": np.zeros((steps, 2)),
-        "icp": np.zeros(steps),
-        "cop": np.zeros(steps),
-        "cop_desired": np.zeros(steps),
-        "push_force": np.zeros(steps),
-        "push_point": np.zeros((steps, 2)),
-        "mode": np.zeros(steps, dtype=np.int8),
-        "ankle_saturated": np.zeros(steps, dtype=bool),
-        "torque_saturated": np.zeros(steps, dtype=bool),
-        "lift_off": np.zeros(steps, dtype=bool),
-        "slipping": np.zeros(steps, dtype=bool),
-        "solver_failed": np.zeros(steps, dtype=bool),
-    }
-    log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
-    return log
 
 
 def simulate(

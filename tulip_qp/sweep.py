@@ -66,9 +66,10 @@ class SweepResult:
     measured independently of the controller (:class:`tulip_qp.simulation.RunLog` flags): steps
     where it had to saturate the ankle to keep the RNEA CoP in the foot, steps where commanded
     torques exceeded the URDF effort, slipping and lift-off steps, steps where a QP solve failed
-    and fell back, the smallest F_z, and the runs that ended with a joint out of its range; with a
-    free foot also the largest foot pitch and heel/toe lift in recovered runs, and the recovered
-    runs in which an edge lifted more than :data:`TIP_HEIGHT` (the foot tipped).
+    and fell back, the smallest F_z, and the runs that ended with a joint out of its range; the
+    same counts over the recovered runs only (``*_recovered``); with a free foot also the largest
+    foot pitch and heel/toe lift in recovered runs, and the recovered runs in which an edge lifted
+    more than :data:`TIP_HEIGHT` (the foot tipped).
     """
 
     model: str
@@ -116,8 +117,14 @@ class _Evaluator:
             "min_normal_force_N": float(log.wrench[:, 1].min()),
             "joint_range_exits": int("left its range" in log.outcome.reason),
         }
+        recovered = log.outcome.recovered
+        # the same counts over recovered runs only: a falling robot's last steps say nothing about a
+        # controller's guarantees, a recovered run's do
+        checks["recovered_runs"] = int(recovered)
+        for name in ("ankle_saturated_steps", "torque_saturated_steps", "slipping_steps", "solver_failed_steps"):
+            checks[f"{name}_recovered"] = checks[name] if recovered else 0
+        checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf
         if self.simulator.plant.free_foot:
-            recovered = log.outcome.recovered
             lift = float(max(0.0, log.sole_height.max()))
             checks["max_foot_pitch_recovered_rad"] = float(np.abs(log.foot_q[:, 2]).max()) if recovered else 0.0
             checks["max_sole_lift_recovered_m"] = lift if recovered else 0.0

@@ -35,7 +35,12 @@ class ControllerStatus:
 
 
 class Controller(Protocol):
-    """A balance controller: torques from the robot's state only (q, v), as on the robot."""
+    """A balance controller: torques from the robot's state only (q, v), as on the robot.
+
+    With a free foot (:class:`tulip_qp.simulation.SimulationConfig` ``contact="foot"``) the simulator
+    also passes ``foot=(pose, rates)``, the foot's ``[x, z, pitch]`` (m, m, rad about +y) and their
+    rates, as an IMU on the foot would measure them; a controller may ignore it.
+    """
 
     name: str
     status: ControllerStatus
@@ -43,5 +48,5 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget internal state (mode, clocks, warm starts) before a new run."""
 
-    def __call__(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None) -> np.ndarray:
         """Joint torques (N m) for joint positions q (rad) and velocities v (rad/s)."""

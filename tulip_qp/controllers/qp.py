@@ -246,11 +246,11 @@ class QpController:
                 x = None if solution is None else solution[:nx]
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
             failed, x = True, None
-        limit = self.robot.effort_limit
         if x is not None and state is not None:
             T, t = state.torque_map()
-            # the solver meets |tau| <= effort to ~1e-9; the clip only removes that residue
-            tau = np.clip(T @ x + t, -limit, limit)
+            # returned unclipped: the simulator clips at the effort and counts any excess beyond the
+            # solver's tolerance, so a violated torque row shows
+            tau = T @ x + t
             W, w0 = state.wrench_map()
             wrench = W @ x + w0
             cop = (self.robot.sole_z * wrench[0] - wrench[2]) / wrench[1] if wrench[1] > 0 else math.nan
