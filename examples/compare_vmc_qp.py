@@ -86,7 +86,7 @@ def checks_table(results) -> str:
     """The simulator's own counts per search, over its recovered runs (and fallbacks over all its runs).
 
     CoP sat.: steps where the fixed foot had to saturate the ankle (the CoP left the foot); torque>:
-    commands beyond the URDF effort; slip: steps with a foot force on its friction cone; fallbacks:
+    commands beyond the URDF effort; slip: steps with the ground force on its friction cone; fallbacks:
     failed QP solves; with a free foot the largest pitch and heel/toe lift, and the runs where an
     edge rose more than 0.1 mm (tipped).
     """
@@ -192,7 +192,8 @@ def main() -> None:
                 f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}"
                 f" ({log.outcome.reason}) -> {path}"
             )
-        print(f"playback push {impulse:.2f} N s on {model} ({contact} foot, Pinocchio): {why}")
+        where = "free foot" if contact == "foot" else "fixed foot"
+        print(f"playback push {impulse:.2f} N s on {model} ({where}, Pinocchio): {why}")
         figures = plot_runs(logs, out) + plot_largest_impulse([asdict(result) for result in results], out)
         html = out / "playback.html"
         write_html(logs, html)

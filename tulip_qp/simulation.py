@@ -263,7 +263,7 @@ class Simulator:
             log["push_point"][k] = push_point[0] - origin, push_point[1]
             log["ankle_saturated"][k] = report.ankle_saturated
             log["lift_off"][k] = wrench[1] <= 0.0
-            log["slipping"][k] = _slipping(report.contact_forces, wrench, config.friction, plant.free_foot)
+            log["slipping"][k] = _slipping(wrench, config.friction)
             outcome = self._fall(q, log["com"][k], wrench, foot_q, hip[1], hip_height0, t)
             if outcome is not None:
                 break
@@ -334,12 +334,13 @@ class Simulator:
         return None
 
 
-def _slipping(contact_forces: np.ndarray, wrench: np.ndarray, mu: float, free_foot: bool) -> bool:
-    """Fixed foot: the wrench leaves the cone |F_x| <= mu F_z; free foot: a loaded point is on its cone."""
-    if not free_foot:
-        return bool(abs(wrench[0]) > mu * max(wrench[1], 0.0))
-    forces = contact_forces.reshape(2, 2)
-    return bool(np.any((forces[:, 1] > 0.0) & (np.abs(forces[:, 0]) >= mu * forces[:, 1] * (1.0 - 1e-9))))
+def _slipping(wrench: np.ndarray, mu: float) -> bool:
+    """The ground's force leaves the friction cone, ``|F_x| >= mu F_z``: the foot slides (or would, if fixed).
+
+    On a free foot the sum is what matters: one edge at its own cone limit while the other sticks
+    does not make a flat rigid foot slide.
+    """
+    return bool(abs(wrench[0]) >= mu * max(wrench[1], 0.0) * (1.0 - 1e-9))
 
 
 def simulate(
