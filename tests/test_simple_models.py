@@ -126,8 +126,11 @@ def test_from_robot_reads_the_urdf(tulip):
     assert params.tau_max == float(hip.get("effort"))
     assert params.theta_max == pytest.approx(min(abs(float(hip.get("lower"))), float(hip.get("upper"))))
     # the simple models carry every body above the foot (the foot stands on the ground)
-    link_masses = [float(link.find("inertial/mass").get("value")) for link in root.iter("link")
-                   if link.get("name") != "foot" and link.find("inertial/mass") is not None]
+    link_masses = [
+        float(link.find("inertial/mass").get("value"))
+        for link in root.iter("link")
+        if link.get("name") != "foot" and link.find("inertial/mass") is not None
+    ]
     assert params.mass == pytest.approx(sum(link_masses))
     assert (params.heel_x, params.toe_x) == (tulip.heel_x, tulip.toe_x)
     # straight chain tilted by the ankle angle a: CoM at (d sin, d cos) with x = icp_desired
