@@ -114,8 +114,12 @@ class PinocchioFootContact:
     ) -> np.ndarray:
         """Accelerations (ABA) with the compliant contact's forces (if ``contact``), stops, push at t (None: none)."""
         model, data = self.model, self.data
-        points, velocities = self.point_states(q, v)  # also leaves data.oMi at q
-        forces = self.contact.forces(points, velocities)[0] if contact else np.zeros((2, 2))
+        if contact:
+            points, velocities = self.point_states(q, v)  # also leaves data.oMi at q
+            forces = self.contact.forces(points, velocities)[0]
+        else:  # the rigid contact adds its impulses afterwards; the push needs the placements only
+            pin.forwardKinematics(model, data, q)
+            points, forces = np.zeros((2, 2)), np.zeros((2, 2))
         fext = [pin.Force.Zero() for _ in range(model.njoints)]
         if t is not None:
             force_x = self.applicator.push.force(t)
