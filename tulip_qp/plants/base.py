@@ -153,3 +153,30 @@ def cop_limited(
     limited = tau.copy()
     limited[robot.ankle] = float(np.clip(ankle, low, high))
     return limited, wrench + slope * (limited[robot.ankle] - ankle), True
+
+
+def fixed_foot_step(
+    robot: Robot,
+    config,
+    t: float,
+    limit: Callable[[float], tuple[np.ndarray, np.ndarray, bool]],
+    advance: Callable[[np.ndarray, float, float], None],
+) -> StepReport:
+    """One control step of a fixed-foot plant, the same in every engine.
+
+    Each of ``config.substeps`` substeps saturates the ankle at its start (``limit(time)`` returns
+    the CoP-limited torques, the wrench and whether it saturated, :func:`cop_limited`) and then
+    advances the engine by h with those torques (``advance(tau, time, h)``). Reports the first
+    substep's wrench and applied torques, and whether any substep saturated.
+    """
+    h = config.dt / config.substeps
+    report = None
+    for substep in range(config.substeps):
+        time = t + substep * h
+        applied, wrench, saturated = limit(time)
+        if report is None:
+            split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
+            report = StepReport(applied, wrench, split, saturated)
+        report.ankle_saturated |= saturated
+        advance(applied, time, h)
+    return report

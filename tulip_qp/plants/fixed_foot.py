@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import Robot
-from tulip_qp.plants.base import StepReport, cop_limited, rk4_step, two_point_split
+from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step, rk4_step
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.stops import MechanicalStops
 
@@ -56,18 +56,13 @@ class PinocchioFixedFoot:
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
         """``substeps`` RK4 steps with the CoP-limited torques of each step's start (module docstring)."""
-        robot, config = self.robot, self.config
-        h = config.dt / config.substeps
-        report = None
-        for substep in range(config.substeps):
-            time = t + substep * h
-            applied, wrench, saturated = self.contact(self.q, self.v, tau, time)
-            if report is None:
-                split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
-                report = StepReport(applied, wrench, split, saturated)
-            report.ankle_saturated |= saturated
+
+        def advance(applied: np.ndarray, time: float, h: float) -> None:
             self.q, self.v = rk4_step(self.acceleration, self.q, self.v, applied, time, h)
-        return report
+
+        return fixed_foot_step(
+            self.robot, self.config, t, lambda time: self.contact(self.q, self.v, tau, time), advance
+        )
 
     def _inputs(self, q: np.ndarray, force_x: float):
         """Extra generalised torque, ABA external forces, RNEA external forces, ankle correction."""

@@ -44,7 +44,7 @@ from scipy.optimize import root
 
 from tulip_qp.dynamics import foot_weight_wrench
 from tulip_qp.model import Robot
-from tulip_qp.plants.base import StepReport, cop_limited, two_point_split
+from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step
 from tulip_qp.plants.mjcf import FOOT_BODY, FOOT_JOINTS, body_name, mjcf_from_robot
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.stops import MechanicalStops
@@ -162,18 +162,15 @@ class MujocoFixedFoot(_MujocoPlant):
     def step(self, tau: np.ndarray, t: float) -> StepReport:
         """``substeps`` MuJoCo steps, each with the CoP limit of its start state; reports the first."""
         robot, config = self.robot, self.config
-        h = config.dt / config.substeps
-        report = None
-        for substep in range(config.substeps):
-            time = t + substep * h
-            applied, wrench, saturated = cop_limited(robot, config.cop_limit, tau, partial(self.wrench, t=time))
-            if report is None:
-                split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
-                report = StepReport(applied, wrench, split, saturated)
-            report.ankle_saturated |= saturated
+
+        def advance(applied: np.ndarray, time: float, h: float) -> None:
             self.load(applied, time)  # the probe of cop_limited may have been the last load
             mujoco.mj_step(self.model, self.data)
-        return report
+
+        def limit(time: float) -> tuple[np.ndarray, np.ndarray, bool]:
+            return cop_limited(robot, config.cop_limit, tau, partial(self.wrench, t=time))
+
+        return fixed_foot_step(robot, config, t, limit, advance)
 
 
 class MujocoFootContact(_MujocoPlant):
