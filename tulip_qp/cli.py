@@ -18,10 +18,20 @@ from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import PRESETS, preset
 from tulip_qp.model import ModelError, load_robot
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
-from tulip_qp.simulation import CONTACT_MODELS, CONTACTS, COP_LIMITS, ENGINES, SimulationConfig, simulate
+from tulip_qp.simulation import (
+    ACTUATORS,
+    CONTACT_MODELS,
+    CONTACTS,
+    COP_LIMITS,
+    ENGINES,
+    SENSINGS,
+    SimulationConfig,
+    simulate,
+)
+from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, write_csv, write_json
 
 #: Modules that add their own subcommands through ``register(subparsers)``.
-PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli")
+PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli", "tulip_qp.experiment")
 
 
 def _controller_options(args: argparse.Namespace, controller: str) -> dict:
@@ -83,6 +93,25 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         help="Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers)",
     )
     parser.add_argument("--friction", type=float, default=0.7, help="Coulomb friction coefficient (default 0.7)")
+    parser.add_argument(
+        "--actuator",
+        default="ideal",
+        choices=ACTUATORS,
+        help="ideal: torque sources; sea: TULip's series-elastic actuators (default ideal)",
+    )
+    parser.add_argument(
+        "--sensing",
+        default="ideal",
+        choices=SENSINGS,
+        help="ideal: the true state; thesis: encoders, filtered velocity, CoM drift (default ideal)",
+    )
+    parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
+    parser.add_argument(
+        "--disturbance",
+        default="gaussian",
+        choices=DISTURBANCES,
+        help="gaussian: eq. 4-3 push; rod: the thesis's disturbance rod, sized by its eq. 8-6 impulse",
+    )
 
 
 def _config(args: argparse.Namespace) -> SimulationConfig:
@@ -93,6 +122,9 @@ def _config(args: argparse.Namespace) -> SimulationConfig:
         engine=args.engine,
         contact_model=args.contact_model,
         friction=args.friction,
+        actuator=args.actuator,
+        sensing=args.sensing,
+        sensing_seed=args.sensing_seed,
     )
 
 
@@ -100,7 +132,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one push and save its log."""
     robot = load_robot(args.model)
     controller = make_controller(args.controller, robot, **_controller_options(args, args.controller))
-    if args.impulse is not None:
+    if args.disturbance == "rod":
+        from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse
+
+        if args.peak is not None:
+            raise ValueError("--peak does not apply to the rod; size it with --impulse (eq. 8-6)")
+        rod = RodParameters()
+        push = DisturbanceRod(distance_for_impulse(args.impulse, rod), rod, frame=args.push_frame)
+    elif args.impulse is not None:
         push = GaussianPush.from_impulse(
             args.impulse, sigma=args.sigma, direction=args.direction, frame=args.push_frame, model=args.push_model
         )
@@ -120,7 +159,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             Path(args.json).write_text(text)
     status = "recovered" if summary["recovered"] else "fell"
     print(
-        f"{args.controller} on {args.model}, {push.impulse:.2f} N s at '{push.frame}' ({push.model}): {status} "
+        f"{args.controller} on {args.model}, {push.impulse:.2f} N s at '{push.frame}' ({args.disturbance}): {status} "
         f"- {summary['reason']}"
     )
     print(
@@ -135,8 +174,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Largest allowable impulse for each (model, controller)."""
-    from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_csv, write_json
-
     jobs = []
     for model in args.model_list:
         load_robot(model)  # fail early with a clear message
@@ -153,6 +190,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                     step=args.step,
                     maximum=args.max_impulse,
                     config=_config(args),
+                    disturbance=args.disturbance,
                 )
             )
     results = run_sweep(jobs, workers=args.workers, show_progress=not args.quiet)

@@ -109,12 +109,19 @@ class MomentumObserver:
         gravity = pin.computeGeneralizedGravity(model, data, configuration)
         return (mass @ velocity)[FOOT:], (gravity - coriolis.T @ velocity)[FOOT:]
 
-    def update(self, configuration: np.ndarray, velocity: np.ndarray, stops: list[int]) -> np.ndarray:
-        """Estimate (free-foot coordinates) from the new state; then call :meth:`commit` with the torques sent."""
+    def update(
+        self, configuration: np.ndarray, velocity: np.ndarray, stops: list[int], applied: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Estimate (free-foot coordinates) from the new state; then call :meth:`commit` with the torques sent.
+
+        ``applied``: the joint torques that acted over the last period where they are measured (a
+        series-elastic actuator's spring), instead of the torques sent then.
+        """
         momentum, beta = self._momentum_and_beta(configuration, velocity)
         self.force_x = 0.0
         if self.previous is not None:
             q_previous, v_previous, beta_previous, tau_previous = self.previous
+            tau_previous = tau_previous if applied is None else np.asarray(applied, dtype=float)
             jump = np.max(np.abs(configuration - q_previous - 0.5 * self.dt * (velocity + v_previous)), initial=0.0)
             if jump > self.tolerance or not np.all(np.isfinite(momentum)):
                 self.previous = None

@@ -41,7 +41,7 @@ import pinocchio as pin
 from tulip_qp.capture import cop_from_wrench, icp, omega
 from tulip_qp.contact import ContactParameters
 from tulip_qp.controllers.base import MODES
-from tulip_qp.dynamics import com_above_foot
+from tulip_qp.dynamics import com_above_foot, cross
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.run_log import Outcome, RunLog, empty_log
@@ -52,6 +52,8 @@ TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
+ACTUATORS = ("ideal", "sea")  # tulip_qp.actuators
+SENSINGS = ("ideal", "thesis")  # tulip_qp.sensing
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,14 @@ class SimulationConfig:
         Stop model (N m / rad, N m s / rad).
     stop_tolerance : float
         How far a stop joint may press into its stop before it counts as leaving its range (rad).
+    actuator : str
+        ``"ideal"`` (the torque sent is the torque applied) or ``"sea"`` (TULip's series-elastic
+        actuators, fitted to the thesis's bandwidths, :mod:`tulip_qp.actuators`).
+    sensing : str
+        ``"ideal"`` (controllers read the true joint state) or ``"thesis"`` (7500-count encoders,
+        filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.sensing`).
+    sensing_seed : int
+        Seed of the sensing noise: the same seed, the same run.
     cop_limit : str
         Fixed foot only. ``"true-fz"`` (default, correct physics): the ankle torque is limited
         so that the CoP computed from the true ground wrench stays in the foot.
@@ -123,6 +133,9 @@ class SimulationConfig:
     stop_damping: float = 100.0
     stop_tolerance: float = 0.02
     cop_limit: str = "true-fz"
+    actuator: str = "ideal"
+    sensing: str = "ideal"
+    sensing_seed: int = 0
 
     def __post_init__(self) -> None:
         for name, value, known in (
@@ -130,6 +143,8 @@ class SimulationConfig:
             ("contact", self.contact, CONTACTS),
             ("contact_model", self.contact_model, CONTACT_MODELS),
             ("engine", self.engine, ENGINES),
+            ("actuator", self.actuator, ACTUATORS),
+            ("sensing", self.sensing, SENSINGS),
         ):
             if value not in known:
                 raise ValueError(f"{name} must be one of {', '.join(known)}, got '{value}'")
@@ -144,6 +159,8 @@ class SimulationConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
+        if not isinstance(self.sensing_seed, int) or isinstance(self.sensing_seed, bool) or self.sensing_seed < 0:
+            raise ValueError(f"sensing_seed must be an integer >= 0, got {self.sensing_seed}")
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ValueError(f"hip_height_fraction must lie in (0, 1), got {self.hip_height_fraction}")
         self.contact_parameters  # noqa: B018 - validates the contact constants here, where they enter
@@ -188,6 +205,13 @@ class Simulator:
         self.ankle_joint = self.model.getJointId("ankle_pitch")
         self.hip_joint = self.model.getJointId("hip_pitch")
         self.sole_frames = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
+        from tulip_qp.actuators import make_actuators
+        from tulip_qp.sensing import SensingParameters, make_sensing
+
+        self.actuators = make_actuators(self.config.actuator, robot.effort_limit)
+        self.sensing = make_sensing(
+            self.config.sensing, robot, self.config.dt, SensingParameters(seed=self.config.sensing_seed)
+        )
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.stops`)."""
@@ -217,6 +241,17 @@ class Simulator:
         applicator = PushApplicator(robot, push)
         plant.reset(q, v, push)
         controller.reset()
+        actuators, sensing = self.actuators, self.sensing
+        # the actuators start holding the robot still: the joints' static torques less the stops' share
+        static = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q) - self.stop_torque(q, 0 * v)
+        actuators.reset(np.clip(static, -robot.effort_limit, robot.effort_limit))
+        sensing.reset(q, v)
+        # a series-elastic actuator measures its spring torque; the controller then needs it (an
+        # ideal actuator applies what was sent, which the controller knows)
+        feedback = config.actuator != "ideal"
+        if hasattr(push, "reset"):  # the disturbance rod: its impact position is the push point at rest
+            foot_q, foot_v = plant.foot_state()
+            push.reset(float(self._kinematics(foot_q, foot_v, q, v, applicator)[3][0]))
         end_time = push.end_time + config.settle_time if duration is None else duration
         steps = int(round(end_time / config.dt)) + 1
         log = empty_log(steps, robot.nq)
@@ -228,8 +263,12 @@ class Simulator:
             t = k * config.dt
             q, v = plant.joint_state()
             foot_q, foot_v = plant.foot_state()
+            q_seen, v_seen = sensing.measure(t, q, v)
+            options = {"foot": (foot_q, foot_v)} if plant.free_foot else {}
+            if feedback:
+                options["torque"] = sensing.torque(actuators.torque, actuators.torque_resolution)
             try:
-                raw = controller(q, v, foot=(foot_q, foot_v)) if plant.free_foot else controller(q, v)
+                raw = controller(q_seen, v_seen, **options)
                 command = np.asarray(raw, dtype=float)
                 if command.shape != (robot.nq,) or not np.all(np.isfinite(command)):
                     raise ValueError("controller returned a non-finite torque")
@@ -242,7 +281,9 @@ class Simulator:
             log["torque_saturated"][k] = bool(np.any(np.abs(command - limited) > TORQUE_TOLERANCE))
             com, com_velocity, hip, push_point, sole_height = self._kinematics(foot_q, foot_v, q, v, applicator)
             hip_height0 = hip[1] if hip_height0 is None else hip_height0
-            report = plant.step(limited, t)
+            if hasattr(push, "update"):
+                push.update(t, float(push_point[0]), self._push_point_velocity(applicator), config.dt)
+            report = plant.step(actuators.step(limited, v, config.dt), t)
             wrench = report.wrench
             origin = foot_q[0]  # logged positions are relative to the foot, as the thesis's
             log["t"][k] = t
@@ -286,7 +327,7 @@ class Simulator:
             "model": str(robot.path),
             "model_name": robot.name,
             "controller": getattr(controller, "name", type(controller).__name__),
-            "push": {**asdict(push), "impulse": push.impulse},
+            "push": push.describe() if hasattr(push, "describe") else {**asdict(push), "impulse": push.impulse},
             "config": asdict(config),
             "outcome": asdict(outcome),
             "joint_names": robot.joint_names,
@@ -313,6 +354,14 @@ class Simulator:
             [pin.updateFramePlacement(model, data, f).translation[2] - self.robot.sole_z for f in self.sole_frames]
         )
         return com, com_velocity, hip, push_point, sole_height
+
+    def _push_point_velocity(self, applicator: PushApplicator) -> float:
+        """World x-velocity of the push point (m/s), from the kinematics of the last :meth:`_kinematics`."""
+        frame = self.model.frames[applicator.floating_frame_id]
+        lever = frame.placement.act(applicator.point)  # the point in its parent joint's frame
+        motion = self.data.v[frame.parentJoint]
+        velocity = self.data.oMi[frame.parentJoint].rotation @ (motion.linear + cross(motion.angular, lever))
+        return float(velocity[0])
 
     def _fall(self, q, com, wrench, foot_q, hip_z, hip_z0, t) -> Outcome | None:
         """The fall part of the outcome criterion (module docstring); None while standing."""

@@ -28,6 +28,7 @@ from tulip_qp.controllers import make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import DEFAULT_SIGMA, GaussianPush
+from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
 from tulip_qp.simulation import SimulationConfig, Simulator
 
 #: Thesis results for comparison (N s): Table 7-3 (DIPM simulation) and Table 5-5 (simple models).
@@ -35,6 +36,9 @@ THESIS_TABLE_7_3 = {"vmc-ankle": 7.82, "vmc-hip-ankle": 9.12}
 #: A free foot "tipped" when a sole edge rose this far above the ground (m): far above the rigid
 #: contact's round-off, below a visible lift.
 TIP_HEIGHT = 1e-4
+DISTURBANCES = ("gaussian", "rod")
+#: The rod is released at most this fraction of its cable length before the impact position.
+ROD_REACH = 0.9
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,10 @@ class SweepJob:
 
     ``push_frame`` None means the URDF's ``push`` frame. ``controller_options``
     go to :func:`tulip_qp.controllers.make_controller` (e.g. ``gains``, ``solver``).
+    ``disturbance`` ``"gaussian"`` (eq. 4-3, of width ``sigma``) or ``"rod"`` (the thesis's
+    disturbance rod, :mod:`tulip_qp.rod`, of parameters ``rod``): the rod's search runs over its
+    theoretical impulse (eq. 8-6, which sets the release distance d_2); what it reports is the
+    impulse it delivered, the integral of its contact force, as the thesis's load cell measured.
     """
 
     model: str
@@ -56,6 +64,19 @@ class SweepJob:
     maximum: float = 20.0
     tolerance: float = 0.01
     config: SimulationConfig = field(default_factory=SimulationConfig)
+    disturbance: str = "gaussian"
+    rod: RodParameters = field(default_factory=RodParameters)
+
+    def __post_init__(self) -> None:
+        if self.disturbance not in DISTURBANCES:
+            raise ValueError(f"disturbance must be one of {', '.join(DISTURBANCES)}, got '{self.disturbance}'")
+        if self.disturbance == "rod":
+            reach = theoretical_impulse(ROD_REACH * self.rod.cable_length, self.rod)
+            if not self.maximum <= reach:
+                raise ValueError(
+                    f"max impulse {self.maximum} N s is beyond what the rod's {self.rod.cable_length} m cables "
+                    f"reach (d_2 <= {ROD_REACH} l: {reach:.2f} N s)"
+                )
 
 
 @dataclass
@@ -87,6 +108,10 @@ class SweepResult:
     engine: str = "pinocchio"
     options: dict = field(default_factory=dict)
     checks: dict = field(default_factory=dict)
+    disturbance: str = "gaussian"
+    rod_distance_m: float | None = None
+    actuator: str = "ideal"
+    sensing: str = "ideal"
 
 
 class _Evaluator:
@@ -103,11 +128,15 @@ class _Evaluator:
 
     def __call__(self, impulse: float) -> tuple[bool, str, dict]:
         job = self.job
-        push = GaussianPush.from_impulse(
-            impulse, sigma=job.sigma, direction=job.direction, frame=job.push_frame, model=job.push_model
-        )
+        if job.disturbance == "rod":
+            push = DisturbanceRod(distance_for_impulse(impulse, job.rod), job.rod, frame=job.push_frame)
+        else:
+            push = GaussianPush.from_impulse(
+                impulse, sigma=job.sigma, direction=job.direction, frame=job.push_frame, model=job.push_model
+            )
         log = self.simulator.run(self.controller, push, self.q0)
         checks = {
+            "delivered_impulse_Ns": float(push.impulse),
             "ankle_saturated_steps": int(log.ankle_saturated.sum()),
             "torque_saturated_steps": int(log.torque_saturated.sum()),
             "slipping_steps": int(log.slipping.sum()),
@@ -144,6 +173,7 @@ class _Search:
         self.scanning = True
         self.round: list[float] = []
         self.checks: dict = {}
+        self.delivered: dict[float, float] = {0.0: 0.0}
 
     @property
     def done(self) -> bool:
@@ -154,7 +184,9 @@ class _Search:
     def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
         self.pending.discard(impulse)
         self.results[impulse] = (ok, reason)
-        for key, value in (checks or {}).items():
+        checks = dict(checks or {})
+        self.delivered[impulse] = checks.pop("delivered_impulse_Ns", impulse)
+        for key, value in checks.items():
             if key.startswith("min_"):
                 self.checks[key] = min(self.checks.get(key, math.inf), value)
             elif key.startswith("max_"):
@@ -220,8 +252,8 @@ class _Search:
             push_model=job.push_model,
             sigma_s=job.sigma,
             direction=job.direction,
-            max_impulse_Ns=round(self.low, 4),
-            first_fall_Ns=round(self.high, 4) if math.isfinite(self.high) else math.inf,
+            max_impulse_Ns=round(self.delivered.get(self.low, self.low), 4),
+            first_fall_Ns=round(self.delivered.get(self.high, self.high), 4) if math.isfinite(self.high) else math.inf,
             runs=len(self.results),
             fall_reason=self.reason,
             thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
@@ -229,6 +261,12 @@ class _Search:
             engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
             checks=dict(self.checks),
+            disturbance=job.disturbance,
+            rod_distance_m=(
+                round(distance_for_impulse(self.low, job.rod), 4) if job.disturbance == "rod" and self.low > 0 else None
+            ),
+            actuator=job.config.actuator,
+            sensing=job.config.sensing,
         )
 
 

@@ -39,7 +39,9 @@ class Controller(Protocol):
 
     With a free foot (:class:`tulip_qp.simulation.SimulationConfig` ``contact="foot"``) the simulator
     also passes ``foot=(pose, rates)``, the foot's ``[x, z, pitch]`` (m, m, rad about +y) and their
-    rates, as an IMU on the foot would measure them; a controller may ignore it.
+    rates, as an IMU on the foot would measure them; a controller may ignore it. With
+    series-elastic actuators (``actuator="sea"``) it passes ``torque``, the joint torques the
+    actuators' springs measure now (N m), since the torque sent is then not the torque applied.
     """
 
     name: str
@@ -48,5 +50,7 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget internal state (mode, clocks, warm starts) before a new run."""
 
-    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None) -> np.ndarray:
+    def __call__(
+        self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None, torque: np.ndarray | None = None
+    ) -> np.ndarray:
         """Joint torques (N m) for joint positions q (rad) and velocities v (rad/s)."""

@@ -67,6 +67,7 @@ from tulip_qp.constraints import (
 )
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp_solver import QpSolver
+from tulip_qp.estimator import JointVelocityEstimator
 from tulip_qp.model import Robot
 from tulip_qp.observer import MomentumObserver
 from tulip_qp.posture import nominal_posture
@@ -112,6 +113,13 @@ class QpController:
         include them in the dynamics, so the CoP, torque and joint-limit rows hold during a push.
     observer_bandwidth
         Bandwidth ``K_O`` of the momentum observer (rad/s).
+    observer_tolerance
+        Largest jump of the measured state off the trapezoidal rule (rad, m) before the observer
+        restarts; quantised encoders need more than a count.
+    acceleration_noise
+        None: use the joint velocities given. A number (rad/s^2): estimate them from the joint
+        angles and the accelerations this controller planned (:mod:`tulip_qp.estimator`), for
+        encoder-differentiated velocities; it is the filter's process noise.
     """
 
     def __init__(
@@ -146,6 +154,8 @@ class QpController:
         lunge_acceleration: float = 1.0,
         observe_push: bool = True,
         observer_bandwidth: float = 500.0,
+        observer_tolerance: float = 1e-4,
+        acceleration_noise: float | None = None,
     ) -> None:
         self.robot = robot
         self.hip_locked = hip_locked
@@ -157,7 +167,10 @@ class QpController:
         self.lunge_acceleration = lunge_acceleration
         self.solver = QpSolver(solver)
         self.data = robot.data()
-        self.observer = MomentumObserver(robot, dt, observer_bandwidth) if observe_push else None
+        self.observer = MomentumObserver(robot, dt, observer_bandwidth, observer_tolerance) if observe_push else None
+        self.velocity_estimator = (
+            None if acceleration_noise is None else JointVelocityEstimator(robot.nq, dt, acceleration_noise)
+        )
         stops = tuple(i for i, name in enumerate(robot.joint_names) if name in stop_joints)
 
         self.dynamics = FootDynamics(robot)
@@ -196,6 +209,10 @@ class QpController:
         """Forget the previous torques and the solver's warm start."""
         self.status = ControllerStatus()
         self.previous_tau: np.ndarray | None = None
+        self.previous_measured: np.ndarray | None = None
+        self.planned_acceleration = np.zeros(self.robot.nq)
+        if self.velocity_estimator is not None:
+            self.velocity_estimator.reset()
         self.solver.reset()
         if self.observer is not None:
             self.observer.reset()
@@ -219,8 +236,18 @@ class QpController:
             constraint.add_to(problem, state)
         return problem, state
 
-    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-        """Joint torques (N m) from (q, v) and the foot's ``(pose, rates)`` (None: fixed foot).
+    def __call__(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        foot: tuple[np.ndarray, np.ndarray] | None = None,
+        torque: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Joint torques (N m) from (q, v), the foot's ``(pose, rates)`` (None: fixed foot) and the
+        measured joint ``torque`` (None: the actuators applied what was sent).
+
+        The observer integrates the torques that acted over the last period: the mean of the last
+        two measurements where they are measured, else the torques sent.
 
         Never raises on a solver failure (module docstring).
         """
@@ -230,10 +257,18 @@ class QpController:
         failed = False
         x = None
         state = None
+        if self.velocity_estimator is not None:
+            v = self.velocity_estimator.update(q, v, self.planned_acceleration)
         try:
             if self.observer is not None:
                 stops = self.stop.in_contact(q)
-                external = self.observer.update(np.concatenate([foot_q, q]), np.concatenate([foot_v, v]), stops)
+                applied = None
+                if torque is not None:
+                    measured = np.asarray(torque, dtype=float)
+                    previous = measured if self.previous_measured is None else self.previous_measured
+                    applied, self.previous_measured = 0.5 * (previous + measured), measured
+                configuration, velocity = np.concatenate([foot_q, q]), np.concatenate([foot_v, v])
+                external = self.observer.update(configuration, velocity, stops, applied)
                 force_x = self.observer.force_x
             else:
                 external, force_x = None, 0.0
@@ -256,8 +291,10 @@ class QpController:
             cop = (self.robot.sole_z * wrench[0] - wrench[2]) / wrench[1] if wrench[1] > 0 else math.nan
             mode = "fallback" if failed else self._mode(wrench, x)
             self.last_solution, self.last_state = x, state
+            self.planned_acceleration = x[: self.robot.nq]
         else:
             failed = True
+            self.planned_acceleration = np.zeros(self.robot.nq)
             tau = self._fallback_torque(q)
             cop, mode = math.nan, "fallback"
         self.previous_tau = tau

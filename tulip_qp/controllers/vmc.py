@@ -135,11 +135,14 @@ class VmcController:
             return (1.0 - blend) * lunge + blend * lock
         return lock
 
-    def __call__(self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None) -> np.ndarray:
+    def __call__(
+        self, q: np.ndarray, v: np.ndarray, foot: tuple | None = None, torque: np.ndarray | None = None
+    ) -> np.ndarray:
         """Joint torques (N m) from the joint state only.
 
         ``foot`` (the foot's pose and rates, where the simulator offers it) is ignored: the thesis's
-        VMC assumes a flat foot on the ground and measures everything from the ankle.
+        VMC assumes a flat foot on the ground and measures everything from the ankle. So is the
+        measured ``torque``: VMC is a feed-forward torque law, its torque loops are the actuators'.
         """
         robot, model, data = self.robot, self.robot.model, self.data
         pin.centerOfMass(model, data, q, v)

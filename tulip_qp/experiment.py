@@ -1,0 +1,236 @@
+"""The thesis's experiment in simulation (chapters 8-10): ``tulip-qp experiment``.
+
+On the real TULip the largest allowable pushes were about half of every simulation's (Table 9-3:
+3.9 and 4.6 N s, +18 %), and the thesis blames the series-elastic actuators' bandwidth, foot
+rotation and the CoM estimate (sections 9-2, 10-1-2, 10-2). The experiment-grade simulation has
+each of those effects as a switch:
+
+- ``foot``: a free foot that can tip, slide or lift (``contact="foot"``, chapter 8's robot stands
+  on its feet, not welded to the ground);
+- ``sea``: series-elastic actuators with the measured torque bandwidths (:mod:`tulip_qp.actuators`);
+- ``sensing``: encoders, filtered velocities and the CoM-estimate drift (:mod:`tulip_qp.sensing`);
+- ``rod``: the disturbance rod of chapter 8 instead of the Gaussian push (:mod:`tulip_qp.rod`).
+
+Three tables, each a set of largest-push searches (:mod:`tulip_qp.sweep`) with the experiment's
+gains (Tables 9-1 and 9-2) on ``tulip.urdf``:
+
+1. ``all-effects``: every effect on, ``vmc-ankle`` and ``vmc-hip-ankle`` beside Table 9-3;
+2. ``one-at-a-time``: the ideal simulation (fixed foot, torque sources, the true state, the
+   Gaussian push) and each effect alone, to see which explains the drop;
+3. ``qp``: ``qp-ankle`` and ``qp`` with every effect on, in both engines, with the constraint
+   counts, beside ``vmc-hip-ankle`` in the same simulation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from tulip_qp.simulation import SimulationConfig
+from tulip_qp.sweep import SweepJob, SweepResult, run_sweep
+
+#: Table 9-3: the largest allowable impulse measured on TULip (N s).
+THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
+EFFECTS = ("foot", "sea", "sensing", "rod")
+#: The experiment's gain presets (Tables 9-1 and 9-2).
+EXPERIMENT_GAINS = {"vmc-ankle": "table-9-1", "vmc-hip-ankle": "table-9-2"}
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Which effects of the real robot a simulation has (module docstring)."""
+
+    foot: bool = False
+    sea: bool = False
+    sensing: bool = False
+    rod: bool = False
+
+    @classmethod
+    def all(cls) -> Effects:
+        return cls(True, True, True, True)
+
+    @property
+    def names(self) -> list[str]:
+        return [name for name in EFFECTS if getattr(self, name)]
+
+    @property
+    def label(self) -> str:
+        names = self.names
+        return "all effects" if len(names) == len(EFFECTS) else " + ".join(names) if names else "ideal"
+
+    def config(self, engine: str = "pinocchio", seed: int = 0) -> SimulationConfig:
+        """The simulator's settings with these effects."""
+        return SimulationConfig(
+            contact="foot" if self.foot else "fixed",
+            actuator="sea" if self.sea else "ideal",
+            sensing="thesis" if self.sensing else "ideal",
+            sensing_seed=seed,
+            engine=engine,
+        )
+
+
+def controller_options(controller: str, hardware: bool = True) -> tuple:
+    """Constructor options: the experiment's VMC gains; the QP's settings for measured states."""
+    if controller in EXPERIMENT_GAINS:
+        return (("gains", EXPERIMENT_GAINS[controller]),)
+    return tuple(sorted(QP_HARDWARE.items())) if hardware else ()
+
+
+#: QP settings for an experiment-grade simulation (see the README's experiment section for why).
+QP_HARDWARE: dict = {}
+
+
+def job(model: str, controller: str, effects: Effects, engine: str = "pinocchio", seed: int = 0) -> SweepJob:
+    """One largest-push search of the experiment."""
+    return SweepJob(
+        model=model,
+        controller=controller,
+        controller_options=controller_options(controller),
+        step=0.5,
+        maximum=10.0,
+        tolerance=0.01,
+        config=effects.config(engine, seed),
+        disturbance="rod" if effects.rod else "gaussian",
+    )
+
+
+def experiment_jobs(model: str = "tulip", engines: tuple[str, ...] = ("pinocchio", "mujoco"), seed: int = 0):
+    """The three tables' jobs as ``(table, effects, job)``, each search listed once."""
+    rows = []
+    for controller in EXPERIMENT_GAINS:
+        rows.append(("all-effects", Effects.all(), job(model, controller, Effects.all(), seed=seed)))
+    singles = [Effects()] + [Effects(**{name: True}) for name in EFFECTS]
+    for effects in singles:
+        for controller in EXPERIMENT_GAINS:
+            rows.append(("one-at-a-time", effects, job(model, controller, effects, seed=seed)))
+    for engine in engines:
+        for controller in ("vmc-hip-ankle", "qp-ankle", "qp"):
+            rows.append(("qp", Effects.all(), job(model, controller, Effects.all(), engine, seed)))
+    return rows
+
+
+def run_experiment(
+    model: str = "tulip",
+    engines: tuple[str, ...] = ("pinocchio", "mujoco"),
+    seed: int = 0,
+    workers: int | None = None,
+    show_progress: bool = True,
+) -> list[dict]:
+    """Run every search once (a job shared by two tables runs once); one row per table entry."""
+    rows = experiment_jobs(model, engines, seed)
+    unique = list(dict.fromkeys(job for _, _, job in rows))
+    results = dict(zip(unique, run_sweep(unique, workers=workers, show_progress=show_progress), strict=True))
+    return [_row(table, effects, results[job]) for table, effects, job in rows]
+
+
+def _row(table: str, effects: Effects, result: SweepResult) -> dict:
+    row = {"table": table, "effects": effects.names, "label": effects.label, **asdict(result)}
+    row["thesis_Ns"] = THESIS_TABLE_9_3.get(result.controller) if table == "all-effects" else None
+    return row
+
+
+def format_tables(rows: list[dict]) -> str:
+    """The three tables as markdown."""
+    lines = []
+    by_table = {name: [row for row in rows if row["table"] == name] for name in ("all-effects", "one-at-a-time", "qp")}
+    lines += [
+        "Table 1: every effect on (free foot, SEA, thesis sensing, disturbance rod), Tables 9-1/9-2 gains",
+        "",
+        "| controller | largest impulse [N s] | rod d_2 [m] | Table 9-3 [N s] | difference | first fall |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in by_table["all-effects"]:
+        thesis = row["thesis_Ns"]
+        lines.append(
+            f"| {row['controller']} | {row['max_impulse_Ns']:.2f} | {_distance(row)} | {thesis:.1f} | "
+            f"{100 * (row['max_impulse_Ns'] / thesis - 1):+.0f} % | {row['fall_reason']} |"
+        )
+    table = {row["controller"]: row["max_impulse_Ns"] for row in by_table["all-effects"]}
+    if table.get("vmc-ankle"):
+        gain = 100 * (table["vmc-hip-ankle"] / table["vmc-ankle"] - 1)
+        lines.append(f"\nhip-ankle over ankle: {gain:+.1f} % (thesis +18 %)")
+    lines += [
+        "",
+        "Table 2: one effect at a time (the rest ideal: fixed foot, torque sources, true state, Gaussian push)",
+        "",
+        "| effects | vmc-ankle [N s] | vmc-hip-ankle [N s] | change from ideal (ankle, hip-ankle) |",
+        "|---|---|---|---|",
+    ]
+    singles: dict[str, dict] = {}
+    for row in by_table["one-at-a-time"]:
+        singles.setdefault(row["label"], {})[row["controller"]] = row["max_impulse_Ns"]
+    ideal = singles.get("ideal", {})
+    for label, values in singles.items():
+        ankle, hip = values.get("vmc-ankle", float("nan")), values.get("vmc-hip-ankle", float("nan"))
+        change = (
+            f"{100 * (ankle / ideal['vmc-ankle'] - 1):+.0f} %, {100 * (hip / ideal['vmc-hip-ankle'] - 1):+.0f} %"
+            if ideal
+            else "-"
+        )
+        lines.append(f"| {label} | {ankle:.2f} | {hip:.2f} | {change} |")
+    lines += [
+        "",
+        "Table 3: the QP in the experiment-grade simulation (every effect on); counts over the search's runs "
+        "(recovered runs in brackets)",
+        "",
+        "| engine | controller | largest impulse [N s] | CoP/ankle sat. | torque sat. | slipping | fallbacks "
+        "| joint range exits | tipped recovered runs | foot pitch, recovered [mrad] | first fall |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in by_table["qp"]:
+        checks = row["checks"]
+        lines.append(
+            f"| {row['engine']} | {row['controller']} | {row['max_impulse_Ns']:.2f} | "
+            f"{_count(checks, 'ankle_saturated_steps')} | {_count(checks, 'torque_saturated_steps')} | "
+            f"{_count(checks, 'slipping_steps')} | {_count(checks, 'solver_failed_steps')} | "
+            f"{checks.get('joint_range_exits', 0)} | {checks.get('tipped_recovered_runs', 0)} of "
+            f"{checks.get('recovered_runs', 0)} | {1e3 * checks.get('max_foot_pitch_recovered_rad', 0.0):.1f} | "
+            f"{row['fall_reason']} |"
+        )
+    return "\n".join(lines)
+
+
+def _distance(row: dict) -> str:
+    return f"{row['rod_distance_m']:.3f}" if row.get("rod_distance_m") is not None else "-"
+
+
+def _count(checks: dict, name: str) -> str:
+    return f"{checks.get(name, 0)} ({checks.get(name + '_recovered', 0)})"
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    """Run the experiment's three tables and print them."""
+    engines = tuple(args.engines)
+    if "mujoco" in engines:
+        import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
+    rows = run_experiment(args.model, engines, args.sensing_seed, args.workers, not args.quiet)
+    print(format_tables(rows))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2, default=str))
+    return 0
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``experiment`` subcommand."""
+    parser = subparsers.add_parser(
+        "experiment",
+        help="the thesis's experiment (chapters 8-10) in an experiment-grade simulation",
+        description="Largest allowable rod impulse with every effect of the real robot on, one effect at a time, "
+        "and the QP in the same simulation, beside Table 9-3.",
+    )
+    parser.add_argument("--model", default="tulip", help="tulip (default), dipm or a URDF path")
+    parser.add_argument(
+        "--engines",
+        nargs="+",
+        default=["pinocchio", "mujoco"],
+        choices=("pinocchio", "mujoco"),
+        help="engines of the QP table (default both)",
+    )
+    parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    parser.add_argument("--json", default=None, help="write every search as JSON (the sweep's format plus effects)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(func=cmd_experiment)
+    return parser
