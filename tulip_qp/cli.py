@@ -30,6 +30,8 @@ from tulip_qp.simulation import (
 )
 from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, write_csv, write_json
 
+#: Default largest scanned impulse by disturbance (N s): the rod's cables reach about 11.7 N s.
+ROD_MAXIMUM = {"rod": 10.0}
 #: Modules that add their own subcommands through ``register(subparsers)``.
 PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli", "tulip_qp.experiment")
 
@@ -188,7 +190,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                     direction=args.direction,
                     controller_options=tuple(sorted(_controller_options(args, controller).items())),
                     step=args.step,
-                    maximum=args.max_impulse,
+                    maximum=args.max_impulse
+                    if args.max_impulse is not None
+                    else ROD_MAXIMUM.get(args.disturbance, 20.0),
                     config=_config(args),
                     disturbance=args.disturbance,
                 )
@@ -257,7 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep_parser.add_argument("--controller", nargs="+", default=["vmc-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
     sweep_parser.add_argument("--step", type=float, default=0.5, help="coarse scan step in N s (default 0.5)")
-    sweep_parser.add_argument("--max-impulse", type=float, default=20.0, help="largest impulse scanned in N s")
+    sweep_parser.add_argument(
+        "--max-impulse", type=float, default=None, help="largest impulse scanned in N s (default 20, rod 10)"
+    )
     sweep_parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     sweep_parser.add_argument("--json", default=None, help="write results as a JSON list")
     sweep_parser.add_argument("--csv", default=None, help="write results as CSV")

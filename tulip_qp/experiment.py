@@ -25,11 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from tulip_qp.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
+from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
-from tulip_qp.sweep import SweepJob, SweepResult, run_sweep
+from tulip_qp.sweep import SweepJob, SweepResult, _Evaluator, run_sweep
 
 #: Table 9-3: the largest allowable impulse measured on TULip (N s).
 THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
@@ -71,15 +74,15 @@ class Effects:
         )
 
 
+#: QP settings for an experiment-grade simulation (see the README's experiment section for why).
+QP_HARDWARE: dict = {}
+
+
 def controller_options(controller: str, hardware: bool = True) -> tuple:
     """Constructor options: the experiment's VMC gains; the QP's settings for measured states."""
     if controller in EXPERIMENT_GAINS:
         return (("gains", EXPERIMENT_GAINS[controller]),)
     return tuple(sorted(QP_HARDWARE.items())) if hardware else ()
-
-
-#: QP settings for an experiment-grade simulation (see the README's experiment section for why).
-QP_HARDWARE: dict = {}
 
 
 def job(model: str, controller: str, effects: Effects, engine: str = "pinocchio", seed: int = 0) -> SweepJob:
@@ -200,6 +203,42 @@ def _count(checks: dict, name: str) -> str:
     return f"{checks.get(name, 0)} ({checks.get(name + '_recovered', 0)})"
 
 
+def _hit(model: str, controller: str, effects: Effects, engine: str, distance: float) -> RunLog:
+    """One rod hit from release distance ``distance`` (m) in the experiment-grade simulation."""
+    search = job(model, controller, effects, engine)
+    evaluator = _Evaluator(search)
+    return evaluator.simulator.run(evaluator.controller, DisturbanceRod(distance, search.rod), evaluator.q0)
+
+
+def experiment_figures(rows: list[dict], out_dir: str | Path, model: str = "tulip", workers: int | None = None):
+    """Figs. 9-2 / 9-4 (Table 8-1's release distances) and 9-6 (each controller's largest hit); returns paths."""
+    from tulip_qp.viz.experiment_plots import disturbance_set_figure, lunge_figure
+    from tulip_qp.viz.plots import save_figure
+
+    sets = {
+        "fig_9_2": ("vmc-ankle", "Fig. 9-2", list(TABLE_8_1_ANKLE)),
+        "fig_9_4": ("vmc-hip-ankle", "Fig. 9-4", list(TABLE_8_1)),
+    }
+    runs = [(name, controller, "pinocchio", d) for name, (controller, _, ds) in sets.items() for d in ds]
+    for row in rows:  # each controller's largest allowable hit in each engine
+        if row["table"] == "qp" and row.get("rod_distance_m"):
+            name = f"fig_9_6_{row['controller']}_{row['engine']}"
+            runs.append((name, row["controller"], row["engine"], row["rod_distance_m"]))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_hit, model, controller, Effects.all(), engine, d) for _, controller, engine, d in runs]
+        logs = [future.result() for future in futures]
+    paths = []
+    for name, (controller, figure_name, _) in sets.items():
+        chosen = [log for run, log in zip(runs, logs, strict=True) if run[0] == name]
+        title = f"{controller}, every effect on, Table 8-1 rod hits ({figure_name})"
+        paths += save_figure(disturbance_set_figure(chosen, title), out_dir, name)
+    for (name, controller, engine, _), log in zip(runs, logs, strict=True):
+        if name.startswith("fig_9_6"):
+            title = f"{controller}, {engine}, largest allowable rod hit (Fig. 9-6)"
+            paths += save_figure(lunge_figure(log, title), out_dir, name)
+    return paths
+
+
 def cmd_experiment(args: argparse.Namespace) -> int:
     """Run the experiment's three tables and print them."""
     engines = tuple(args.engines)
@@ -209,6 +248,9 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     print(format_tables(rows))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2, default=str))
+    if args.out:
+        for path in experiment_figures(rows, args.out, args.model, args.workers):
+            print(f"wrote {path}")
     return 0
 
 
@@ -231,6 +273,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     parser.add_argument("--json", default=None, help="write every search as JSON (the sweep's format plus effects)")
+    parser.add_argument("--out", default=None, help="directory for Figs. 9-2, 9-4 and 9-6 (PNG and PDF)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_experiment)
     return parser

@@ -1,0 +1,75 @@
+"""The QP's joint-velocity Kalman filter (tulip_qp.estimator)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tulip_qp.estimator import JointVelocityEstimator, kalman_gains
+
+COUNT = 2.0 * math.pi / 7500
+DT = 1e-3
+
+
+def _quantise(q):
+    return np.round(q / COUNT) * COUNT
+
+
+def test_gains_solve_the_steady_state_riccati_equation():
+    noise_q, noise_a = COUNT / math.sqrt(12), 3.0
+    gains = kalman_gains(DT, noise_q, noise_a)
+    F = np.array([[1.0, DT], [0.0, 1.0]])
+    G = np.array([[0.5 * DT * DT], [DT]])
+    Q, H, R = noise_a**2 * G @ G.T, np.array([[1.0, 0.0]]), noise_q**2
+    # iterate the filter's covariance recursion to its fixed point and compare the gain
+    P = np.eye(2)
+    for _ in range(20000):
+        predicted = F @ P @ F.T + Q
+        K = predicted @ H.T / (H @ predicted @ H.T + R)
+        P = (np.eye(2) - K @ H) @ predicted
+    np.testing.assert_allclose(gains, K.ravel(), rtol=1e-6)
+
+
+def test_the_filter_beats_differentiation_on_quantised_angles():
+    """A sinusoidal joint motion read by a 7500-count encoder, with the acceleration the plan knew."""
+    t = np.arange(0.0, 2.0, DT)
+    q, v, a = 0.2 * np.sin(3 * t), 0.6 * np.cos(3 * t), -1.8 * np.sin(3 * t)
+    estimator = JointVelocityEstimator(1, DT, acceleration_noise=3.0)
+    estimates = [
+        estimator.update(_quantise(q[k : k + 1]), v[k : k + 1], a[k - 1 : k] if k else np.zeros(1))[0]
+        for k in range(len(t))
+    ]
+    differentiated = np.diff(_quantise(q)) / DT
+    error_filter = np.sqrt(np.mean((np.array(estimates)[500:] - v[500:]) ** 2))
+    error_difference = np.sqrt(np.mean((differentiated[499:] - v[500:]) ** 2))
+    assert error_filter < 0.02 < error_difference / 10
+
+
+def test_constant_velocity_is_tracked_without_lag_and_reset_restarts():
+    estimator = JointVelocityEstimator(2, DT, acceleration_noise=3.0)
+    speed = np.array([0.5, -1.0])
+    for k in range(2000):
+        estimate = estimator.update(_quantise(speed * k * DT), np.zeros(2), np.zeros(2))
+    np.testing.assert_allclose(estimate, speed, atol=0.02)
+    estimator.reset()
+    np.testing.assert_array_equal(estimator.update(np.zeros(2), np.array([3.0, 4.0]), np.zeros(2)), [3.0, 4.0])
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("dt", 0.0), ("measurement_noise", -1.0), ("acceleration_noise", math.nan)]
+)
+def test_bad_filter_constants_are_named(name, value):
+    arguments = {"dt": DT, "measurement_noise": 1e-4, "acceleration_noise": 3.0, name: value}
+    with pytest.raises(ValueError, match=name):
+        kalman_gains(**arguments)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.5, 100.0), st.floats(-2.0, 2.0))
+def test_estimates_stay_finite_and_near_a_steady_speed(noise, speed):
+    estimator = JointVelocityEstimator(1, DT, acceleration_noise=noise)
+    for k in range(1500):
+        estimate = estimator.update(_quantise(np.array([speed * k * DT])), np.zeros(1), np.zeros(1))
+    assert np.all(np.isfinite(estimate)) and abs(estimate[0] - speed) < 0.1
