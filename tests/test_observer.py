@@ -94,3 +94,36 @@ def test_nudge_dies_out_on_mujoco_soft_floor(tmp_path, time_constant, foot_mass)
     robot = robot_with_foot_mass(tmp_path, foot_mass)
     config = SimulationConfig(contact="foot", engine="mujoco", mujoco_solref=(time_constant, 1.0))
     _assert_settled(*_nudged(robot, config))
+
+
+class ObserverProbe:
+    """A QP controller that records its push estimate; ``forward_torque`` False hides the measured torque."""
+
+    def __init__(self, controller, forward_torque):
+        self.controller, self.forward_torque, self.force_x = controller, forward_torque, []
+        self.name, self.icp_desired = controller.name, controller.icp_desired
+
+    @property
+    def status(self):
+        return self.controller.status
+
+    def reset(self):
+        self.controller.reset()
+
+    def __call__(self, q, v, foot=None, torque=None):
+        tau = self.controller(q, v, foot, torque if self.forward_torque else None)
+        self.force_x.append(abs(self.controller.observer.force_x))
+        return tau
+
+
+def test_with_series_elastic_actuators_the_measured_torque_keeps_the_observer_honest(tulip):
+    """No push, SEA lag: fed the torques sent, the observer reads the lag as a push; fed the springs' torques, not."""
+    largest = {}
+    for forward in (False, True):
+        probe = ObserverProbe(make_controller("qp", tulip), forward)
+        simulator = Simulator(tulip, SimulationConfig(actuator="sea"))
+        q0 = equilibrium_posture(tulip, probe.controller, probe.icp_desired, simulator.stop_torque)
+        q0[0] += 0.02  # off balance: the controller must change the ankle torque, and the springs lag
+        simulator.run(probe, GaussianPush(0.0), q0, duration=0.3)
+        largest[forward] = max(probe.force_x)
+    assert largest[True] < 1.0 and largest[False] > 10.0, largest

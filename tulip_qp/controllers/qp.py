@@ -65,6 +65,7 @@ from tulip_qp.constraints import (
     NormalForceConstraint,
     TorqueLimitConstraint,
 )
+from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp_solver import QpSolver
 from tulip_qp.estimator import JointVelocityEstimator
@@ -116,6 +117,9 @@ class QpController:
     observer_tolerance
         Largest jump of the measured state off the trapezoidal rule (rad, m) before the observer
         restarts; quantised encoders need more than a count.
+    torque_rate
+        None, or ``(k_s, w_max, h)``: plan only torques series-elastic actuators can reach from the
+        measured ``torque`` within ``h`` seconds (:mod:`tulip_qp.constraints.torque_rate`).
     acceleration_noise
         None: use the joint velocities given. A number (rad/s^2): estimate them from the joint
         angles and the accelerations this controller planned (:mod:`tulip_qp.estimator`), for
@@ -156,6 +160,7 @@ class QpController:
         observer_bandwidth: float = 500.0,
         observer_tolerance: float = 1e-4,
         acceleration_noise: float | None = None,
+        torque_rate: tuple[float, float, float] | None = None,
     ) -> None:
         self.robot = robot
         self.hip_locked = hip_locked
@@ -203,6 +208,9 @@ class QpController:
             JointLimitConstraint(robot, dt, deceleration, position_margin, stops),
             self.stop,
         ]
+        self.torque_rate = None if torque_rate is None else TorqueRateConstraint(*torque_rate)
+        if self.torque_rate is not None:
+            self.constraints.append(self.torque_rate)
         self.reset()
 
     def reset(self) -> None:
@@ -259,6 +267,8 @@ class QpController:
         state = None
         if self.velocity_estimator is not None:
             v = self.velocity_estimator.update(q, v, self.planned_acceleration)
+        if self.torque_rate is not None:
+            self.torque_rate.set_measurement(torque, v)
         try:
             if self.observer is not None:
                 stops = self.stop.in_contact(q)
