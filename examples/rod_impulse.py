@@ -1,9 +1,10 @@
 """Impulse of the disturbance rod against its release distance (thesis Fig. 8-2(b), Table 8-1).
 
-Theory (eq 8-6, the rod stops dead) for the default cable length (eq 8-6 fitted to
-Table 8-1's hip-ankle column), Table 8-1's medians, and the simulated impulse of the
-rod model (:mod:`tulip_qp.rod`, 1 ms control steps) hitting (a) an immovable target
-and (b) a free 5 kg mass, about the robot's effective mass at the push point.
+Theory (eq 8-6, the rod stops dead) for the default cable length (fitted so that hits on the
+simulated TULip deliver Table 8-1's impulses, ``examples/fit_rod_cable.py``), Table 8-1's
+medians, and the simulated impulse of the rod model (:mod:`tulip_qp.rod`, 1 ms control steps)
+hitting (a) an immovable target, (b) a free 5 kg mass, and (c) the robot, from
+``results/rod_cable_fit.json`` where that file exists.
 
 Run: ``python examples/rod_impulse.py [--out DIR] [--json PATH]``.
 """
@@ -64,7 +65,7 @@ def main() -> None:
     parser.add_argument("--json", default="results/rod_impulse.json", help="where to write the numbers")
     args = parser.parse_args()
     parameters = RodParameters()
-    print(f"cable length (eq 8-6 fitted to Table 8-1): {parameters.cable_length:.4f} m")
+    print(f"cable length (fitted on the robot, examples/fit_rod_cable.py): {parameters.cable_length:.4f} m")
     print(
         f"contact: k = {parameters.contact_stiffness:g} N/m, c = {parameters.contact_damping:g} N s/m, "
         f"m_r = {parameters.mass:g} kg"
@@ -108,6 +109,10 @@ def main() -> None:
     simulated = [row["distance"] for row in rows]
     axes.plot(simulated, [row["immovable"]["impulse"] for row in rows], "s--", label="model, immovable target")
     axes.plot(simulated, [row["free_mass"]["impulse"] for row in rows], "^--", label=f"model, free {FREE_MASS:g} kg")
+    robot_fit = Path("results/rod_cable_fit.json")
+    if robot_fit.exists():
+        hits = json.loads(robot_fit.read_text())["rows"]
+        axes.plot([h["d2_m"] for h in hits], [h["simulated_Ns"] for h in hits], "D-", label="model, simulated TULip")
     axes.set_xlabel("release distance $d_2$ [m]")
     axes.set_ylabel("impulse $I_d$ [N s]")
     axes.set_title(f"disturbance rod, $l$ = {parameters.cable_length:.3f} m, $m_r$ = {parameters.mass:g} kg")

@@ -148,7 +148,7 @@ def test_the_experiment_lists_each_search_once_and_prints_three_tables():
     rows = experiment_jobs("tulip", ("pinocchio", "mujoco"))
     searches = {search for _, _, search in rows}
     # vmc-hip-ankle with every effect in Pinocchio belongs to tables 1 and 3: one search
-    assert len(rows) == 2 + 10 + 6 and len(searches) == len(rows) - 1
+    assert len(rows) == 2 + 10 + 6 + 4 and len(searches) == len(rows) - 2
     fake = []
     for table, effects, search in rows:
         fake.append(
@@ -163,7 +163,8 @@ def test_the_experiment_lists_each_search_once_and_prints_three_tables():
                 "fall_reason": "x",
                 "thesis_Ns": {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}.get(search.controller),
                 "checks": {},
+                "options": dict(search.controller_options),
             }
         )
     text = format_tables(fake)
-    assert text.count("Table ") >= 3 and "| ideal |" in text and "| sea |" in text and "mujoco" in text
+    assert text.count("Table ") >= 4 and "| ideal |" in text and "| sea |" in text and "mujoco" in text

@@ -18,7 +18,9 @@ gains (Tables 9-1 and 9-2) on ``tulip.urdf``:
 2. ``one-at-a-time``: the ideal simulation (fixed foot, torque sources, the true state, the
    Gaussian push) and each effect alone, to see which explains the drop;
 3. ``qp``: ``qp-ankle`` and ``qp`` with every effect on, in both engines, with the constraint
-   counts, beside ``vmc-hip-ankle`` in the same simulation.
+   counts, beside ``vmc-hip-ankle`` in the same simulation;
+4. ``qp-settings``: ``qp`` with its default settings and with :data:`QP_HARDWARE`, in the ideal
+   and in the experiment-grade simulation: what the hardware settings buy and cost.
 """
 
 from __future__ import annotations
@@ -74,8 +76,12 @@ class Effects:
         )
 
 
-#: QP settings for an experiment-grade simulation (see the README's experiment section for why).
-QP_HARDWARE: dict = {}
+#: QP settings for measured states and lagging actuators (README, experiment section): a lower ICP
+#: gain (20 amplifies the encoders' velocity noise into CoP chatter between heel and toe),
+#: velocities from the Kalman filter of :mod:`tulip_qp.estimator` instead of differentiated
+#: encoders, and no push observer (on noisy velocities and lagging torques its estimate destabilises
+#: the loop). Table 4 of the experiment measures what each costs.
+QP_HARDWARE: dict = {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False}
 
 
 def controller_options(controller: str, hardware: bool = True) -> tuple:
@@ -85,12 +91,14 @@ def controller_options(controller: str, hardware: bool = True) -> tuple:
     return tuple(sorted(QP_HARDWARE.items())) if hardware else ()
 
 
-def job(model: str, controller: str, effects: Effects, engine: str = "pinocchio", seed: int = 0) -> SweepJob:
-    """One largest-push search of the experiment."""
+def job(
+    model: str, controller: str, effects: Effects, engine: str = "pinocchio", seed: int = 0, hardware: bool = True
+) -> SweepJob:
+    """One largest-push search of the experiment (``hardware``: the QP with :data:`QP_HARDWARE`)."""
     return SweepJob(
         model=model,
         controller=controller,
-        controller_options=controller_options(controller),
+        controller_options=controller_options(controller, hardware),
         step=0.5,
         maximum=10.0,
         tolerance=0.01,
@@ -111,6 +119,9 @@ def experiment_jobs(model: str = "tulip", engines: tuple[str, ...] = ("pinocchio
     for engine in engines:
         for controller in ("vmc-hip-ankle", "qp-ankle", "qp"):
             rows.append(("qp", Effects.all(), job(model, controller, Effects.all(), engine, seed)))
+    for effects in (Effects(), Effects.all()):
+        for hardware in (False, True):
+            rows.append(("qp-settings", effects, job(model, "qp", effects, seed=seed, hardware=hardware)))
     return rows
 
 
@@ -190,6 +201,21 @@ def format_tables(rows: list[dict]) -> str:
             f"{_count(checks, 'slipping_steps')} | {_count(checks, 'solver_failed_steps')} | "
             f"{checks.get('joint_range_exits', 0)} | {checks.get('tipped_recovered_runs', 0)} of "
             f"{checks.get('recovered_runs', 0)} | {1e3 * checks.get('max_foot_pitch_recovered_rad', 0.0):.1f} | "
+            f"{row['fall_reason']} |"
+        )
+    lines += [
+        "",
+        "Table 4: what the QP's hardware settings cost and buy (Pinocchio)",
+        "",
+        "| simulation | QP settings | largest impulse [N s] | tipped recovered runs | fallbacks | first fall |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in [row for row in rows if row["table"] == "qp-settings"]:
+        settings = "hardware" if row["options"] else "default"
+        checks = row["checks"]
+        lines.append(
+            f"| {row['label']} | {settings} | {row['max_impulse_Ns']:.2f} | "
+            f"{checks.get('tipped_recovered_runs', '-')} | {checks.get('solver_failed_steps', 0)} | "
             f"{row['fall_reason']} |"
         )
     return "\n".join(lines)

@@ -14,9 +14,15 @@ Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
   numbers, :mod:`tulip_qp.plants.mujoco_plant`).
 
 Each control step (period ``dt``, zero-order hold) the loop reads the plant's
-state, asks the controller for torques (controllers see the joint state, and
-the foot's state where they use it), clips them at the URDF effort, steps the
-plant, and logs what the plant measured. Mechanical stops
+state, passes it through the sensing model (``sensing``: the true state, or
+TULip's encoders, filtered velocities and CoM drift, :mod:`tulip_qp.sensing`),
+asks the controller for torques (controllers see the joint state, and the
+foot's state where they use it; with series-elastic actuators also the
+measured spring torques), clips them at the URDF effort, passes them through
+the actuators (``actuator``: torque sources, or series-elastic actuators,
+:mod:`tulip_qp.actuators`), lets a stateful disturbance (the rod,
+:mod:`tulip_qp.rod`) see the push point's motion, steps the plant, and logs
+the true state and what the plant measured. Mechanical stops
 (:mod:`tulip_qp.stops`) are part of the robot in every engine.
 
 Outcome criterion, the same for every controller: the robot **fell** as soon
