@@ -70,6 +70,8 @@ def test_bad_filter_constants_are_named(name, value):
 @given(st.floats(0.5, 100.0), st.floats(-2.0, 2.0))
 def test_estimates_stay_finite_and_near_a_steady_speed(noise, speed):
     estimator = JointVelocityEstimator(1, DT, acceleration_noise=noise)
-    for k in range(1500):
-        estimate = estimator.update(_quantise(np.array([speed * k * DT])), np.zeros(1), np.zeros(1))
-    assert np.all(np.isfinite(estimate)) and abs(estimate[0] - speed) < 0.1
+    estimates = [
+        estimator.update(_quantise(np.array([speed * k * DT])), np.zeros(1), np.zeros(1))[0] for k in range(1500)
+    ]
+    # each estimate carries quantisation noise (more with more process noise); their mean has no bias
+    assert np.all(np.isfinite(estimates)) and abs(np.mean(estimates[-500:]) - speed) < 0.01
