@@ -64,6 +64,11 @@ def test_simulate_writes_log_and_json(tmp_path, capsys):
             ["simulate", "--contact", "foot", "--push-model", "thesis-printed"],
             "supports only push model 'force', got 'thesis-printed'",
         ),
+        (["simulate", "--disturbance", "rod", "--peak", "40"], "--peak does not apply to the rod"),
+        (["simulate", "--disturbance", "rod", "--impulse", "30"], "rod impulse must be in"),
+        (["simulate", "--sensing-seed", "-1"], "sensing_seed must be an integer >= 0, got -1"),
+        (["sweep", "--disturbance", "rod", "--max-impulse", "30"], "beyond what the rod's"),
+        (["experiment", "--workers", "0"], "workers must be a positive integer, got 0"),
     ],
 )
 def test_bad_input_is_one_clear_line(argv, message, capsys):
@@ -89,3 +94,13 @@ def test_python_dash_m_entry_point():
         check=True,
     )
     assert json.loads(result.stdout)["mass_kg"] == pytest.approx(17.94)
+
+
+def test_simulate_an_experiment_grade_rod_hit(tmp_path):
+    summary = tmp_path / "run.json"
+    argv = ["simulate", "--model", "tulip", "--controller", "vmc-ankle", "--gains", "table-9-1", "--impulse", "3"]
+    argv += ["--disturbance", "rod", "--contact", "foot", "--actuator", "sea", "--sensing", "thesis"]
+    assert main([*argv, "--json", str(summary)]) == 0
+    data = json.loads(summary.read_text())
+    # the rod delivers more than its eq. 8-6 impulse: it does not stop dead on the robot
+    assert data["recovered"] is True and 3.1 < data["impulse_Ns"] < 3.6

@@ -267,6 +267,8 @@ def experiment_figures(rows: list[dict], out_dir: str | Path, model: str = "tuli
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """Run the experiment's three tables and print them."""
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {args.workers}")
     engines = tuple(args.engines)
     if "mujoco" in engines:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
