@@ -8,6 +8,7 @@ from tulip_qp.constraints.joint_limits import JointLimitConstraint, acceleration
 from tulip_qp.constraints.knee_stop import MechanicalStopConstraint
 from tulip_qp.constraints.normal_force import NormalForceConstraint
 from tulip_qp.constraints.torque_limits import TorqueLimitConstraint
+from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 
 __all__ = [
     "Constraint",
@@ -18,6 +19,7 @@ __all__ = [
     "MechanicalStopConstraint",
     "NormalForceConstraint",
     "TorqueLimitConstraint",
+    "TorqueRateConstraint",
     "acceleration_bounds",
     "viability_upper_bound",
 ]

@@ -64,8 +64,8 @@ from tulip_qp.constraints import (
     MechanicalStopConstraint,
     NormalForceConstraint,
     TorqueLimitConstraint,
+    TorqueRateConstraint,
 )
-from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp_solver import QpSolver
 from tulip_qp.estimator import JointVelocityEstimator
