@@ -19,7 +19,6 @@ import time
 from collections.abc import Sequence
 
 import meshcat
-import zmq
 
 from tulip_qp.simulation import RunLog
 from tulip_qp.viz.meshcat_playback import PlaybackOptions, build_scene
@@ -112,26 +111,12 @@ class MeshcatServer:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         self._loop = None
-        _drop_unsent_messages()
 
     def __enter__(self) -> MeshcatServer:
         return self.start()
 
     def __exit__(self, *exc) -> None:
         self.stop()
-
-
-def _drop_unsent_messages() -> None:
-    """Let the process exit at once: meshcat's shared ZMQ contexts would otherwise wait, at exit,
-    for messages still queued on sockets nobody reads any more (ZMQ's default linger is forever)."""
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
-    from meshcat.visualizer import ViewerWindow
-
-    for context in (ViewerWindow.context, ZMQWebSocketBridge.context):
-        for socket_ in list(getattr(context, "_sockets", ())):
-            with contextlib.suppress(Exception):
-                socket_.setsockopt(zmq.LINGER, 0)
-        context.setsockopt(zmq.LINGER, 0)
 
 
 def _free_port(host: str) -> int:
