@@ -69,6 +69,9 @@ def test_view_serve_command_sends_scene_to_a_real_server(run_file):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # a shell that runs the tests in the background ignores SIGINT, the child would inherit that
+        # and never see the Ctrl-C this test sends
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         summary = read_json(process.stdout)
