@@ -42,7 +42,12 @@ def test_tulip_matches_tables_2_1_and_2_2(tulip):
     pin.framesForwardKinematics(tulip.model, data, np.zeros(3))
     push_height = data.oMf[tulip.frame_ids["push"]].translation[2] - data.oMi[tulip.trunk_joint].translation[2]
     assert push_height == pytest.approx(0.365)
-    assert 0.320 + 0.275 + 0.499 == pytest.approx(1.094)
+    # Table 2-1's trunk length and total height live in the URDF only as the trunk's visual box
+    visuals = pin.buildGeomFromUrdf(tulip.model, str(tulip.path), pin.GeometryType.VISUAL)
+    box = visuals.geometryObjects[visuals.getGeometryId("trunk_0")]
+    assert 2 * box.geometry.halfSide[2] == pytest.approx(0.499)
+    top = data.oMi[tulip.trunk_joint].translation[2] + box.placement.translation[2] + box.geometry.halfSide[2]
+    assert top == pytest.approx(1.094)
 
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
@@ -78,7 +83,14 @@ def test_users_own_urdf_is_read_not_assumed(tmp_path):
 @pytest.mark.parametrize(
     "old, new, message",
     [
-        ('<mass value="6.48"/>', '<mass value="-6.48"/>', "link 'legs' has non-positive mass"),
+        ('<mass value="6.48"/>', '<mass value="-6.48"/>', "link 'legs' has non-positive mass -6.48"),
+        ('<mass value="6.48"/>', '<mass value="nan"/>', "link 'legs' <mass value> nan is not finite"),
+        ('<mass value="6.48"/>', '<mass value="heavy"/>', "link 'legs' <mass value> 'heavy' is not a number"),
+        ('iyy="0.10186"', 'iyy="nan"', "link 'legs' <inertia iyy> nan is not finite"),
+        ('iyy="0.10186"', 'iyy="-0.1"', "link 'legs' has negative inertia iyy = -0.1"),
+        ('effort="24"', 'effort="inf"', "<limit effort> inf is not finite"),
+        ('effort="24"', 'effort="0"', "non-positive effort limit 0.0"),
+        ('velocity="10"', 'velocity="-1"', "non-positive velocity limit -1.0"),
         ('"toe"/>', '"tip"/>', "required frame 'toe' not found"),
         ('name="hip_pitch"', 'name="waist"', "required joint 'hip_pitch' not found"),
         ('effort="24"', 'effortx="24"', "lacks attribute 'effort'"),

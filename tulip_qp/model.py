@@ -163,8 +163,19 @@ def resolve_urdf(model: str | Path) -> Path:
     return path
 
 
+def _number(path: Path, element: str, key: str, text: str | None) -> float:
+    """The finite number of attribute ``key`` of ``element``; ModelError naming both otherwise."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError) as error:
+        raise ModelError(f"{path}: {element} {key} '{text}' is not a number") from error
+    if not math.isfinite(value):
+        raise ModelError(f"{path}: {element} {key} {value} is not finite")
+    return value
+
+
 def _check_xml(path: Path) -> ET.Element:
-    """Parse the URDF as XML and check what Pinocchio does not (positive masses, limits)."""
+    """Parse the URDF as XML and check what Pinocchio does not (finite positive masses, limits)."""
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as error:
@@ -175,34 +186,35 @@ def _check_xml(path: Path) -> ET.Element:
         mass = link.find("inertial/mass")
         if mass is None:
             continue
-        name = link.get("name")
-        try:
-            value = float(mass.get("value", "nan"))
-        except ValueError as error:
-            raise ModelError(f"{path}: link '{name}' <mass value> is not a number") from error
+        element = f"link '{link.get('name')}'"
+        value = _number(path, element, "<mass value>", mass.get("value"))
         if not value > 0.0:
-            raise ModelError(f"{path}: link '{name}' has non-positive mass {value} kg")
+            raise ModelError(f"{path}: {element} has non-positive mass {value} kg")
         inertia = link.find("inertial/inertia")
         if inertia is not None:
             for key in ("ixx", "iyy", "izz"):
-                if not float(inertia.get(key, "0")) >= 0.0:
-                    raise ModelError(f"{path}: link '{name}' has negative inertia {key}")
+                moment = _number(path, element, f"<inertia {key}>", inertia.get(key, "0"))
+                if moment < 0.0:
+                    raise ModelError(f"{path}: {element} has negative inertia {key} = {moment} kg m^2")
     for joint in root.findall("joint"):
         if joint.get("type") not in ("revolute", "prismatic"):
             continue
-        name = joint.get("name")
+        element = f"joint '{joint.get('name')}'"
         limit = joint.find("limit")
         if limit is None:
-            raise ModelError(f"{path}: joint '{name}' has no <limit> element")
+            raise ModelError(f"{path}: {element} has no <limit> element")
         for key in ("lower", "upper", "effort", "velocity"):
             if limit.get(key) is None:
-                raise ModelError(f"{path}: joint '{name}' <limit> lacks attribute '{key}'")
-        if float(limit.get("lower")) >= float(limit.get("upper")):
-            raise ModelError(f"{path}: joint '{name}' has lower limit >= upper limit")
-        if not float(limit.get("effort")) > 0.0:
-            raise ModelError(f"{path}: joint '{name}' has non-positive effort limit")
-        if not float(limit.get("velocity")) > 0.0:
-            raise ModelError(f"{path}: joint '{name}' has non-positive velocity limit")
+                raise ModelError(f"{path}: {element} <limit> lacks attribute '{key}'")
+        lower, upper, effort, velocity = (
+            _number(path, element, f"<limit {key}>", limit.get(key)) for key in ("lower", "upper", "effort", "velocity")
+        )
+        if lower >= upper:
+            raise ModelError(f"{path}: {element} has lower limit {lower} >= upper limit {upper}")
+        if not effort > 0.0:
+            raise ModelError(f"{path}: {element} has non-positive effort limit {effort}")
+        if not velocity > 0.0:
+            raise ModelError(f"{path}: {element} has non-positive velocity limit {velocity}")
     return root
 
 

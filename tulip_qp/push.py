@@ -62,10 +62,11 @@ class GaussianPush:
     model: str = "force"
 
     def __post_init__(self) -> None:
+        _check_sigma(self.sigma)
         if not (math.isfinite(self.peak) and self.peak >= 0.0):
             raise ValueError(f"push peak force must be finite and >= 0 N, got {self.peak}")
-        if not (math.isfinite(self.sigma) and self.sigma > 0.0):
-            raise ValueError(f"push sigma must be > 0 s, got {self.sigma}")
+        if not math.isfinite(self.centre):
+            raise ValueError(f"push centre must be finite, got {self.centre} s")
         if self.direction not in (1, -1):
             raise ValueError(f"push direction must be +1 or -1, got {self.direction}")
         if self.model not in PUSH_MODELS:
@@ -77,6 +78,7 @@ class GaussianPush:
         if not (math.isfinite(impulse) and impulse >= 0.0):
             raise ValueError(f"push impulse must be finite and >= 0 N s, got {impulse}")
         sigma = kwargs.get("sigma", DEFAULT_SIGMA)
+        _check_sigma(sigma)  # before dividing by it: a bad sigma would otherwise surface as a bad peak
         return cls(peak=impulse / (sigma * math.sqrt(2.0 * math.pi)), **kwargs)
 
     @property
@@ -92,6 +94,12 @@ class GaussianPush:
     def force(self, t: float) -> float:
         """Signed horizontal force F_d(t) (N)."""
         return self.direction * self.peak * math.exp(-((t - self.centre) ** 2) / (2.0 * self.sigma**2))
+
+
+def _check_sigma(sigma: float) -> None:
+    """Raise ``ValueError`` naming ``sigma`` unless it is a finite width > 0 s."""
+    if not (math.isfinite(sigma) and sigma > 0.0):
+        raise ValueError(f"push sigma must be finite and > 0 s, got {sigma}")
 
 
 class PushApplicator:
