@@ -1,10 +1,15 @@
 """The largest-push search: scan then bisection, and its outputs."""
 
 import json
+import math
+import random
+from concurrent.futures import Future
+from dataclasses import asdict
 
 import pytest
 
 from tulip_qp import sweep
+from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, largest_impulse, write_csv, write_json
 
 
@@ -56,9 +61,63 @@ def test_real_sweep_and_files(tmp_path):
     assert "max_impulse_Ns" in (tmp_path / "r.csv").read_text().splitlines()[0]
 
 
-def test_parallel_search_agrees_with_sequential():
-    job = SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.25)
-    sequential = largest_impulse(job)
-    (parallel,) = sweep.run_sweep([job], workers=2, show_progress=False)
-    assert parallel.max_impulse_Ns < parallel.first_fall_Ns <= parallel.max_impulse_Ns + 0.25
-    assert abs(parallel.max_impulse_Ns - sequential.max_impulse_Ns) <= 0.25
+class RandomOrderPool:
+    """Stands in for the process pool: runs a push only when ``wait`` picks it, in a seeded random order."""
+
+    def __init__(self, seed):
+        self.random = random.Random(seed)
+
+    def __call__(self, max_workers):
+        self.max_workers = max_workers
+        return self
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, fn, *args):
+        future = Future()
+        future.task = (fn, args)
+        return future
+
+    def wait(self, futures, return_when):
+        assert 0 < len(futures) <= self.max_workers  # never more pushes in flight than processes
+        future = self.random.choice(futures)
+        fn, args = future.task
+        future.set_result(fn(*args))
+        return {future}, set(futures) - {future}
+
+
+@pytest.mark.parametrize("workers, seed", [(2, 0), (2, 1), (3, 2), (5, 3), (8, 4)])
+def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, workers, seed):
+    """The searched points, the run count and the checks do not depend on workers or completion order."""
+    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.setattr(sweep, "_EVALUATORS", {})
+    jobs = [SweepJob("dipm", "vmc-ankle", step=0.5), SweepJob("dipm", "qp", step=0.7, maximum=5.0)]
+    Threshold.calls = []
+    sequential = [asdict(largest_impulse(job)) for job in jobs]
+    assert sequential[0]["runs"] == sequential[0]["checks"]["steps"]
+    assert sequential[1]["first_fall_Ns"] == math.inf and sequential[1]["runs"] == 7  # 0.7 ... 4.9
+    pool = RandomOrderPool(seed)
+    monkeypatch.setattr(sweep, "ProcessPoolExecutor", pool)
+    monkeypatch.setattr(sweep, "wait", pool.wait)
+    Threshold.calls = []
+    parallel = [asdict(result) for result in sweep.run_sweep(jobs, workers=workers, show_progress=False)]
+    assert parallel == sequential
+    assert len(Threshold.calls) >= sum(row["runs"] for row in sequential)  # speculative pushes are not counted
+
+
+def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
+    """A real search in processes writes the same JSON with one or two workers, and twice with two."""
+    job = SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.5, config=SimulationConfig(settle_time=1.0))
+    texts = []
+    for index, workers in enumerate((1, 2, 2)):
+        path = tmp_path / f"sweep_{index}.json"
+        write_json(sweep.run_sweep([job], workers=workers, show_progress=False), path)
+        texts.append(path.read_text())
+    assert texts[0] == texts[1] == texts[2]
+    (row,) = json.loads(texts[0])
+    assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 0.5
+    assert row["runs"] == 5  # 2, 4, 6 (the first fall), then 5 and 5.5 or 4.5

@@ -39,6 +39,7 @@ foot frame). Runs stop early on a fall.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -159,12 +160,22 @@ class SimulationConfig:
         if self.substeps is None:
             fine = self.contact == "foot" or self.engine == "mujoco"
             object.__setattr__(self, "substeps", 4 if fine else 1)
-        if int(self.substeps) != self.substeps or self.substeps < 1:
-            raise ValueError(f"substeps must be a positive integer, got {self.substeps}")
+        substeps = self.substeps
+        if isinstance(substeps, bool) or not (
+            isinstance(substeps, numbers.Real) and math.isfinite(substeps) and int(substeps) == substeps >= 1
+        ):
+            raise ValueError(f"substeps must be a positive integer, got {substeps}")
         for name in ("friction", "foot_pitch_limit", "settle_time", "icp_tolerance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
+        for name in ("stop_stiffness", "stop_damping", "stop_tolerance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+        for name in ("mujoco_solref", "mujoco_solimp"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"{name} must be finite numbers, got {getattr(self, name)}")
         if not isinstance(self.sensing_seed, int) or isinstance(self.sensing_seed, bool) or self.sensing_seed < 0:
             raise ValueError(f"sensing_seed must be an integer >= 0, got {self.sensing_seed}")
         if not 0.0 < self.hip_height_fraction < 1.0:

@@ -1,14 +1,18 @@
 """Largest allowable push: coarse scan of impulses, then bisection.
 
 For one (model, controller, push) the answer is the largest impulse I such
-that every scanned push up to I was recovered: the coarse scan runs impulses
-``step, 2 step, ...`` until the first fall F; bisection (k-section when
-several cores are free) between the last recovered impulse F - step and F
-then narrows the edge to ``tolerance``. Pushes between scan points are
-assumed to fall if a smaller one falls (monotonic outcome); the coarse scan
-guards against the worst of it.
+that every scanned push up to I was recovered. The search is a fixed
+sequence of pushes: the coarse scan runs impulses ``step, 2 step, ...`` (up
+to ``maximum``) until the first fall F; bisection between the last recovered
+impulse F - step and F then narrows the edge to ``tolerance``. Pushes between
+scan points are assumed to fall if a smaller one falls (monotonic outcome);
+the coarse scan guards against the worst of it.
 
 Pushes run in parallel processes (one per core) and show a tqdm progress bar.
+Idle processes run pushes the sequence may need next (scan points ahead, both
+halves of the bracket); the result, the run count and the checks come from
+the sequence's own pushes only, so they are the same for any number of
+processes and any timing.
 """
 
 from __future__ import annotations
@@ -16,18 +20,21 @@ from __future__ import annotations
 import csv
 import json
 import math
+import numbers
 import os
+from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
+from itertools import islice
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from tulip_qp.controllers import make_controller
+from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
-from tulip_qp.push import DEFAULT_SIGMA, GaussianPush
+from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
 from tulip_qp.simulation import SimulationConfig, Simulator
 
@@ -68,8 +75,30 @@ class SweepJob:
     rod: RodParameters = field(default_factory=RodParameters)
 
     def __post_init__(self) -> None:
-        if self.disturbance not in DISTURBANCES:
-            raise ValueError(f"disturbance must be one of {', '.join(DISTURBANCES)}, got '{self.disturbance}'")
+        """Check every setting here, where it enters: a bad one would otherwise surface in a worker
+        process or, for ``step`` and ``maximum``, make the scan endless."""
+        for name, value, known in (
+            ("controller", self.controller, CONTROLLERS),
+            ("push_model", self.push_model, PUSH_MODELS),
+            ("disturbance", self.disturbance, DISTURBANCES),
+            ("direction", self.direction, (1, -1)),
+        ):
+            if value not in known:
+                raise ValueError(f"{name} must be one of {', '.join(map(str, known))}, got {value!r}")
+        # ``maximum`` is named as the command line's --max-impulse, as in the rod's message below
+        for name, label, unit in (
+            ("sigma", "sigma", "s"),
+            ("step", "step", "N s"),
+            ("maximum", "max impulse", "N s"),
+            ("tolerance", "tolerance", "N s"),
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{label} must be finite and > 0 {unit}, got {value}")
+        if self.maximum < self.step:
+            raise ValueError(f"max impulse {self.maximum} N s is below the scan step {self.step} N s: nothing to scan")
+        if not isinstance(self.config, SimulationConfig):
+            raise ValueError(f"config must be a SimulationConfig, got {type(self.config).__name__}")
         if self.disturbance == "rod":
             reach = theoretical_impulse(ROD_REACH * self.rod.cable_length, self.rod)
             if not self.maximum <= reach:
@@ -162,89 +191,128 @@ class _Evaluator:
 
 
 class _Search:
-    """State of one job's search: the coarse scan, then k-section of the bracket (see module docstring)."""
+    """One job's search, a fixed sequence of pushes (module docstring), and the outcomes known so far.
+
+    The sequence depends only on the job and on the outcomes of its own points, so its points, its
+    result and the checks added up over them are the same however many processes evaluate it and
+    in whatever order they finish. Points evaluated speculatively (scan points beyond the first
+    fall, the halves of a bracket not taken) are kept, since a later step may need them, but count
+    towards nothing unless the sequence reaches them.
+    """
 
     def __init__(self, job: SweepJob) -> None:
         self.job = job
-        self.results: dict[float, tuple[bool, str]] = {}
-        self.pending: set[float] = set()
-        self.next_scan = 1
-        self.low, self.high, self.reason = 0.0, math.inf, ""
-        self.scanning = True
-        self.round: list[float] = []
-        self.checks: dict = {}
-        self.delivered: dict[float, float] = {0.0: 0.0}
+        self.outcomes: dict[float, tuple[bool, str, dict]] = {}
+        self.running: set[float] = set()
+        self.scan_count = math.floor(job.maximum / job.step + 1e-9)
+
+    def _scan_point(self, index: int) -> float:
+        """Scan point ``index`` (from 0): (index + 1) step, rounded so that it is one key whatever the
+        float error of the product."""
+        return round((index + 1) * self.job.step, 10)
+
+    def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
+        """Store the outcome of one push."""
+        self.running.discard(impulse)
+        self.outcomes[impulse] = (ok, reason, dict(checks or {}))
+
+    def _walk(self) -> tuple[list[float], tuple[float, float, str] | None, Iterator[float]]:
+        """Follow the sequence through the known outcomes.
+
+        Returns the points of the sequence known so far, the final bracket ``(low, high, reason)``
+        once the sequence has ended (None before), and the unknown points in the order in which
+        they are likely to be needed: the sequence's next point first.
+        """
+        path: list[float] = []
+        low = 0.0
+        for index in range(self.scan_count):
+            impulse = self._scan_point(index)
+            if impulse not in self.outcomes:
+                return path, None, self._scan_candidates(index)
+            path.append(impulse)
+            ok, reason, _ = self.outcomes[impulse]
+            if not ok:
+                return self._bisect(path, low, impulse, reason)
+            low = impulse
+        return path, (low, math.inf, ""), iter(())
+
+    def _bisect(
+        self, path: list[float], low: float, high: float, reason: str
+    ) -> tuple[list[float], tuple[float, float, str] | None, Iterator[float]]:
+        """Bisection of the bracket (low, high) to the tolerance: the second part of :meth:`_walk`."""
+        while high - low > self.job.tolerance:
+            middle = 0.5 * (low + high)
+            if not low < middle < high:  # the floats' resolution, below any sensible tolerance
+                break
+            if middle not in self.outcomes:
+                return path, None, self._bisection_candidates(low, high)
+            path.append(middle)
+            ok, middle_reason, _ = self.outcomes[middle]
+            if ok:
+                low = middle
+            else:
+                high, reason = middle, middle_reason
+        return path, (low, high, reason), iter(())
+
+    def _scan_candidates(self, index: int) -> Iterator[float]:
+        """Unknown scan points from ``index`` on; beyond a known fall, that fall's bracket instead."""
+        for later in range(index, self.scan_count):
+            impulse = self._scan_point(later)
+            if impulse not in self.outcomes:
+                yield impulse
+            elif not self.outcomes[impulse][0]:
+                # needed if every scan point below it recovers
+                yield from self._bisection_candidates(self._scan_point(later - 1) if later else 0.0, impulse)
+                return
+
+    def _bisection_candidates(self, low: float, high: float) -> Iterator[float]:
+        """Unknown midpoints of the bisection tree of (low, high), level by level: each level is half
+        as likely to be needed as the one above; known midpoints are passed through to the half they
+        select."""
+        level = [(low, high)]
+        while level:
+            below = []
+            for lo, hi in level:
+                while hi - lo > self.job.tolerance and lo < 0.5 * (lo + hi) < hi:
+                    middle = 0.5 * (lo + hi)
+                    if middle not in self.outcomes:
+                        yield middle
+                        below += [(lo, middle), (middle, hi)]
+                        break
+                    if self.outcomes[middle][0]:
+                        lo = middle
+                    else:
+                        hi = middle
+            level = below
 
     @property
     def done(self) -> bool:
-        if self.scanning:
-            return False
-        return not self.pending and (not math.isfinite(self.high) or self.high - self.low <= self.job.tolerance)
-
-    def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
-        self.pending.discard(impulse)
-        self.results[impulse] = (ok, reason)
-        checks = dict(checks or {})
-        self.delivered[impulse] = checks.pop("delivered_impulse_Ns", impulse)
-        for key, value in checks.items():
-            if key.startswith("min_"):
-                self.checks[key] = min(self.checks.get(key, math.inf), value)
-            elif key.startswith("max_"):
-                self.checks[key] = max(self.checks.get(key, 0.0), value)
-            else:
-                self.checks[key] = self.checks.get(key, 0) + value
-        if self.scanning:
-            self._close_scan()
-        elif not self.pending:
-            self._narrow()
-
-    def _close_scan(self) -> None:
-        """The scan ends at the first fall once every smaller scan point is known, or at the maximum."""
-        job = self.job
-        index = 1
-        while True:
-            impulse = round(index * job.step, 10)
-            if impulse > job.maximum + 1e-9:
-                self.low, self.scanning = (index - 1) * job.step, False
-                return
-            if impulse not in self.results:
-                return
-            ok, reason = self.results[impulse]
-            if not ok:
-                self.low, self.high, self.reason, self.scanning = (index - 1) * job.step, impulse, reason, False
-                self.pending.clear()  # later scan points still running are ignored
-                return
-            index += 1
-
-    def _narrow(self) -> None:
-        for impulse in sorted(self.round):
-            ok, reason = self.results[impulse]
-            if ok:
-                self.low = max(self.low, impulse)
-            else:
-                self.high, self.reason = impulse, reason
-                break
-        self.round = []
+        """The sequence has ended."""
+        return self._walk()[1] is not None
 
     def next_points(self, count: int) -> list[float]:
-        """Up to ``count`` impulses to run now."""
-        job = self.job
-        if self.scanning:
-            points = []
-            while len(points) < count and self.next_scan * job.step <= job.maximum + 1e-9:
-                points.append(round(self.next_scan * job.step, 10))
-                self.next_scan += 1
-        elif self.pending or self.done:
-            return []
-        else:
-            width = self.high - self.low
-            points = [self.low + width * (k + 1) / (count + 1) for k in range(count)]
-            self.round = list(points)
-        self.pending.update(points)
-        return points
+        """Up to ``count`` unknown impulses that are not running, most likely needed first."""
+        return list(islice((impulse for impulse in self._walk()[2] if impulse not in self.running), count))
 
     def result(self) -> SweepResult:
+        """The result of the ended sequence, its checks added up over its own points only."""
         job = self.job
+        path, bracket, _ = self._walk()
+        if bracket is None:
+            raise RuntimeError("the search has not ended")
+        low, high, reason = bracket
+        checks: dict = {}
+        delivered = {0.0: 0.0}
+        for impulse in path:
+            point_checks = dict(self.outcomes[impulse][2])
+            delivered[impulse] = point_checks.pop("delivered_impulse_Ns", impulse)
+            for key, value in point_checks.items():
+                if key.startswith("min_"):
+                    checks[key] = min(checks.get(key, math.inf), value)
+                elif key.startswith("max_"):
+                    checks[key] = max(checks.get(key, 0.0), value)
+                else:
+                    checks[key] = checks.get(key, 0) + value
         return SweepResult(
             model=job.model,
             controller=job.controller,
@@ -252,18 +320,18 @@ class _Search:
             push_model=job.push_model,
             sigma_s=job.sigma,
             direction=job.direction,
-            max_impulse_Ns=round(self.delivered.get(self.low, self.low), 4),
-            first_fall_Ns=round(self.delivered.get(self.high, self.high), 4) if math.isfinite(self.high) else math.inf,
-            runs=len(self.results),
-            fall_reason=self.reason,
+            max_impulse_Ns=round(delivered[low], 4),
+            first_fall_Ns=round(delivered[high], 4) if math.isfinite(high) else math.inf,
+            runs=len(path),
+            fall_reason=reason,
             thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
             contact=job.config.contact,
             engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
-            checks=dict(self.checks),
+            checks=checks,
             disturbance=job.disturbance,
             rod_distance_m=(
-                round(distance_for_impulse(self.low, job.rod), 4) if job.disturbance == "rod" and self.low > 0 else None
+                round(distance_for_impulse(low, job.rod), 4) if job.disturbance == "rod" and low > 0 else None
             ),
             actuator=job.config.actuator,
             sensing=job.config.sensing,
@@ -274,9 +342,8 @@ def largest_impulse(job: SweepJob) -> SweepResult:
     """Search one job in this process, one push at a time (see module docstring)."""
     evaluate = _Evaluator(job)
     search = _Search(job)
-    while not search.done:
-        for impulse in search.next_points(1):
-            search.record(impulse, *evaluate(impulse))
+    while points := search.next_points(1):
+        search.record(points[0], *evaluate(points[0]))
     return search.result()
 
 
@@ -293,12 +360,19 @@ def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str, dict]:
 def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: bool = True) -> list[SweepResult]:
     """Run all jobs' pushes in parallel processes (default: one per core), with a progress bar over pushes.
 
-    With fewer jobs than workers, several pushes of one job run at once: the coarse scan runs ahead
-    and the bracket is split into ``workers // len(jobs)`` points per round (k-section instead of
-    bisection), a fixed number so that the result does not depend on timing.
+    Every free process gets a push: first each unfinished job's next point, then the points each
+    job is next most likely to need (scan points ahead, the halves of its bracket), round robin
+    over the jobs. The results are those of :func:`largest_impulse` whatever ``workers`` and the
+    timing (see :class:`_Search`): speculation only saves time.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer.
     """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be a positive integer, got {workers}")
     workers = workers or os.cpu_count() or 1
-    searches = [_Search(job) for job in jobs]
     if workers == 1:
         with tqdm(total=len(jobs), desc="largest push", unit="job", disable=not show_progress) as bar:
             results = []
@@ -306,28 +380,30 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
                 results.append(largest_impulse(job))
                 bar.update(1)
         return results
-    share = max(1, workers // len(jobs))
+    searches = [_Search(job) for job in jobs]
     with (
         ProcessPoolExecutor(max_workers=workers) as pool,
         tqdm(desc="largest push", unit="push", disable=not show_progress) as bar,
     ):
         running: dict = {}
-        while True:
-            active = [search for search in searches if not search.done]
-            if not active and not running:
-                break
-            for search in active:
-                # a fixed number of points in flight per job keeps each job's bracket deterministic
-                for impulse in search.next_points(max(0, share - len(search.pending))):
-                    running[pool.submit(_run_push, search.job, impulse)] = (search, impulse)
-            if not running:
-                continue
+        while active := [search for search in searches if not search.done]:
+            free = workers - len(running)
+            wanted = [search.next_points(free) for search in active]
+            ranked = [
+                (rank, search, points[rank])
+                for search, points in zip(active, wanted, strict=True)
+                for rank in range(len(points))
+            ]
+            for _, search, impulse in sorted(ranked, key=lambda item: item[0])[:free]:
+                search.running.add(impulse)
+                running[pool.submit(_run_push, search.job, impulse)] = (search, impulse)
             finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
             for future in finished:
                 search, impulse = running.pop(future)
                 bar.update(1)
-                if impulse in search.pending:
-                    search.record(impulse, *future.result())
+                search.record(impulse, *future.result())
+        for future in running:  # speculative pushes no search needs any more
+            future.cancel()
     return [search.result() for search in searches]
 
 
