@@ -11,13 +11,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import PRESETS, preset
 from tulip_qp.model import ModelError, load_robot
-from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush, PushApplicator
 from tulip_qp.simulation import (
     ACTUATORS,
     CONTACT_MODELS,
@@ -36,14 +38,67 @@ ROD_MAXIMUM = {"rod": 10.0}
 PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli", "tulip_qp.experiment")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like every other error of the command line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def check_output(path: str | None, option: str, directory: bool = False) -> None:
+    """Raise ``ValueError`` naming ``option`` if ``path`` cannot be written, before any work is done.
+
+    Parameters
+    ----------
+    path
+        The file (or with ``directory`` the folder) to be written; None or ``-`` (stdout) pass.
+        Missing parent folders pass: the writers create them.
+    option
+        The command-line option that gave ``path``, for the message.
+    directory
+        ``path`` is a folder (it must not be an existing file) rather than a file (it must not be
+        an existing folder).
+    """
+    if path is None or path == "-":
+        return
+    target = Path(path)
+    if directory and target.exists() and not target.is_dir():
+        raise ValueError(f"{option} {path}: is a file, not a directory")
+    if not directory and target.is_dir():
+        raise ValueError(f"{option} {path}: is a directory, not a file")
+    ancestor = next(parent for parent in target.absolute().parents if parent.exists())
+    if not ancestor.is_dir():
+        raise ValueError(f"{option} {path}: {ancestor} is a file, not a directory")
+
+
+def _write_text(path: str, text: str) -> None:
+    """Write ``text`` to ``path``, creating its folder (checked by :func:`check_output`)."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(text)
+
+
+def _finite(args: argparse.Namespace, name: str, minimum: float | None = None) -> float | None:
+    """``args.<name>`` if it is None or finite (and >= ``minimum``), else ``ValueError`` naming the option.
+
+    For the VMC's ``--body-point`` and ``--transition-time``, which the gains and the controller
+    take unchecked.
+    """
+    value = getattr(args, name, None)
+    if value is not None and not (math.isfinite(value) and (minimum is None or value >= minimum)):
+        bound = "finite" if minimum is None else f"finite and >= {minimum}"
+        raise ValueError(f"--{name.replace('_', '-')} must be {bound}, got {value}")
+    return value
+
+
 def _controller_options(args: argparse.Namespace, controller: str) -> dict:
     """Constructor options for a controller from the parsed arguments."""
+    transition_time, body_point = _finite(args, "transition_time", 0.0), _finite(args, "body_point")
     if controller.startswith("vmc"):
         options = {"gains": args.gains}
-        if getattr(args, "transition_time", None) is not None:
-            options["gains"] = preset(args.gains).with_(transition_time=args.transition_time)
-        if getattr(args, "body_point", None) is not None:
-            options["body_point"] = (0.0, 0.0, args.body_point)
+        if transition_time is not None:
+            options["gains"] = preset(args.gains).with_(transition_time=transition_time)
+        if body_point is not None:
+            options["body_point"] = (0.0, 0.0, body_point)
         return options
     return {"solver": args.solver}
 
@@ -132,6 +187,10 @@ def _config(args: argparse.Namespace) -> SimulationConfig:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one push and save its log."""
+    # np.savez adds the suffix, and the check is on the file it writes
+    out = args.out if args.out is None or args.out.endswith(".npz") else f"{args.out}.npz"
+    check_output(out, "--out")
+    check_output(args.json, "--json")
     robot = load_robot(args.model)
     controller = make_controller(args.controller, robot, **_controller_options(args, args.controller))
     if args.disturbance == "rod":
@@ -152,13 +211,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     log = simulate(robot, controller, push, _config(args))
     summary = log.summary()
     if args.out:
-        summary["log"] = str(log.save(args.out))
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        summary["log"] = str(log.save(out))
     if args.json:
         text = json.dumps(summary, indent=2)
         if args.json == "-":
             print(text)
         else:
-            Path(args.json).write_text(text)
+            _write_text(args.json, text)
     status = "recovered" if summary["recovered"] else "fell"
     print(
         f"{args.controller} on {args.model}, {push.impulse:.2f} N s at '{push.frame}' ({args.disturbance}): {status} "
@@ -176,10 +236,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Largest allowable impulse for each (model, controller)."""
+    check_output(args.json, "--json")
+    check_output(args.csv, "--csv")
     jobs = []
     for model in args.model_list:
-        load_robot(model)  # fail early with a clear message
+        # fail here with a clear message, not in a worker process once the searches have started
+        robot = load_robot(model)
+        PushApplicator(robot, GaussianPush(0.0, frame=args.push_frame))
         for controller in args.controller:
+            make_controller(controller, robot, **_controller_options(args, controller))
             jobs.append(
                 SweepJob(
                     model=model,
@@ -240,7 +305,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(prog="tulip-qp", description=__doc__.split("\n")[0])
+    parser = _Parser(prog="tulip-qp", description=__doc__.split("\n")[0])
     subparsers = parser.add_subparsers(dest="command", required=True)
 
     simulate_parser = subparsers.add_parser("simulate", help="simulate one push and save its log")
@@ -297,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
         args.impulse = 5.0
     try:
         return int(args.func(args) or 0)
-    except (ModelError, ValueError, FileNotFoundError, ImportError) as error:
+    except (ModelError, ValueError, OSError, ImportError) as error:
         print(f"tulip-qp {args.command}: error: {error}", file=sys.stderr)
         return 2
 
@@ -306,4 +371,4 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "check_output", "main"]

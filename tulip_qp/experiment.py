@@ -31,6 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from tulip_qp.model import load_robot
 from tulip_qp.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
 from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
@@ -267,14 +268,18 @@ def experiment_figures(rows: list[dict], out_dir: str | Path, model: str = "tuli
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """Run the experiment's three tables and print them."""
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {args.workers}")
+    from tulip_qp.cli import check_output
+
+    check_output(args.json, "--json")
+    check_output(args.out, "--out", directory=True)
+    load_robot(args.model)  # here, not in a worker process once the searches have started
     engines = tuple(args.engines)
     if "mujoco" in engines:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
     rows = run_experiment(args.model, engines, args.sensing_seed, args.workers, not args.quiet)
     print(format_tables(rows))
     if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(rows, indent=2, default=str))
     if args.out:
         for path in experiment_figures(rows, args.out, args.model, args.workers):

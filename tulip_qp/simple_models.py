@@ -372,6 +372,13 @@ def _accelerations(params: SimpleModelParams, theta, tau_a, tau_f, force):
     return (m * g * length * np.sin(theta) - tau_a + tau_f + force * length * np.cos(theta)) / (m * length**2)
 
 
+def _check_positive(**values: tuple[float, str]) -> None:
+    """Raise ``ValueError`` naming the first of ``name=(value, unit)`` that is not finite and > 0."""
+    for name, (value, unit) in values.items():
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{name} must be finite and > 0 {unit}, got {value}")
+
+
 def simulate_batch(
     params: SimpleModelParams,
     model: str,
@@ -415,6 +422,11 @@ def simulate_batch(
     """
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got '{model}'")
+    _check_positive(
+        sigma=(sigma, "s"), settle_time=(settle_time, "s"), step=(step, "s"), fall_angle=(fall_angle, "rad")
+    )
+    if not math.isfinite(centre):
+        raise ValueError(f"centre must be finite, got {centre} s")
     p = params
     x0, xd0, impulse = np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (com_x0, com_velocity0, impulse))
@@ -545,6 +557,9 @@ def largest_impulse(
     between the last success and it narrows the bracket to ``resolution``;
     the lower end (a recovered impulse) is returned.
     """
+    _check_positive(
+        sigma=(sigma, "s"), resolution=(resolution, "N s"), scan_step=(scan_step, "N s"), upper=(upper, "N s")
+    )
     scan = np.arange(scan_step, upper + scan_step, scan_step)
     recovered = simulate_batch(params, model, params.icp_desired, 0.0, scan, sigma)["recovered"]
     failed = np.flatnonzero(~recovered)
@@ -767,8 +782,10 @@ def format_table(res: dict, model: str) -> str:
 
 def cmd_simple_models(args: argparse.Namespace) -> int:
     """Run ``tulip-qp simple-models``: print Table 5-5, optionally write JSON and figures."""
-    if not (math.isfinite(args.sigma) and args.sigma > 0.0):
-        raise ValueError(f"--sigma must be > 0 s, got {args.sigma}")
+    from tulip_qp.cli import check_output
+
+    check_output(args.json, "--json")
+    check_output(args.out, "--out", directory=True)
     params = _params_for(args.model)
     res = results(params, args.sigma)
     res["model"] = args.model

@@ -431,13 +431,15 @@ def format_table(results: list[SweepResult]) -> str:
 
 
 def write_json(results: list[SweepResult], path: str | Path) -> None:
-    """Write results as a JSON list, one object per (model, controller, push)."""
+    """Write results as a JSON list, one object per (model, controller, push); creates the folder."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps([asdict(result) for result in results], indent=2, default=str))
 
 
 def write_csv(results: list[SweepResult], path: str | Path) -> None:
-    """Write results as CSV with the same fields as the JSON."""
+    """Write results as CSV with the same fields as the JSON; creates the folder."""
     rows = [asdict(result) for result in results]
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]) if rows else ["model"])
         writer.writeheader()

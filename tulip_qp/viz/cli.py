@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+from tulip_qp.cli import check_output
 from tulip_qp.simulation import RunLog
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
@@ -25,6 +26,14 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
 
 def _load_logs(paths: list[str]) -> list[RunLog]:
     return [RunLog.load(path) for path in paths]
+
+
+def _load_results(path: str):
+    """A sweep's JSON; ``ValueError`` naming ``--results`` if it cannot be read."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (ValueError, OSError) as error:
+        raise ValueError(f"--results {path}: cannot read a sweep's JSON ({error})") from error
 
 
 def _emit(summary: dict, target: str | None) -> None:
@@ -46,12 +55,16 @@ def cmd_view(args: argparse.Namespace) -> int:
     from tulip_qp.viz.meshcat_server import PortInUseError, serve
 
     try:
-        logs = _load_logs(args.runs)
+        if not 1 <= args.port <= 65535:
+            raise ValueError(f"--port must be in 1..65535, got {args.port}")
+        check_output(args.html, "--html")
+        check_output(args.json, "--json")
         options = PlaybackOptions(
             fps=args.fps, speed=args.speed, duration=args.duration, fall_time=args.fall_time, loop=not args.once
         )
+        logs = _load_logs(args.runs)
     except ValueError as error:
-        print(f"tulip-qp view: {error}", file=sys.stderr)
+        print(f"tulip-qp view: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     html = args.html if args.html is not None or args.serve else "view.html"
     summary: dict = {"command": "view", "inputs": args.runs}
@@ -73,7 +86,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     try:
         serve(logs, port=args.port, options=options, announce=announce)
     except (PortInUseError, ValueError) as error:
-        print(f"tulip-qp view: {error}", file=sys.stderr)
+        print(f"tulip-qp view: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_OK
 
@@ -83,10 +96,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
 
     try:
+        check_output(args.out, "--out", directory=True)
+        check_output(args.json, "--json")
         logs = _load_logs(args.runs)
-        results = json.loads(Path(args.results).read_text(encoding="utf-8")) if args.results else None
-    except (ValueError, OSError) as error:
-        print(f"tulip-qp plot: {error}", file=sys.stderr)
+        results = _load_results(args.results) if args.results else None
+    except ValueError as error:
+        print(f"tulip-qp plot: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     files = [str(path) for path in plot_runs(logs, args.out)] if logs else []
     if results is not None:

@@ -1,0 +1,161 @@
+"""Bad input is refused where it enters: one clear line naming the option and its value, exit code 2.
+
+Every option of every subcommand (``simulate``, ``sweep``, ``info`` and the plugins' ``simple-models``,
+``view``, ``plot``, ``experiment``) gets a bad value here. The searches behind ``sweep`` and
+``experiment`` would run for minutes, or for ever (a zero step), if a value got through: each case
+must be refused within seconds.
+"""
+
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from tulip_qp.cli import main
+
+
+class HangError(Exception):
+    """Bad input was not refused in time (not an OSError, which the command line would report)."""
+
+
+@pytest.fixture(autouse=True)
+def refused_at_once():
+    def expire(signum, frame):
+        raise HangError("bad input was not refused within 20 s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.fixture(scope="module")
+def paths(tmp_path_factory):
+    """A plain file and a folder to aim outputs at."""
+    root = tmp_path_factory.mktemp("outputs")
+    (root / "file").write_text("")
+    return {"FILE": str(root / "file"), "DIR": str(root), "UNDER_FILE": str(root / "file" / "out.json")}
+
+
+SIM = ["simulate", "--model", "dipm", "--controller", "vmc-ankle"]
+SWEEP = ["sweep", "--model", "dipm", "--controller", "vmc-ankle", "--quiet", "--workers", "1"]
+
+# (argv, words the one-line message must contain: the option's name and the bad value)
+CASES = {
+    # options shared by simulate and sweep
+    "simulate --model": (["simulate", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
+    "simulate --push-frame": ([*SIM, "--push-frame", "nose"], ["push frame", "'nose'"]),
+    "simulate --push-model": ([*SIM, "--push-model", "wind"], ["--push-model", "'wind'"]),
+    "simulate --sigma 0": ([*SIM, "--sigma", "0"], ["sigma", "0.0"]),
+    "simulate --sigma nan": ([*SIM, "--sigma", "nan"], ["sigma", "nan"]),
+    "simulate --sigma nan --peak": ([*SIM, "--peak", "10", "--sigma", "nan"], ["sigma", "nan"]),
+    "simulate --sigma text": ([*SIM, "--sigma", "wide"], ["--sigma", "'wide'"]),
+    "simulate --direction": ([*SIM, "--direction", "2"], ["--direction", "2"]),
+    "simulate --gains": ([*SIM, "--gains", "table-1"], ["--gains", "'table-1'"]),
+    "simulate --body-point": ([*SIM, "--body-point", "nan"], ["--body-point", "nan"]),
+    "simulate --transition-time": ([*SIM, "--transition-time", "-1"], ["--transition-time", "-1.0"]),
+    "simulate --solver": ([*SIM[:-1], "qp", "--solver", "nosuch"], ["'nosuch'"]),
+    "simulate --cop-limit": ([*SIM, "--cop-limit", "mg"], ["--cop-limit", "'mg'"]),
+    "simulate --substeps 0": ([*SIM, "--substeps", "0"], ["substeps", "0"]),
+    "simulate --substeps 1.5": ([*SIM, "--substeps", "1.5"], ["--substeps", "'1.5'"]),
+    "simulate --contact": ([*SIM, "--contact", "ice"], ["--contact", "'ice'"]),
+    "simulate --engine": ([*SIM, "--engine", "bullet"], ["--engine", "'bullet'"]),
+    "simulate --contact-model": ([*SIM, "--contact-model", "soft"], ["--contact-model", "'soft'"]),
+    "simulate --friction 0": ([*SIM, "--friction", "0"], ["friction", "0.0"]),
+    "simulate --friction nan": ([*SIM, "--friction", "nan"], ["friction", "nan"]),
+    "simulate --actuator": ([*SIM, "--actuator", "hydraulic"], ["--actuator", "'hydraulic'"]),
+    "simulate --sensing": ([*SIM, "--sensing", "camera"], ["--sensing", "'camera'"]),
+    "simulate --sensing-seed": ([*SIM, "--sensing-seed", "-1"], ["sensing_seed", "-1"]),
+    "simulate --disturbance": ([*SIM, "--disturbance", "ball"], ["--disturbance", "'ball'"]),
+    # simulate only
+    "simulate --controller": ([*SIM[:-1], "pid"], ["--controller", "'pid'"]),
+    "simulate --impulse nan": ([*SIM, "--impulse", "nan"], ["impulse", "nan"]),
+    "simulate --impulse inf": ([*SIM, "--impulse", "inf"], ["impulse", "inf"]),
+    "simulate --impulse -1": ([*SIM, "--impulse", "-1"], ["impulse", "-1.0"]),
+    "simulate --peak": ([*SIM, "--peak", "-5"], ["peak", "-5.0"]),
+    "simulate --impulse --peak": ([*SIM, "--impulse", "1", "--peak", "5"], ["--peak", "--impulse"]),
+    "simulate rod --impulse": ([*SIM, "--disturbance", "rod", "--impulse", "30"], ["rod impulse", "30.0"]),
+    "simulate --out": ([*SIM, "--out", "UNDER_FILE"], ["--out", "UNDER_FILE"]),
+    "simulate --json": ([*SIM, "--json", "DIR"], ["--json", "DIR"]),
+    # sweep
+    "sweep --models": (["sweep", "--models", "dipm", "nowhere.urdf"], ["nowhere.urdf"]),
+    "sweep --push-frame": ([*SWEEP, "--push-frame", "nose"], ["push frame", "'nose'"]),
+    "sweep --sigma": ([*SWEEP, "--sigma", "0"], ["sigma", "0.0"]),
+    "sweep --friction": ([*SWEEP, "--friction", "-1"], ["friction", "-1.0"]),
+    "sweep --substeps": ([*SWEEP, "--substeps", "0"], ["substeps", "0"]),
+    "sweep --controller": (["sweep", "--controller", "vmc-ankle", "pid"], ["--controller", "'pid'"]),
+    "sweep --step 0": ([*SWEEP, "--step", "0"], ["step", "0.0"]),
+    "sweep --step nan": ([*SWEEP, "--step", "nan"], ["step", "nan"]),
+    "sweep --step -1": ([*SWEEP, "--step", "-1"], ["step", "-1.0"]),
+    "sweep --max-impulse nan": ([*SWEEP, "--max-impulse", "nan"], ["max impulse", "nan"]),
+    "sweep --max-impulse inf": ([*SWEEP, "--max-impulse", "inf"], ["max impulse", "inf"]),
+    "sweep --max-impulse 0": ([*SWEEP, "--max-impulse", "0"], ["max impulse", "0.0"]),
+    "sweep --max-impulse < step": ([*SWEEP, "--max-impulse", "0.2"], ["max impulse 0.2", "step 0.5"]),
+    "sweep rod --max-impulse": ([*SWEEP, "--disturbance", "rod", "--max-impulse", "30"], ["max impulse 30.0"]),
+    "sweep --workers": ([*SWEEP[:-1], "0"], ["workers", "0"]),
+    "sweep --json": ([*SWEEP, "--json", "DIR"], ["--json", "DIR"]),
+    "sweep --csv": ([*SWEEP, "--csv", "UNDER_FILE"], ["--csv", "UNDER_FILE"]),
+    # info
+    "info --model": (["info", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
+    # simple-models
+    "simple-models --model": (["simple-models", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
+    "simple-models --sigma 0": (["simple-models", "--sigma", "0"], ["sigma", "0.0"]),
+    "simple-models --sigma nan": (["simple-models", "--sigma", "nan"], ["sigma", "nan"]),
+    "simple-models --out": (["simple-models", "--out", "FILE"], ["--out", "FILE"]),
+    "simple-models --json": (["simple-models", "--json", "DIR"], ["--json", "DIR"]),
+    # view and plot (the options are checked before the logs are read)
+    "view runs": (["view", "missing.npz"], ["missing.npz"]),
+    "view --port 0": (["view", "missing.npz", "--port", "0"], ["--port", "0"]),
+    "view --port 70000": (["view", "missing.npz", "--port", "70000"], ["--port", "70000"]),
+    "view --fps": (["view", "missing.npz", "--fps", "0"], ["fps", "0.0"]),
+    "view --speed": (["view", "missing.npz", "--speed", "nan"], ["speed", "nan"]),
+    "view --duration": (["view", "missing.npz", "--duration", "-2"], ["duration", "-2.0"]),
+    "view --fall-time": (["view", "missing.npz", "--fall-time", "-1"], ["fall_time", "-1.0"]),
+    "view --html": (["view", "missing.npz", "--html", "DIR"], ["--html", "DIR"]),
+    "view --json": (["view", "missing.npz", "--json", "UNDER_FILE"], ["--json", "UNDER_FILE"]),
+    "plot runs": (["plot", "missing.npz", "--out", "DIR"], ["missing.npz"]),
+    "plot --out": (["plot", "--out", "FILE"], ["--out", "FILE"]),
+    "plot --results": (["plot", "--out", "DIR", "--results", "missing.json"], ["--results", "missing.json"]),
+    "plot --json": (["plot", "--out", "DIR", "--json", "DIR"], ["--json", "DIR"]),
+    # experiment
+    "experiment --model": (["experiment", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
+    "experiment --engines": (["experiment", "--engines", "bullet"], ["--engines", "'bullet'"]),
+    "experiment --sensing-seed": (["experiment", "--sensing-seed", "-1"], ["sensing_seed", "-1"]),
+    "experiment --workers": (["experiment", "--workers", "0"], ["workers", "0"]),
+    "experiment --json": (["experiment", "--json", "DIR"], ["--json", "DIR"]),
+    "experiment --out": (["experiment", "--out", "FILE"], ["--out", "FILE"]),
+}
+
+
+def run(argv: list[str], capsys) -> tuple[int, str]:
+    """Exit code and stderr of ``tulip-qp argv`` run in this process (argparse's errors exit)."""
+    try:
+        code = main(argv)
+    except SystemExit as exit_info:
+        code = exit_info.code
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, words", list(CASES.values()), ids=list(CASES))
+def test_bad_option_is_one_clear_line(argv, words, paths, capsys):
+    argv = [paths.get(arg, arg) for arg in argv]
+    code, err = run(argv, capsys)
+    assert code == 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert f"tulip-qp {argv[0]}: error: " in err
+    for word in words:
+        assert paths.get(word, word) in err, err
+
+
+def test_entry_point_refuses_a_zero_step_at_once():
+    """The installed command: a zero scan step used to loop for ever, a zero sigma to end in a traceback."""
+    for argv, message in (
+        (["sweep", "--step", "0"], "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"),
+        (["simulate", "--sigma", "0"], "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"),
+    ):
+        result = subprocess.run(
+            [sys.executable, "-m", "tulip_qp", *argv], capture_output=True, text=True, timeout=60, check=False
+        )
+        assert result.returncode == 2 and result.stderr == message
