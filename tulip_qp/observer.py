@@ -31,36 +31,34 @@ rows and, for a joint resting on a mechanical stop (whose residual mixes the
 push with the stop's own torque), in that joint's row. If the new state does
 not follow from the previous one (positions off the trapezoidal rule by more
 than ``tolerance``: a reset, a test, a jump) the observer starts afresh.
+
+It reads ``M``, ``g`` and the trunk's Jacobian from the controller's Pinocchio pass
+(:class:`tulip_qp.step_state.StepState`) and adds one pass of its own, the Coriolis matrix.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from tulip_qp.model import Robot
-
-FOOT = 3
+from tulip_qp.step_state import FOOT, StepState
 
 
 def horizontal_force_on_trunk(
-    robot: Robot, data: pin.Data, configuration: np.ndarray, external: np.ndarray
+    robot: Robot, trunk_jacobian: np.ndarray, external: np.ndarray
 ) -> tuple[float, np.ndarray]:
     """Horizontal force F (N) on the trunk that explains the ankle and hip rows of ``external``.
 
-    ``configuration`` and ``external`` belong to the free-foot model (foot first). A horizontal
-    force F at height dz above the hip gives coordinate j the force
-    F (dx_hip/dq_j + domega_y/dq_j dz) (Pinocchio joint Jacobian of the hip). The hip row gives
-    F dz, the ankle row then F. Returns F and the generalised force it implies on every
-    coordinate, the foot's included. (0, zeros) where the ankle's lever vanishes.
+    ``trunk_jacobian`` (6 x nv, world-aligned at the trunk joint) and ``external`` belong to the
+    free-foot model (foot first). A horizontal force F at height dz above the hip gives coordinate j
+    the force F (dx_hip/dq_j + domega_y/dq_j dz). The hip row gives F dz, the ankle row then F.
+    Returns F and the generalised force it implies on every coordinate, the foot's included.
+    (0, zeros) where the ankle's lever vanishes.
     """
-    model = robot.floating_model
-    pin.computeJointJacobians(model, data, configuration)
-    jacobian = pin.getJointJacobian(model, data, robot.trunk_joint + 1, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-    linear, angular = jacobian[0], jacobian[4]
+    linear, angular = trunk_jacobian[0], trunk_jacobian[4]
     ankle, hip = FOOT + robot.ankle, FOOT + robot.hip
     if abs(linear[ankle]) < 1e-6 or abs(angular[hip]) < 1e-12:
-        return 0.0, np.zeros(model.nv)
+        return 0.0, np.zeros(len(external))
     force_times_height = external[hip] / angular[hip]
     force = (external[ankle] - angular[ankle] * force_times_height) / linear[ankle]
     return float(force), force * linear + angular * force_times_height
@@ -81,69 +79,66 @@ class MomentumObserver:
         Largest jump (rad or m) off the trapezoidal rule before the history is dropped.
     """
 
-    def __init__(self, robot: Robot, dt: float, bandwidth: float = 500.0, tolerance: float = 1e-4) -> None:
+    def __init__(self, robot: Robot, dt: float, bandwidth: float, tolerance: float) -> None:
         if not 0.0 < bandwidth * dt < 2.0:
             raise ValueError(f"observer bandwidth must satisfy 0 < K_O dt < 2, got K_O = {bandwidth} 1/s")
         self.robot = robot
         self.dt = dt
         self.bandwidth = bandwidth
         self.tolerance = tolerance
-        self.model = robot.floating_model
-        self.data = self.model.createData()
+        self.nv = robot.floating_model.nv
         self.reset()
 
     def reset(self) -> None:
         """Forget the history."""
         self.previous: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.residual = np.zeros(self.robot.nq)
-        self.estimate = np.zeros(self.model.nv)
+        self.estimate = np.zeros(self.nv)
         self.force_x = 0.0
         self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def _momentum_and_beta(self, configuration: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joint rows of ``p = M v`` and of ``beta = g - C^T v``."""
-        model, data = self.model, self.data
-        mass = pin.crba(model, data, configuration)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        coriolis = pin.computeCoriolisMatrix(model, data, configuration, velocity)
-        gravity = pin.computeGeneralizedGravity(model, data, configuration)
-        return (mass @ velocity)[FOOT:], (gravity - coriolis.T @ velocity)[FOOT:]
-
-    def update(
-        self, configuration: np.ndarray, velocity: np.ndarray, stops: list[int], applied: np.ndarray | None = None
-    ) -> np.ndarray:
-        """Estimate (free-foot coordinates) from the new state; then call :meth:`commit` with the torques sent.
+    def update(self, state: StepState, applied: np.ndarray | None = None) -> np.ndarray:
+        """Estimate (free-foot coordinates) at the state of this step; then call :meth:`commit` with the torques sent.
 
         ``applied``: the joint torques that acted over the last period where they are measured (a
         series-elastic actuator's spring), instead of the torques sent then.
         """
-        momentum, beta = self._momentum_and_beta(configuration, velocity)
+        configuration, velocity = state.configuration.copy(), state.velocity.copy()
+        joint_rows = state.mass[FOOT:]
+        momentum = joint_rows @ velocity
+        # beta = g - C^T v on the joint rows: (C^T v)_j = C[:, j] . v
+        beta = state.gravity_torque[FOOT:] - state.coriolis()[:, FOOT:].T @ velocity
         self.force_x = 0.0
         if self.previous is not None:
             q_previous, v_previous, beta_previous, tau_previous = self.previous
             tau_previous = tau_previous if applied is None else np.asarray(applied, dtype=float)
-            jump = np.max(np.abs(configuration - q_previous - 0.5 * self.dt * (velocity + v_previous)), initial=0.0)
+            jump = np.max(np.abs(configuration - q_previous - 0.5 * self.dt * (velocity + v_previous)))
             if jump > self.tolerance or not np.all(np.isfinite(momentum)):
                 self.previous = None
+        self._pending = (configuration, velocity, beta)
         if self.previous is None:
             self.residual = np.zeros(self.robot.nq)
-            self.estimate = np.zeros(self.model.nv)
+            self.estimate = np.zeros(self.nv)
             self.momentum = momentum
-            self._pending = (configuration, velocity, beta)
             return self.estimate
         predicted = self.momentum + self.dt * (tau_previous + self.residual - 0.5 * (beta_previous + beta))
         residual = self.residual + self.bandwidth * (momentum - predicted)
         self.momentum = momentum
-        self._pending = (configuration, velocity, beta)
         if not np.all(np.isfinite(residual)):
             self.reset()
             return self.estimate
         self.residual = residual
-        external = np.concatenate([np.zeros(FOOT), residual])
-        self.force_x, implied = horizontal_force_on_trunk(self.robot, self.data, configuration, external)
-        estimate = implied.copy()  # foot rows from the fitted force: their measured rows hold the ground's forces
-        joints = [j for j in range(self.robot.nq) if j not in stops]  # a stop's row mixes the push with the stop
-        estimate[[FOOT + j for j in joints]] = residual[joints]
+        external = np.zeros(self.nv)
+        external[FOOT:] = residual
+        self.force_x, estimate = horizontal_force_on_trunk(self.robot, state.trunk_jacobian(), external)
+        # foot rows from the fitted force: their measured rows hold the ground's forces; a joint on
+        # its stop keeps the fitted value too, its row mixes the push with the stop's torque
+        on_stop = state.on_stop
+        for index, joint in enumerate(state.stop_joints):
+            if on_stop[index]:
+                residual = residual.copy()
+                residual[joint] = estimate[FOOT + joint]
+        estimate[FOOT:] = residual
         self.estimate = estimate
         return self.estimate
 

@@ -1,6 +1,6 @@
-"""QP constraints (hard rows), one class per module; each adds its rows to a QpProblem."""
+"""QP constraints (hard rows and variable bounds), one class per module; each fills and returns its rows."""
 
-from tulip_qp.constraints.base import Constraint
+from tulip_qp.constraints.base import Constraint, VariableBounds
 from tulip_qp.constraints.contact_forces import ContactForceConstraint
 from tulip_qp.constraints.dynamics import FootDynamics
 from tulip_qp.constraints.friction import FrictionConstraint
@@ -20,6 +20,7 @@ __all__ = [
     "NormalForceConstraint",
     "TorqueLimitConstraint",
     "TorqueRateConstraint",
+    "VariableBounds",
     "acceleration_bounds",
     "viability_upper_bound",
 ]

@@ -1,16 +1,39 @@
-"""What a QP constraint is: hard rows on the decision variables ``x = [a, lambda]``."""
+"""What a QP constraint is: hard rows ``l <= C x <= u``, or bounds on some variables, on ``x = [a, lambda, f]``."""
 
 from __future__ import annotations
 
 from typing import Protocol
 
-from tulip_qp.qp_problem import QpProblem, StepState
+import numpy as np
+
+from tulip_qp.step_state import StepState
 
 
 class Constraint(Protocol):
-    """Hard equality or inequality rows built from the current :class:`StepState`."""
+    """Hard rows ``lower <= C x <= upper`` built from the current :class:`StepState`.
+
+    ``equality`` constraints have ``lower = upper`` on every row at every step. The arrays are
+    allocated when the constraint is built; a :class:`tulip_qp.qp_problem.QpProblem` replaces them
+    by views of its stacked arrays, so that :meth:`compute` writes the step's values in place. A
+    row that does not apply this step has infinite bounds (or, for a variable forced to a value,
+    equal ones).
+    """
 
     name: str
+    equality: bool
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Add this constraint's rows to ``problem``."""
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Write this step's rows and return ``(C, lower, upper)``."""
+
+
+class VariableBounds(Protocol):
+    """Bounds ``lower <= x[variables] <= upper`` built from the current :class:`StepState`."""
+
+    name: str
+    variables: np.ndarray
+
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """This step's ``(lower, upper)``."""

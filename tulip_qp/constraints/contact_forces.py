@@ -18,21 +18,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class ContactForceConstraint:
-    """``f_z >= minimum`` (N) at the heel and at the toe (module docstring)."""
+    """Bounds ``f_z >= minimum`` (N) on the heel's and the toe's normal force (module docstring)."""
 
     name = "contact_forces"
 
-    def __init__(self, minimum: float = 1.0) -> None:
+    def __init__(self, layout: QpLayout, minimum: float) -> None:
         self.minimum = minimum
+        self.variables = np.array([layout.force(0, 1), layout.force(1, 1)])
+        self.lower = np.full(2, minimum / layout.force_unit)
+        self.upper = np.full(2, np.inf)
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Two rows on the normal-force columns of ``x``."""
-        rows = np.zeros((2, state.nx))
-        first = state.force_columns.start
-        rows[0, first + 1] = 1.0  # f_z_heel
-        rows[1, first + 3] = 1.0  # f_z_toe
-        problem.add_inequality(rows, np.full(2, self.minimum), np.full(2, np.inf))
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """Constant bounds."""
+        return self.lower, self.upper

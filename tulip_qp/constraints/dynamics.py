@@ -11,41 +11,38 @@ Koolen et al. 2016 eq. (3)): the ground's forces at heel and toe must
 provide exactly the momentum rate the joint accelerations ask of the whole
 robot, against gravity, with the foot's own mass in it. The joint rows need
 no equality: the torques are an affine map of ``x``
-(:meth:`tulip_qp.qp_problem.StepState.torque_map`).
+(:mod:`tulip_qp.qp_problem`). ``B``'s force rows are constant; its moment row
+moves with the foot's pitch.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpProblem, StepState, step_state
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class FootDynamics:
-    """Builds each step's :class:`StepState` with Pinocchio and adds the three foot rows."""
+    """``[M_fj, 0, -B f_unit] x = -foot_bias`` (N, N, N m)."""
 
     name = "dynamics"
+    equality = True
 
-    def __init__(self, robot: Robot) -> None:
-        self.robot = robot
-        self.data = robot.floating_model.createData()
+    def __init__(self, layout: QpLayout) -> None:
+        self.layout = layout
+        self.C = np.zeros((3, layout.nx))
+        self.C[0, [layout.force(0, 0), layout.force(1, 0)]] = -layout.force_unit
+        self.C[1, [layout.force(0, 1), layout.force(1, 1)]] = -layout.force_unit
+        self.negative_unit = -layout.force_unit
+        self.lower = np.zeros(3)
+        self.upper = np.zeros(3)
 
-    def state(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        stops: list[int] | None = None,
-        external: np.ndarray | None = None,
-        external_force_x: float = 0.0,
-        foot: tuple[np.ndarray, np.ndarray] | None = None,
-    ) -> StepState:
-        """The step's dynamic quantities (see :func:`tulip_qp.qp_problem.step_state`)."""
-        return step_state(self.robot, self.data, q, v, stops, external, external_force_x, foot)
-
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """``[M_fj, 0, -B] x = -foot_bias``."""
-        rows = np.zeros((3, state.nx))
-        rows[:, : state.nq] = state.foot_matrix
-        rows[:, state.force_columns] = -state.contact_matrix
-        problem.add_equality(rows, -state.foot_bias)
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The joint block, the moment row of ``-B`` and the right-hand side of this step."""
+        layout, C = self.layout, self.C
+        C[:, layout.accelerations] = state.foot_matrix
+        np.multiply(state.contact_matrix[2], self.negative_unit, out=C[2, layout.forces])
+        np.negative(state.foot_bias, out=self.lower)
+        self.upper[:] = self.lower
+        return C, self.lower, self.upper

@@ -1,32 +1,34 @@
-"""Coulomb friction at the heel and toe: ``|f_x| <= mu f_z`` at each point, two rows per point."""
+"""Coulomb friction at the heel and toe: ``|f_x| <= mu f_z`` at each point, two constant rows per point."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class FrictionConstraint:
     """``f_x - mu' f_z <= 0`` and ``-f_x - mu' f_z <= 0`` per contact point, ``mu' = margin * mu``.
 
-    The planar friction cone of each point (mu dimensionless, default the simulator's 0.7);
+    The planar friction cone of each point (mu dimensionless, the simulator's default 0.7);
     ``margin`` (< 1) keeps the forces off the cone's edge, where a real foot starts to slide.
     """
 
     name = "friction"
+    equality = False
 
-    def __init__(self, mu: float = 0.7, margin: float = 0.95) -> None:
-        self.mu = mu
-        self.margin = margin
-
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Four rows on the contact-force columns of ``x``."""
-        mu = self.mu * self.margin
-        rows = np.zeros((4, state.nx))
-        first = state.force_columns.start
+    def __init__(self, layout: QpLayout, mu: float, margin: float) -> None:
+        mu_used = mu * margin
+        self.C = np.zeros((4, layout.nx))
         for point in range(2):
-            tangential, normal = first + 2 * point, first + 2 * point + 1
-            rows[2 * point, [tangential, normal]] = 1.0, -mu
-            rows[2 * point + 1, [tangential, normal]] = -1.0, -mu
-        problem.add_inequality(rows, np.full(4, -np.inf), np.zeros(4))
+            tangential, normal = layout.force(point, 0), layout.force(point, 1)
+            unit = layout.force_unit  # rows in N
+            self.C[2 * point, [tangential, normal]] = unit, -mu_used * unit
+            self.C[2 * point + 1, [tangential, normal]] = -unit, -mu_used * unit
+        self.lower = np.full(4, -np.inf)
+        self.upper = np.zeros(4)
+
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Constant rows."""
+        return self.C, self.lower, self.upper

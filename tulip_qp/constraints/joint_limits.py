@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.step_state import StepState
 
 
 def viability_upper_bound(q: float, v: float, q_max: float, a_dec: float, dt: float) -> float:
@@ -97,6 +97,7 @@ class JointLimitConstraint:
         self.deceleration = np.broadcast_to(np.asarray(deceleration, dtype=float), (robot.nq,)).copy()
         self.position_margin = position_margin
         self.stop_joints = tuple(stop_joints)
+        self.variables = np.arange(robot.nq)  # the accelerations lead x
 
     def bounds(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per-joint (lower, upper) acceleration bounds (rad/s^2)."""
@@ -111,13 +112,11 @@ class JointLimitConstraint:
             )
         return lower, upper
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """One relaxable two-sided row per joint not on a stop."""
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on every joint's acceleration; none for a joint resting on its stop (the stop's rows
+        hold it, :mod:`.knee_stop`). Relaxable: the relaxed problem puts a slack on them."""
         lower, upper = self.bounds(state.q, state.v)
-        joints = [i for i in range(state.nq) if i not in state.stops]
-        if not joints:
-            return
-        rows = np.zeros((len(joints), state.nx))
-        for row, joint in enumerate(joints):
-            rows[row, joint] = 1.0
-        problem.add_inequality(rows, lower[joints], upper[joints], relaxable=True)
+        for index, joint in enumerate(self.stop_joints):
+            if state.on_stop[index]:
+                lower[joint], upper[joint] = -math.inf, math.inf
+        return lower, upper

@@ -1,21 +1,25 @@
-"""Unilateral contact: the ground pushes, ``F_z >= F_min > 0`` (N), one row linear in the wrench."""
+"""Unilateral contact: the ground pushes, ``F_z = f_z_heel + f_z_toe >= F_min > 0`` (N), one constant row."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class NormalForceConstraint:
     """``F_z >= minimum`` (N)."""
 
     name = "normal_force"
+    equality = False
 
-    def __init__(self, minimum: float = 10.0) -> None:
-        self.minimum = minimum
+    def __init__(self, layout: QpLayout, minimum: float) -> None:
+        self.C = np.zeros((1, layout.nx))
+        self.C[0, [layout.force(0, 1), layout.force(1, 1)]] = layout.force_unit
+        self.lower = np.array([minimum])
+        self.upper = np.array([np.inf])
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Row ``W_z x >= F_min - w0_z``."""
-        W, w0 = state.wrench_map()
-        problem.add_inequality(W[1], np.array([self.minimum - w0[1]]), np.array([np.inf]))
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Constant row."""
+        return self.C, self.lower, self.upper

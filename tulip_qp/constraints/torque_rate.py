@@ -9,7 +9,7 @@ sections 2-2-2 and 10-1-2). From the measured spring torque ``tau_m``, within a 
 
 so the QP plans torques the actuators can reach, and its CoP and friction rows hold for the
 torques that will act rather than for commands the springs cannot follow. Without a measurement
-(ideal actuators) the constraint adds no rows.
+(ideal actuators) its rows have infinite bounds.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout, torque_columns
+from tulip_qp.step_state import StepState
 
 
 class TorqueRateConstraint:
@@ -26,6 +27,10 @@ class TorqueRateConstraint:
 
     Parameters
     ----------
+    layout
+        The QP's variables.
+    stop_joints
+        Joints with a mechanical stop (their stop torque is part of the joint torque).
     spring_stiffness
         ``k_s`` (N m / rad).
     speed_limit
@@ -35,8 +40,16 @@ class TorqueRateConstraint:
     """
 
     name = "torque_rate"
+    equality = False
 
-    def __init__(self, spring_stiffness: float, speed_limit: float, horizon: float) -> None:
+    def __init__(
+        self,
+        layout: QpLayout,
+        stop_joints: tuple[int, ...],
+        spring_stiffness: float,
+        speed_limit: float,
+        horizon: float,
+    ) -> None:
         named = (("spring_stiffness", spring_stiffness), ("speed_limit", speed_limit), ("horizon", horizon))
         for label, value in named:
             if not (math.isfinite(value) and value > 0):
@@ -45,6 +58,11 @@ class TorqueRateConstraint:
         self.speed_limit = speed_limit
         self.torque: np.ndarray | None = None
         self.joint_velocity: np.ndarray | None = None
+        self.layout = layout
+        self.C = np.zeros((layout.nq, layout.nx))
+        torque_columns(layout, stop_joints, self.C)
+        self.lower = np.full(layout.nq, -np.inf)
+        self.upper = np.full(layout.nq, np.inf)
 
     def set_measurement(self, torque: np.ndarray | None, joint_velocity: np.ndarray) -> None:
         """The spring torques measured now (None: no rows) and the joint velocities (rad/s)."""
@@ -57,10 +75,14 @@ class TorqueRateConstraint:
         upper = self.torque + self.reach * (self.speed_limit - self.joint_velocity)
         return lower, upper
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """One two-sided row per joint, none without a measurement."""
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One two-sided row per joint; infinite bounds without a measurement."""
+        self.C[:, self.layout.accelerations] = state.mass_matrix
         if self.torque is None:
-            return
-        T, t = state.torque_map()
-        lower, upper = self.bounds()
-        problem.add_inequality(T, lower - t, upper - t)
+            self.lower[:] = -np.inf
+            self.upper[:] = np.inf
+        else:
+            lower, upper = self.bounds()
+            np.subtract(lower, state.bias, out=self.lower)
+            np.subtract(upper, state.bias, out=self.upper)
+        return self.C, self.lower, self.upper

@@ -13,14 +13,19 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
     """Controller by name (see :data:`CONTROLLERS`); ``options`` go to its constructor.
 
     VMC options: ``gains`` (preset name or :class:`VmcGains`), ``dt``,
-    ``icp_desired``, ``body_point``. QP options: see :mod:`tulip_qp.controllers.qp`.
+    ``icp_desired``, ``body_point``. QP options: ``gains`` (a :class:`QpGains`), ``solver``,
+    ``dt``, ``strict`` and any field of :class:`QpGains` (e.g. ``icp_gain=10.0``), which
+    overrides ``gains``.
     """
     if name in ("vmc-ankle", "vmc-hip-ankle"):
         return VmcController(robot, lunging=(name == "vmc-hip-ankle"), **options)
     if name in ("qp", "qp-ankle"):
         from tulip_qp.controllers.qp import QpController
+        from tulip_qp.controllers.qp_gains import QpGains
 
-        return QpController(robot, hip_locked=(name == "qp-ankle"), **options)
+        arguments = {key: options.pop(key) for key in ("solver", "dt", "strict") if key in options}
+        gains = options.pop("gains", None) or QpGains()
+        return QpController(robot, hip_locked=(name == "qp-ankle"), gains=gains.with_(**options), **arguments)
     raise ValueError(f"unknown controller '{name}' (known: {', '.join(CONTROLLERS)})")
 
 

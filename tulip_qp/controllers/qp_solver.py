@@ -1,24 +1,31 @@
-"""QP backends by name, with a persistent warm-started ProxQP.
+"""QP backends by name, each on a problem of fixed layout (:class:`tulip_qp.qp_problem.QpProblem`).
 
-``proxqp`` (default) keeps one ``proxsuite.proxqp.dense.QP`` per problem
-size: ``init`` once, ``update`` + ``solve`` with the previous solution as the
-warm start afterwards (qpsolvers would rebuild it every call). Every other
-installed qpsolvers backend (``osqp``, ``daqp``, ``quadprog``, ``clarabel``,
-...) goes through :func:`qpsolvers.solve_qp` with tight tolerances, so that
-hard rows hold to about 1e-8 (OSQP's defaults, 1e-3, do not). Inequality
-rows are scaled to unit norm first (the rows mix N, N m and rad/s^2; without
-it OSQP hits its iteration cap on the hip-locked problem). A solve never
-raises: :meth:`QpSolver.solve` returns ``None`` if the backend reports a
-failure, hits its iteration cap or returns a non-finite point.
+``daqp`` (default): DAQP's own ``daqp.solve`` (Arnström, Bemporad & Axehill 2022, a dual active-set
+method), warm-started with the previous step's active set. It is exact up to round-off on these
+small dense problems (8 to 10 variables, about 20 rows), costs a few microseconds, is deterministic,
+and handles the Hessian's one zero direction (the heel/toe split of F_z, fixed by the foot's moment
+row) with its automatic proximal regularisation. ``proxqp``: one persistent
+``proxsuite.proxqp.dense.QP`` with box constraints, ``update`` + ``solve`` from the previous
+solution. Every other installed qpsolvers backend (``osqp``, ``quadprog``, ``clarabel``, ...) goes
+through :func:`qpsolvers.solve_qp` with tight tolerances, for the cross-backend tests and the
+``--solver`` option (OSQP through its own API with two-sided rows scaled to unit norm).
+
+A solve returns a :class:`QpSolution` with a status. If the backend fails, the other exact
+backends are tried (``retries`` counts the steps they rescued). Any exception a backend raises is a
+failed solve, unless the solver is ``strict``: then it propagates, so that programming errors show.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import qpsolvers
 
 #: Large finite bound used where a backend does not accept infinities.
 BIG = 1e9
+#: DAQP's constraint flags (``sense``): a plain inequality, in the working set, at its lower bound, an equality.
+DAQP_FREE, DAQP_ACTIVE, DAQP_LOWER, DAQP_EQUALITY = 0, 1, 2, 5
 
 #: Tolerance options per qpsolvers backend (hard constraints to ~1e-8).
 BACKEND_OPTIONS: dict[str, dict] = {
@@ -31,159 +38,202 @@ BACKEND_OPTIONS: dict[str, dict] = {
         "max_iter": 500,
         "verbose": False,
     },
-    "daqp": {},
+    "daqp": {"primal_tol": 1e-10},
     "quadprog": {},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
 }
+#: Exact backends tried, in this order, when the chosen one fails.
+RETRY_ORDER = ("daqp", "proxqp", "quadprog")
 
 
 def available_backends() -> list[str]:
-    """Installed backends this module can use (``proxqp`` first)."""
+    """Installed backends this module can use (``daqp`` first)."""
     installed = list(qpsolvers.available_solvers)
-    names = [name for name in ("proxqp", "osqp", "daqp", "quadprog", "clarabel") if name in installed]
+    names = [name for name in ("daqp", "proxqp", "osqp", "quadprog", "clarabel") if name in installed]
     return names + [name for name in installed if name not in names and name in BACKEND_OPTIONS]
 
 
-def _normalise_rows(C: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """Scale each inequality row to unit norm (same feasible set); first-order solvers (OSQP) need it."""
-    norms = np.linalg.norm(C, axis=1)
-    norms[norms < 1e-12] = 1.0
-    return C / norms[:, None], lower / norms, upper / norms
+@dataclass
+class QpSolution:
+    """Result of one solve: ``x`` (None unless ``status`` is ``"solved"`` or ``"retried"``) and the backend used."""
+
+    x: np.ndarray | None
+    status: str
+    backend: str
+
+    @property
+    def ok(self) -> bool:
+        """True when ``x`` is a solution."""
+        return self.x is not None
 
 
 class QpSolver:
-    """Solve ``min 1/2 x^T H x + g^T x`` s.t. ``A x = b``, ``l <= C x <= u`` with a named backend.
+    """Solve a :class:`~tulip_qp.qp_problem.QpProblem` (or its relaxed copy) with a named backend.
 
     Parameters
     ----------
     backend
         A name from :func:`available_backends`.
-    max_iter
-        Iteration cap of the persistent ProxQP.
-    eps_abs
-        Absolute tolerance of the persistent ProxQP.
+    strict
+        Re-raise exceptions from the backend instead of counting them as failed solves.
     """
 
-    def __init__(self, backend: str = "proxqp", max_iter: int = 200, eps_abs: float = 1e-9) -> None:
+    def __init__(self, backend: str = "daqp", strict: bool = False) -> None:
         if backend not in available_backends():
             raise ValueError(f"QP backend '{backend}' is not installed (available: {', '.join(available_backends())})")
         self.backend = backend
-        self.max_iter = max_iter
-        self.eps_abs = eps_abs
+        self.strict = strict
         self._proxqp: dict[tuple[int, int, int], object] = {}
         self.reset()
 
     def reset(self) -> None:
         """Drop warm starts and the retry count (a new run)."""
         self._proxqp.clear()
+        self._active: np.ndarray | None = None
         self.retries = 0
 
-    def solve(self, H, g, A, b, C, lower, upper, robust: bool = False) -> np.ndarray | None:
-        """Solution ``x``, or ``None`` on any failure (never raises for a numerical failure).
-
-        ``robust``: if the backend fails, retry with the installed active-set
-        backends (``daqp``, ``quadprog``), which handle the badly scaled
-        relaxed problem (slack weights ~1e6) better than first-order methods,
-        and the rare steps where ProxQP reports a feasible problem primal
-        infeasible (about 1 step in 500 of the hardest pushes). Each such
-        retry is counted in ``self.retries``.
-        """
-        C, lower, upper = _normalise_rows(C, lower, upper)
-        x = self._solve(self.backend, H, g, A, b, C, lower, upper)
-        if x is None and robust:
-            for backend in ("daqp", "quadprog"):
+    def solve(self, problem, retry: bool = True) -> QpSolution:
+        """Solve; on failure try the other exact backends if ``retry`` (module docstring)."""
+        x = self._solve(self.backend, problem, warm=True)
+        if x is not None:
+            return QpSolution(x, "solved", self.backend)
+        if retry:
+            for backend in RETRY_ORDER:
                 if backend != self.backend and backend in available_backends():
-                    x = self._solve(backend, H, g, A, b, C, lower, upper)
+                    x = self._solve(backend, problem, warm=False)
                     if x is not None:
                         self.retries += 1
-                        break
-        return x
+                        return QpSolution(x, "retried", backend)
+        return QpSolution(None, "failed", self.backend)
 
-    def _solve(self, backend, H, g, A, b, C, lower, upper) -> np.ndarray | None:
+    def _solve(self, backend: str, problem, warm: bool) -> np.ndarray | None:
         try:
-            if backend == "proxqp":
-                x = self._solve_proxqp(H, g, A, b, C, lower, upper)
+            if backend == "daqp":
+                x = self._solve_daqp(problem, warm)
+            elif backend == "proxqp":
+                x = self._solve_proxqp(problem, warm)
             elif backend == "osqp":
-                x = self._solve_osqp(H, g, A, b, C, lower, upper)
+                x = _solve_osqp(problem)
             else:
-                x = self._solve_qpsolvers(backend, H, g, A, b, C, lower, upper)
-        except Exception:  # noqa: BLE001 - any backend error (e.g. OSQPException on NaN data) is a failed solve
+                x = _solve_qpsolvers(backend, problem)
+        except Exception:  # noqa: BLE001 - a backend's error (e.g. NaN data) is a failed solve, unless strict
+            if self.strict:
+                raise
             return None
         if x is None or not np.all(np.isfinite(x)):
             return None
+        return x
+
+    def _solve_daqp(self, problem, warm: bool) -> np.ndarray | None:
+        import daqp
+
+        lower, upper = problem.lower_all, problem.upper_all
+        sense = np.where(lower == upper, DAQP_EQUALITY, DAQP_FREE).astype(np.int32)
+        if warm and self._active is not None and len(self._active) == len(sense):
+            # the previous step's working set, each row at the side it was active on
+            free = sense == DAQP_FREE
+            sense[free] = self._active[free]
+        x, _, exitflag, info = daqp.solve(
+            problem.H, problem.g, problem.C, upper, lower, sense, **BACKEND_OPTIONS["daqp"]
+        )
+        if exitflag < 1:
+            self._active = None
+            return None
+        if warm:
+            multipliers = np.asarray(info["lam"])
+            self._active = np.where(
+                multipliers > 0.0, DAQP_ACTIVE, np.where(multipliers < 0.0, DAQP_ACTIVE | DAQP_LOWER, DAQP_FREE)
+            ).astype(np.int32)
         return np.asarray(x, dtype=float)
 
-    def _solve_proxqp(self, H, g, A, b, C, lower, upper):
+    def _solve_proxqp(self, problem, warm: bool) -> np.ndarray | None:
         import proxsuite
 
-        n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
+        A, b = problem.equalities
+        C, lower, upper = problem.inequalities
+        n, n_eq, n_in = len(problem.g), len(b), len(lower)
+        bounds = [np.clip(value, -BIG, BIG) for value in (lower, upper, problem.x_lower, problem.x_upper)]
+        A_, b_ = (A, b) if n_eq else (None, None)
         key = (n, n_eq, n_in)
-        lower = np.clip(lower, -BIG, BIG)
-        upper = np.clip(upper, -BIG, BIG)
-        A_ = A if n_eq else None
-        b_ = b if n_eq else None
-        qp = self._proxqp.get(key)
+        qp = self._proxqp.get(key) if warm else None
         if qp is not None:
-            qp.update(H, g, A_, b_, C, lower, upper)
+            qp.update(problem.H, problem.g, A_, b_, C, *bounds)
             qp.solve()
             if qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
                 return np.array(qp.results.x)
-            # a warm start can fail where a cold start succeeds (seen after fast state changes):
-            # retry once from scratch before calling the step failed
-        qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
-        qp.settings.eps_abs = self.eps_abs
+            # a warm start can fail where a cold start succeeds: retry once from scratch
+        qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in, True)
+        qp.settings.eps_abs = BACKEND_OPTIONS["proxqp"]["eps_abs"]
         qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter = 200
         qp.settings.verbose = False
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        qp.init(H, g, A_, b_, C, lower, upper)
+        qp.init(problem.H, problem.g, A_, b_, C, *bounds)
         qp.solve()
         if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
             self._proxqp.pop(key, None)  # a failed solver must not seed the next steps
             return None
-        self._proxqp[key] = qp
+        if warm:
+            self._proxqp[key] = qp
         return np.array(qp.results.x)
 
-    def _solve_osqp(self, H, g, A, b, C, lower, upper):
-        """OSQP through its own API with two-sided rows (``l <= C x <= u``, equalities as ``l = u``).
 
-        qpsolvers would split each two-sided row into two one-sided rows, which
-        slows ADMM down enough to hit the iteration cap on these problems.
-        """
-        import osqp
-        import scipy.sparse as sparse
+def _general_rows(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A_eq, b_eq, C, l, u)`` for generic backends: the variable bounds as rows of ``C``, and every
+    row whose two bounds are equal this step among the equalities (active-set backends such as
+    quadprog fail on a pair of opposite inequalities)."""
+    A, b = problem.equalities
+    C, lower, upper = problem.inequalities
+    rows = np.vstack([C, np.eye(len(problem.g))])
+    lower = np.concatenate([lower, problem.x_lower])
+    upper = np.concatenate([upper, problem.x_upper])
+    equal = lower == upper
+    return np.vstack([A, rows[equal]]), np.concatenate([b, lower[equal]]), rows[~equal], lower[~equal], upper[~equal]
 
-        rows = np.vstack([C, A])
-        low = np.concatenate([lower, b])
-        up = np.concatenate([upper, b])
-        solver = osqp.OSQP()
-        options = dict(BACKEND_OPTIONS["osqp"])
-        solver.setup(
-            sparse.csc_matrix(np.triu(H)),
-            g,
-            sparse.csc_matrix(rows),
-            np.clip(low, -1e30, 1e30),
-            np.clip(up, -1e30, 1e30),
-            **options,
-        )
-        result = solver.solve()
-        if result.info.status not in ("solved",):
-            return None
-        return result.x
 
-    def _solve_qpsolvers(self, backend, H, g, A, b, C, lower, upper):
-        finite_up = upper < BIG
-        finite_low = lower > -BIG
-        G = np.vstack([C[finite_up], -C[finite_low]])
-        h = np.concatenate([upper[finite_up], -lower[finite_low]])
-        options = BACKEND_OPTIONS.get(backend, {})
-        return qpsolvers.solve_qp(
-            H,
-            g,
-            G if G.shape[0] else None,
-            h if G.shape[0] else None,
-            A if A.shape[0] else None,
-            b if A.shape[0] else None,
-            solver=backend,
-            **options,
-        )
+def _solve_osqp(problem) -> np.ndarray | None:
+    """OSQP through its own API with two-sided rows (``l <= C x <= u``, equalities as ``l = u``).
+
+    qpsolvers would split each two-sided row into two one-sided rows, which slows ADMM down enough
+    to hit the iteration cap; rows are scaled to unit norm (they mix N, N m and rad/s^2).
+    """
+    import osqp
+    import scipy.sparse as sparse
+
+    A, b, C, lower, upper = _general_rows(problem)
+    rows = np.vstack([C, A])
+    low = np.concatenate([lower, b])
+    up = np.concatenate([upper, b])
+    norms = np.linalg.norm(rows, axis=1)
+    norms[norms < 1e-12] = 1.0
+    solver = osqp.OSQP()
+    solver.setup(
+        sparse.csc_matrix(np.triu(problem.H)),
+        problem.g,
+        sparse.csc_matrix(rows / norms[:, None]),
+        np.clip(low / norms, -1e30, 1e30),
+        np.clip(up / norms, -1e30, 1e30),
+        **BACKEND_OPTIONS["osqp"],
+    )
+    result = solver.solve()
+    if result.info.status != "solved":
+        return None
+    return result.x
+
+
+def _solve_qpsolvers(backend: str, problem) -> np.ndarray | None:
+    """Any other qpsolvers backend, one-sided rows of the finite bounds."""
+    A, b, C, lower, upper = _general_rows(problem)
+    finite_up, finite_low = np.isfinite(upper), np.isfinite(lower)
+    G = np.vstack([C[finite_up], -C[finite_low]])
+    h = np.concatenate([upper[finite_up], -lower[finite_low]])
+    return qpsolvers.solve_qp(
+        problem.H,
+        problem.g,
+        G if len(h) else None,
+        h if len(h) else None,
+        A if len(b) else None,
+        b if len(b) else None,
+        solver=backend,
+        **BACKEND_OPTIONS.get(backend, {}),
+    )

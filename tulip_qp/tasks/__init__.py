@@ -1,4 +1,4 @@
-"""QP tasks (soft objectives), one class per module; each adds weighted least-squares rows to a QpProblem."""
+"""QP tasks (soft objectives), one class per module; each fills and returns its weighted least-squares rows."""
 
 from tulip_qp.tasks.base import Task
 from tulip_qp.tasks.linear_momentum import IcpMomentumTask

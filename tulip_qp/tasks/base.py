@@ -1,17 +1,26 @@
-"""What a QP task is: weighted least-squares rows on the decision variables ``x = [a, lambda]``."""
+"""What a QP task is: weighted least-squares rows on the decision variables ``x = [a, lambda, f]``."""
 
 from __future__ import annotations
 
 from typing import Protocol
 
-from tulip_qp.qp_problem import QpProblem, StepState
+import numpy as np
+
+from tulip_qp.step_state import StepState
 
 
 class Task(Protocol):
-    """A soft objective ``weight ||A x - b||^2`` built from the current :class:`StepState`."""
+    """A soft objective ``sum_i w_i (A_i x - b_i)^2`` over its rows, built from the current :class:`StepState`.
+
+    ``A`` (rows x nx), ``b`` and ``weights`` are allocated when the task is built; a
+    :class:`tulip_qp.qp_problem.QpProblem` replaces them by views of its stacked arrays, so that
+    :meth:`compute` writes the step's values in place.
+    """
 
     name: str
-    weight: float
+    A: np.ndarray
+    b: np.ndarray
+    weights: np.ndarray
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Add this task's cost rows to ``problem``."""
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """Write this step's rows into ``A`` and ``b`` and return them."""

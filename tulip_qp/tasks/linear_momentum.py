@@ -10,16 +10,17 @@ thesis (eq. 6-4) with a large gain ``k``,
 
 so that the ICP is pushed back hard, and the task asks the ground force for
 
-    F_x / m = xddot_G_des = omega_0^2 (x_G - x_CMP_des),
-    (F_z - m_foot g) / m - g = zddot_G_des = -d_z zdot_G.
+    F_x / m = xddot_G_des - F_push / m,          xddot_G_des = omega_0^2 (x_G - x_CMP_des),
+    F_z / m = zddot_G_des + (m + m_foot) g / m,  zddot_G_des = -d_z zdot_G.
 
-(``F = m cddot_G - m g``: the linear part of Koolen et al. 2016 eq. (3).) The
-desired CMP is not projected into the foot: when it lies beyond the toe, the
-CoP constraint saturates and the only way left to produce ``F_x`` is to
-change the angular momentum about the CoM, i.e. to swing the trunk. With this
-task weighted far above the trunk orientation (Stephens & Atkeson 2010,
-Koolen et al. 2016) the hip strategy comes out of the QP, with no switch.
-The residuals are accelerations (m/s^2): the rows are ``W_lin x / m``.
+(``F = m cddot_G - m g``: the linear part of Koolen et al. 2016 eq. (3); the ground also carries
+the resting foot, and the observed push ``F_push`` accelerates the CoM too.) The desired CMP is
+not projected into the foot: when it lies beyond the toe, the CoP constraint saturates and the only
+way left to produce ``F_x`` is to change the angular momentum about the CoM, i.e. to swing the
+trunk. With this task weighted far above the trunk orientation (Stephens & Atkeson 2010, Koolen et
+al. 2016) the hip strategy comes out of the QP, with no switch. The residuals are accelerations
+(m/s^2): ``F_x = f_x_heel + f_x_toe`` and ``F_z = f_z_heel + f_z_toe``, so the rows are constant and
+only ``b`` changes.
 """
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ import math
 
 import numpy as np
 
-from tulip_qp.capture import icp, omega
 from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class IcpMomentumTask:
@@ -39,7 +40,9 @@ class IcpMomentumTask:
     Parameters
     ----------
     robot
-        The robot (mass, gravity, sole height).
+        The robot (mass, foot mass, gravity, sole height).
+    layout
+        The QP's variables.
     icp_desired
         x_ICP_des (m, foot frame).
     icp_gain
@@ -55,38 +58,38 @@ class IcpMomentumTask:
     def __init__(
         self,
         robot: Robot,
+        layout: QpLayout,
         icp_desired: float,
-        icp_gain: float = 20.0,
-        weight: float = 1.0,
-        vertical_weight: float = 0.1,
-        vertical_damping: float = 5.0,
+        icp_gain: float,
+        weight: float,
+        vertical_weight: float,
+        vertical_damping: float,
     ) -> None:
-        self.robot = robot
         self.icp_desired = icp_desired
         self.icp_gain = icp_gain
-        self.weight = weight
-        self.vertical_weight = vertical_weight
         self.vertical_damping = vertical_damping
+        self.mass, self.gravity, self.sole_z = robot.mass, robot.gravity, robot.sole_z
+        self.carried = (robot.mass + robot.foot_mass) * robot.gravity / robot.mass
+        self.A = np.zeros((2, layout.nx))
+        for point in range(2):
+            self.A[0, layout.force(point, 0)] = layout.force_unit / robot.mass
+            self.A[1, layout.force(point, 1)] = layout.force_unit / robot.mass
+        self.b = np.zeros(2)
+        self.weights = np.array([weight, vertical_weight])
         self.last_icp = math.nan
-        self.last_cmp = math.nan
 
     def desired_acceleration(self, state: StepState) -> tuple[float, float]:
-        """(xddot_G_des, zddot_G_des) (m/s^2); stores the ICP and desired CMP it used."""
-        robot = self.robot
-        omega0 = omega(max(state.com[1] - robot.sole_z, 1e-3), robot.gravity)
-        icp_x = icp(state.com[0], state.com_velocity[0], omega0)
+        """(xddot_G_des, zddot_G_des) (m/s^2); stores the ICP it used in ``last_icp``."""
+        com_x, com_z = state.com
+        omega0 = math.sqrt(self.gravity / max(com_z - self.sole_z, 1e-3))
+        icp_x = com_x + state.com_velocity[0] / omega0
         cmp_x = icp_x + self.icp_gain * (icp_x - self.icp_desired)
-        self.last_icp, self.last_cmp = icp_x, cmp_x
-        return omega0**2 * (state.com[0] - cmp_x), -self.vertical_damping * state.com_velocity[1]
+        self.last_icp = icp_x
+        return omega0 * omega0 * (com_x - cmp_x), -self.vertical_damping * state.com_velocity[1]
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Rows ``F_x / m = xddot_des`` (weight) and ``F_z / m - g = zddot_des`` (vertical weight)."""
-        robot = self.robot
-        W, w0 = state.wrench_map()
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """``b = [xddot_des - F_push / m, zddot_des + (m + m_foot) g / m]``; ``A`` is constant."""
         x_des, z_des = self.desired_acceleration(state)
-        mass = robot.mass
-        # the CoM accelerates with the ground force plus the observed push: m xddot_G = F_x + F_push
-        problem.add_cost(W[0] / mass, np.array([x_des - (w0[0] + state.external_force_x) / mass]), self.weight)
-        # the ground also carries the (resting) foot: m zddot_G = F_z - (m + m_foot) g
-        carried = (mass + robot.foot_mass) * robot.gravity
-        problem.add_cost(W[1] / mass, np.array([z_des - (w0[1] - carried) / mass]), self.vertical_weight)
+        self.b[0] = x_des - state.external_force_x / self.mass
+        self.b[1] = z_des + self.carried
+        return self.A, self.b

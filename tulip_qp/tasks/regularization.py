@@ -1,7 +1,7 @@
-"""Regularisation: small costs on accelerations and normalised torques so the QP is strictly convex.
+"""Regularisation: small costs on accelerations and normalised torques so the QP is well posed.
 
 ``w_a ||a||^2 + w_tau ||M a / tau_max||^2`` (the torque beyond the bias
-torques ``h`` and the stop torques, ``tau - h + S^T lambda = M a``), and
+torques ``h`` and the stop torques, ``tau - h + S^T lambda = M a``),
 ``w_lambda ||lambda / tau_max||^2`` on mechanical-stop torques, and
 ``w_f ((f_x_heel - f_x_toe) / (m g))^2``, which shares the tangential ground
 force between heel and toe (the foot rows fix only its sum). The torque
@@ -15,16 +15,21 @@ from __future__ import annotations
 import numpy as np
 
 from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class RegularizationTask:
-    """Small damping of the solution.
+    """Small damping of the solution: ``2 nq + stops + 1`` rows with ``b = 0``.
 
     Parameters
     ----------
     robot
-        The robot (effort limits for the normalisation).
+        The robot (effort limits for the normalisation, m g for the force split).
+    layout
+        The QP's variables.
+    stop_joints
+        Joints with a mechanical stop, one ``lambda`` each.
     acceleration_weight, torque_weight, stop_weight, force_split_weight
         ``w_a`` (per (rad/s^2)^2), ``w_tau``, ``w_lambda`` and ``w_f`` (dimensionless).
     """
@@ -34,30 +39,30 @@ class RegularizationTask:
     def __init__(
         self,
         robot: Robot,
-        acceleration_weight: float = 1e-4,
-        torque_weight: float = 1e-4,
-        stop_weight: float = 1e-1,
-        force_split_weight: float = 1e-3,
+        layout: QpLayout,
+        stop_joints: tuple[int, ...],
+        acceleration_weight: float,
+        torque_weight: float,
+        stop_weight: float,
+        force_split_weight: float,
     ) -> None:
-        self.robot = robot
-        self.weight = acceleration_weight
-        self.torque_weight = torque_weight
-        self.stop_weight = stop_weight
-        self.force_split_weight = force_split_weight
+        nq, nx, stops = layout.nq, layout.nx, len(stop_joints)
+        self.scale = (1.0 / robot.effort_limit)[:, None]
+        self.A = np.zeros((2 * nq + stops + 1, nx))
+        self.A[:nq, :nq] = np.eye(nq)
+        self.nq = nq
+        for column, joint in enumerate(stop_joints):
+            self.A[2 * nq + column, nq + column] = 1.0 / robot.effort_limit[joint]
+        split = layout.force_unit / (robot.mass * robot.gravity)
+        self.A[-1, layout.force(0, 0)], self.A[-1, layout.force(1, 0)] = split, -split
+        self.b = np.zeros(len(self.A))
+        self.weights = np.array(
+            [acceleration_weight] * nq + [torque_weight] * nq + [stop_weight] * stops + [force_split_weight]
+        )
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """Add the three costs."""
-        nq, nx = state.nq, state.nx
-        problem.add_cost(np.eye(nq, nx), np.zeros(nq), self.weight)
-        scale = 1.0 / self.robot.effort_limit
-        dynamic = np.zeros((nq, nx))
-        dynamic[:, :nq] = state.mass_matrix * scale[:, None]
-        problem.add_cost(dynamic, np.zeros(nq), self.torque_weight)
-        for column, joint in enumerate(state.stops):
-            row = np.zeros(nx)
-            row[nq + column] = scale[joint]
-            problem.add_cost(row, np.zeros(1), self.stop_weight)
-        split = np.zeros(nx)
-        first = state.force_columns.start
-        split[[first, first + 2]] = np.array([1.0, -1.0]) / (self.robot.mass * self.robot.gravity)
-        problem.add_cost(split, np.zeros(1), self.force_split_weight)
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """The torque rows ``M_jj / tau_max``; the rest is constant."""
+        nq = self.nq
+        # sliced here, not once: a QpProblem replaces A by a view of its stacked rows
+        np.multiply(state.mass_matrix, self.scale, out=self.A[nq : 2 * nq, :nq])
+        return self.A, self.b

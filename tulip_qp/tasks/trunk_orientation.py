@@ -2,7 +2,7 @@
 
 The trunk's world pitch (thesis sign, positive tilts back) of a planar chain
 is the signed sum of the joint angles below it, so its angular acceleration
-is ``trunk_row . a`` with no drift term. The task asks
+is ``trunk_row . a`` with no drift term (the foot held still). The task asks
 
     thetaddot_des = K_p (theta_des - theta) - K_d thetadot,
 
@@ -15,14 +15,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpProblem, StepState
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
 
 
 class TrunkOrientationTask:
-    """PD on the trunk pitch (rad/s^2 residual).
+    """PD on the trunk pitch (rad/s^2 residual), one row ``trunk_row . a = thetaddot_des``.
 
     Parameters
     ----------
+    layout
+        The QP's variables.
+    trunk_row
+        ``d theta / d q`` (:attr:`tulip_qp.step_state.StepState.trunk_row`).
     weight
         Task weight (per (rad/s^2)^2).
     stiffness, damping
@@ -33,15 +38,24 @@ class TrunkOrientationTask:
 
     name = "trunk_orientation"
 
-    def __init__(self, weight: float = 1e-3, stiffness: float = 10.0, damping: float = 6.0, pitch_desired: float = 0.0):
-        self.weight = weight
+    def __init__(
+        self,
+        layout: QpLayout,
+        trunk_row: np.ndarray,
+        weight: float,
+        stiffness: float,
+        damping: float,
+        pitch_desired: float,
+    ) -> None:
         self.stiffness = stiffness
         self.damping = damping
         self.pitch_desired = pitch_desired
+        self.A = np.zeros((1, layout.nx))
+        self.A[0, layout.accelerations] = trunk_row
+        self.b = np.zeros(1)
+        self.weights = np.array([weight])
 
-    def add_to(self, problem: QpProblem, state: StepState) -> None:
-        """One row ``trunk_row . a = thetaddot_des``."""
-        row = np.zeros(state.nx)
-        row[: state.nq] = state.trunk_row
-        target = self.stiffness * (self.pitch_desired - state.trunk_pitch) - self.damping * state.trunk_rate
-        problem.add_cost(row, np.array([target]), self.weight)
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """``b = K_p (theta_des - theta) - K_d thetadot``; ``A`` is constant."""
+        self.b[0] = self.stiffness * (self.pitch_desired - state.trunk_pitch) - self.damping * state.trunk_rate
+        return self.A, self.b

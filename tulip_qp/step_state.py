@@ -1,0 +1,188 @@
+"""The state quantities one QP step is built from, computed by one Pinocchio pass into fixed buffers.
+
+The controller's model is Pinocchio's ``robot.floating_model``: the foot free in the sagittal plane
+(coordinates ``[x, z, pitch]``, pitch about +y) with its URDF mass, the joints above it (the role
+pink's ``Configuration`` plays for pink's tasks). One ``computeAllTerms`` per step gives the mass
+matrix ``M``, the nonlinear effects ``h = C v + g``, the gravity torques, the joint Jacobians and the
+whole robot's CoM and its Jacobian; the momentum observer adds the Coriolis matrix (one more pass).
+The rest is closed-form planar kinematics of the foot, whose pose is the root joint's coordinates:
+
+    foot point p (in the foot's frame)  ->  world offset from the foot's origin  R_y(pitch) p,
+    R_y(pitch) p = [cos p_x + sin p_z,  -sin p_x + cos p_z]   (x, z; c, s of the foot pitch)
+
+Frames and units: world axes x forward, z up; SI units. Every array is allocated once; ``update``
+overwrites them, so a caller that keeps a value across steps must copy it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.model import Robot
+
+FOOT = 3  # foot coordinates [x, z, pitch] ahead of the joints in the free-foot model
+CONTACT_FORCES = 4  # [f_x_heel, f_z_heel, f_x_toe, f_z_toe]
+
+
+def chain_below_trunk(robot: Robot) -> list[int]:
+    """Indices in q of the joints between the foot and the trunk (the hip included)."""
+    model = robot.model
+    joints = []
+    joint = robot.trunk_joint
+    while joint > 0:
+        joints.append(model.joints[joint].idx_q)
+        joint = model.parents[joint]
+    return joints
+
+
+class StepState:
+    """Dynamic and kinematic quantities of the current state (world axes, SI units).
+
+    Attributes (valid after :meth:`update`)
+    ---------------------------------------
+    q, v : ndarray
+        Joint positions (rad) and velocities (rad/s) (views into ``configuration``, ``velocity``).
+    foot_q, foot_v : ndarray
+        Foot ``[x, z, pitch]`` and rates (zeros on the fixed foot).
+    configuration, velocity : ndarray
+        ``[foot_q, q]`` and ``[foot_v, v]``, the floating model's coordinates.
+    mass : ndarray
+        The floating model's symmetric ``M`` (kg, kg m, kg m^2).
+    mass_matrix, foot_matrix : ndarray
+        Views of ``M``: the joint block ``M_jj`` (nq x nq) and the foot rows ``M_fj`` (3 x nq).
+    nonlinear, gravity_torque : ndarray
+        ``h = C v + g`` and ``g`` of the floating model (N, N m).
+    external : ndarray
+        The observed push's generalised force (floating coordinates), :meth:`set_external`.
+    bias, foot_bias : ndarray
+        ``h_j - tau_ext,j`` (N m) and ``h_f - tau_ext,f``: ``tau = M_jj a_j + bias - S^T lambda`` and
+        the foot rows ``M_fj a_j + foot_bias = B f``.
+    external_force_x : float
+        Observed horizontal push (N); the CoM accelerates with F_x + external_force_x.
+    contact_matrix : ndarray
+        ``B`` (3 x 4): the ground wrench ``[F_x, F_z, M_y]`` about the foot's origin is ``B f``.
+    com, com_velocity : ndarray
+        CoM [x, z] of the bodies above the foot (x relative to the foot's origin) and its world
+        velocity (m, m/s): the thesis's m and CoM, the foot taken out of the whole robot's.
+    trunk_pitch, trunk_rate : float
+        Trunk angle in the world and its rate (rad, rad/s, thesis sign: positive tilts back).
+    trunk_row : ndarray
+        ``d trunk_pitch / d q`` over the joints (pitch signs of the joints below the trunk).
+    on_stop : ndarray of bool
+        For each of ``stop_joints``, whether it rests on its stop this step (within ``stop_band``,
+        rad, of its lower limit).
+    """
+
+    def __init__(self, robot: Robot, stop_joints: tuple[int, ...] = (), stop_band: float = 0.01) -> None:
+        self.robot = robot
+        self.model = robot.floating_model
+        self.data = self.model.createData()
+        nq, nv = robot.nq, self.model.nv
+        self.stop_joints = tuple(stop_joints)
+        self.configuration = np.zeros(nv)
+        self.velocity = np.zeros(nv)
+        self.q, self.v = self.configuration[FOOT:], self.velocity[FOOT:]
+        self.foot_q, self.foot_v = self.configuration[:FOOT], self.velocity[:FOOT]
+        self.mass = np.zeros((nv, nv))
+        self.mass_matrix = self.mass[FOOT:, FOOT:]
+        self.foot_matrix = self.mass[:FOOT, FOOT:]
+        self.nonlinear = np.zeros(nv)
+        self.gravity_torque = np.zeros(nv)
+        self.external = np.zeros(nv)
+        self._bias = np.zeros(nv)
+        self.bias, self.foot_bias = self._bias[FOOT:], self._bias[:FOOT]
+        self.external_force_x = 0.0
+        self.contact_matrix = np.zeros((3, CONTACT_FORCES))
+        self.contact_matrix[0, [0, 2]] = 1.0
+        self.contact_matrix[1, [1, 3]] = 1.0
+        self.com = np.zeros(2)
+        self.com_velocity = np.zeros(2)
+        self.trunk_pitch = 0.0
+        self.trunk_rate = 0.0
+        below = chain_below_trunk(robot)
+        self.trunk_row = np.array([robot.pitch_sign(j) if j in below else 0.0 for j in range(nq)])
+        self.on_stop = np.zeros(len(self.stop_joints), dtype=bool)
+        self._stop_levels = [float(robot.lower[j]) + stop_band for j in self.stop_joints]
+        self._lower_triangle = np.tril_indices(nv, -1)
+        # constants of the closed-form foot kinematics (module docstring)
+        model = self.model
+        self._edges = [model.frames[model.getFrameId(name)].placement.translation.copy() for name in ("heel", "toe")]
+        foot = robot.foot_inertia
+        self._foot_mass, self._foot_lever = float(foot.mass), np.array(foot.lever, dtype=float)
+        self._total_mass = robot.mass + self._foot_mass
+        self._trunk_pitch_offset = self._rotation_pitch(np.zeros(nv))
+
+    def _rotation_pitch(self, configuration: np.ndarray) -> float:
+        """Trunk pitch from the trunk joint's world rotation (thesis sign), minus the linear part."""
+        pin.forwardKinematics(self.model, self.data, configuration)
+        rotation = self.data.oMi[self.robot.trunk_joint + 1].rotation
+        # positive tilts back = rotation about -y; R[0, 2] = sin(pitch about +y)
+        return -math.atan2(rotation[0, 2], rotation[2, 2]) - float(self.trunk_row @ configuration[FOOT:])
+
+    def update(
+        self, q: np.ndarray, v: np.ndarray, foot_q: np.ndarray | None = None, foot_v: np.ndarray | None = None
+    ) -> None:
+        """Compute every quantity of (q, v) and the foot's state (None: at rest at the origin)."""
+        self.q[:] = q
+        self.v[:] = v
+        if foot_q is None:
+            self.foot_q[:] = 0.0
+            self.foot_v[:] = 0.0
+        else:
+            self.foot_q[:] = foot_q
+            self.foot_v[:] = foot_v
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, self.configuration, self.velocity)
+        mass = self.mass
+        mass[:] = data.M  # upper triangle only
+        mass[self._lower_triangle] = mass.T[self._lower_triangle]
+        self.nonlinear[:] = data.nle
+        self.gravity_torque[:] = data.g
+        self.set_external(None, 0.0)
+        # foot kinematics in closed form (module docstring); the foot's CoM taken out of the whole robot's
+        pitch, pitch_rate = float(self.foot_q[2]), float(self.foot_v[2])
+        c, s = math.cos(pitch), math.sin(pitch)
+        B = self.contact_matrix
+        for column, edge in zip((0, 2), self._edges, strict=True):
+            B[2, column] = -s * edge[0] + c * edge[2]  # r_z: moment of f_x
+            B[2, column + 1] = -(c * edge[0] + s * edge[2])  # -r_x: moment of f_z
+        lever_x, lever_z = self._foot_lever[0], self._foot_lever[2]
+        offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
+        foot_com_x, foot_com_z = self.foot_q[0] + offset_x, self.foot_q[1] + offset_z
+        foot_velocity_x = self.foot_v[0] + pitch_rate * offset_z
+        foot_velocity_z = self.foot_v[1] - pitch_rate * offset_x
+        com = data.com[0]
+        velocity = data.Jcom @ self.velocity
+        total, foot_mass, mass_above = self._total_mass, self._foot_mass, self.robot.mass
+        self.com[0] = (total * com[0] - foot_mass * foot_com_x) / mass_above - self.foot_q[0]
+        self.com[1] = (total * com[2] - foot_mass * foot_com_z) / mass_above
+        self.com_velocity[0] = (total * velocity[0] - foot_mass * foot_velocity_x) / mass_above
+        self.com_velocity[1] = (total * velocity[2] - foot_mass * foot_velocity_z) / mass_above
+        trunk_row = self.trunk_row
+        self.trunk_pitch = self._trunk_pitch_offset + float(trunk_row @ self.q) - pitch
+        self.trunk_rate = float(trunk_row @ self.v) - pitch_rate
+        for index, joint in enumerate(self.stop_joints):
+            self.on_stop[index] = self.q[joint] <= self._stop_levels[index]
+
+    def set_external(self, external: np.ndarray | None, force_x: float) -> None:
+        """Put an observed push in the dynamics: its generalised force (None: none) and its size F_x (N)."""
+        if external is None:
+            self.external[:] = 0.0
+            self._bias[:] = self.nonlinear
+        else:
+            self.external[:] = external
+            np.subtract(self.nonlinear, external, out=self._bias)
+        self.external_force_x = float(force_x)
+
+    def coriolis(self) -> np.ndarray:
+        """Coriolis matrix ``C(q, v)`` of the floating model (one more Pinocchio pass)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, self.configuration, self.velocity)
+
+    def trunk_jacobian(self) -> np.ndarray:
+        """Trunk joint's Jacobian (6 x nv, world-aligned at its origin), from the step's pass."""
+        return pin.getJointJacobian(
+            self.model, self.data, self.robot.trunk_joint + 1, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
