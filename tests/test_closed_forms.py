@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tulip_qp.controllers.gains import preset
 from tulip_qp.controllers.vmc import VmcController
 from tulip_qp.push import GaussianPush, PushApplicator
 
@@ -102,18 +103,36 @@ def test_push_as_external_force_equals_generalised_force(dipm):
 @settings(max_examples=30, deadline=None)
 @given(angles, angles, st.floats(-0.048, 0.138))
 def test_body_jacobian_equals_eq_6_9(a, h, cop):
-    """Columns (phi_a, phi_h) of eq. (6-9) with l_2 the height of {B} above the hip."""
+    """Columns (phi_a, phi_h) of eq. (6-9) with l_2 the height of {B} above the hip, and the VTP's column.
+
+    The VTP sits at the desired CoP. With K_p,ICP = 0 that is the ICP, so an ankle rate puts it at
+    ``cop``; the controller's virtual wrench must then satisfy the top row of eq. (6-11) with {B}
+    taken relative to that VTP (eq. 6-8).
+    """
     from tulip_qp.model import load_robot
 
     robot = load_robot("dipm")
     height = 0.37
-    controller = VmcController(robot, lunging=False, body_point=np.array([0.0, 0.0, height]))
+    gains = preset("table-7-2").with_(icp_gain=0.0)
+    controller = VmcController(robot, lunging=False, gains=gains, body_point=np.array([0.0, 0.0, height]))
     jacobian, point = controller.body_jacobian(np.array([a, h]))
     j12 = -L1 * math.cos(a) - height * math.cos(a + h)
     j13 = -height * math.cos(a + h)
     j22 = -L1 * math.sin(a) - height * math.sin(a + h)
     j23 = -height * math.sin(a + h)
     assert jacobian == pytest.approx(np.array([[j12, j13], [j22, j23], [1.0, 1.0]]), abs=1e-12)
-    # eq. (6-8): position of {B} relative to a VTP at x = cop (phi_vtp = 0)
-    assert point[0] - cop == pytest.approx(-cop - L1 * math.sin(a) - height * math.sin(a + h), abs=1e-12)
+    assert point[0] == pytest.approx(-L1 * math.sin(a) - height * math.sin(a + h), abs=1e-12)
     assert point[2] == pytest.approx(L1 * math.cos(a) + height * math.cos(a + h), abs=1e-12)
+    # the ankle rate whose ICP, x_G + xdot_G / omega_0 from eq. (7-3), lies at cop
+    com_x, com_z = com_closed_form(a, h)
+    dx_da = -(M1 * C1 * math.cos(a) + M2 * (L1 * math.cos(a) + C2 * math.cos(a + h))) / (M1 + M2)
+    rate = (cop - com_x) * math.sqrt(G / com_z) / dx_da
+    controller(np.array([a, h]), np.array([rate, 0.0]))
+    assert controller.status.desired_cop == pytest.approx(cop, abs=1e-9)
+    # eq. (6-8): {B} relative to the VTP at x = cop (phi_vtp = 0)
+    x_b = -cop - L1 * math.sin(a) - height * math.sin(a + h)
+    z_b = L1 * math.cos(a) + height * math.cos(a + h)
+    force_x, force_z, trunk_torque = controller.last_wrench
+    assert force_z == pytest.approx((M1 + M2) * G)  # eq. (6-7)
+    # top row of eq. (6-11), the VTP's column of eq. (6-9): J_11 = -z_B, J_21 = x_B
+    assert -z_b * force_x + x_b * force_z + trunk_torque == pytest.approx(0.0, abs=1e-9)

@@ -18,24 +18,36 @@ STATES = {
 }
 
 
-@pytest.mark.parametrize("name", ["dipm", "tulip"])
-@pytest.mark.parametrize("controller_name", ["qp", "qp-ankle"])
-def test_backends_agree(name, controller_name):
-    if (name, controller_name) == ("tulip", "qp-ankle"):
-        # known miss: the dominant hip-lock weight makes H ill-conditioned (cond ~3e6 with the free knee);
-        # OSQP reaches its iteration cap at 1e-8 on the second state
-        pytest.xfail("OSQP does not converge to 1e-8 on the hip-locked TULip problem")
+def test_reference_backends_are_installed():
+    assert {"proxqp", "osqp"} <= set(available_backends())
+
+
+def backend_cases():
+    """(model, controller, backend) for every installed backend; the one known miss marked as such."""
+    cases = []
+    for name in ("dipm", "tulip"):
+        for controller_name in ("qp", "qp-ankle"):
+            for backend in available_backends():
+                marks = ()
+                if (name, controller_name, backend) == ("tulip", "qp-ankle", "osqp"):
+                    # the dominant hip-lock weight makes H ill-conditioned (cond ~3e6 with the free knee);
+                    # OSQP reaches its iteration cap at 1e-8 on the second state
+                    marks = pytest.mark.xfail(
+                        reason="OSQP does not converge to 1e-8 on the hip-locked TULip problem", strict=True
+                    )
+                cases.append(pytest.param(name, controller_name, backend, marks=marks))
+    return cases
+
+
+@pytest.mark.parametrize("name, controller_name, backend", backend_cases())
+def test_backends_agree(name, controller_name, backend):
     robot = load_robot(name)
-    backends = available_backends()
-    assert "proxqp" in backends and "osqp" in backends
+    reference = make_controller(controller_name, robot, solver="proxqp")
+    controller = make_controller(controller_name, robot, solver=backend)
     for q, v in STATES[name]:
-        torques = {}
-        for backend in backends:
-            controller = make_controller(controller_name, robot, solver=backend)
-            torques[backend] = controller(q, v)
-            assert not controller.status.solver_failed, backend
-        for backend, tau in torques.items():
-            assert tau == pytest.approx(torques["proxqp"], abs=1e-5), backend
+        tau = controller(q, v)
+        assert not controller.status.solver_failed
+        assert tau == pytest.approx(reference(q, v), abs=1e-5)
 
 
 def test_persistent_proxqp_matches_fresh_solve(dipm):

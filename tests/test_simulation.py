@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tulip_qp.capture import cop_from_wrench, icp, omega
+from tulip_qp.capture import cop_from_wrench
 from tulip_qp.controllers import make_controller
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.dynamics import foot_weight_wrench, ground_wrench
@@ -38,14 +38,15 @@ def energy(robot, data, q, v):
 
 
 def test_zero_torque_conserves_energy(dipm):
+    """Over the whole 1 s: 1e-5 rad from upright the robot topples, but too slowly to fall within it."""
     simulator = Simulator(dipm, SimulationConfig(substeps=4))
-    q0 = np.array([-0.05, 0.1])
+    q0 = np.array([-5e-6, 1e-5])
     log = simulator.run(ConstantTorque([0.0, 0.0]), GaussianPush(0.0), q0, duration=1.0)
-    assert log.t[-1] == pytest.approx(1.0) or not log.outcome.recovered
+    assert log.t[-1] == pytest.approx(1.0) and not log.outcome.fell, log.outcome.reason
     data = dipm.data()
     energies = np.array([energy(dipm, data, q, v) for q, v in zip(log.q, log.v, strict=True)])
     kinetic_end = pin.computeKineticEnergy(dipm.model, data, log.q[-1], log.v[-1])
-    assert kinetic_end > 1.0  # it really fell and moved
+    assert kinetic_end > 1.0 and abs(log.q[-1, dipm.hip]) > 0.3  # it really toppled and moved
     assert np.max(np.abs(energies - energies[0])) / abs(energies[0]) < 1e-6
     assert not log.ankle_saturated.any()  # zero ankle torque: CoP at the ankle, inside the foot
 
@@ -149,11 +150,22 @@ def test_initial_posture_is_held_without_drift(tulip):
 
 
 def test_log_icp_is_the_lipm_formula(dipm):
+    """The logged ICP is x + xdot / sqrt(g / z) of the CoM rebuilt here from the logged joint state."""
     log = simulate(dipm, make_controller("vmc-ankle", dipm), GaussianPush.from_impulse(3.0), duration=0.3)
-    k = 150
-    expected = icp(log.com[k, 0], log.com_velocity[k, 0], omega(log.com[k, 1], 9.81))
-    assert log.icp[k] == pytest.approx(expected)
-    assert log.icp[k] == pytest.approx(log.com[k, 0] + log.com_velocity[k, 0] / math.sqrt(9.81 / log.com[k, 1]))
+    model, data = dipm.model, dipm.data()
+
+    def com(q):  # the bodies above the fixed foot, each at its URDF CoM
+        pin.forwardKinematics(model, data, q)
+        bodies = range(1, model.njoints)
+        weighted = sum(model.inertias[j].mass * data.oMi[j].act(model.inertias[j].lever) for j in bodies)
+        return weighted[[0, 2]] / sum(model.inertias[j].mass for j in bodies)
+
+    for k in (120, 150, 200):
+        q, v, step = log.q[k], log.v[k], 1e-6
+        x, z = com(q)
+        x_rate = (com(q + step * v)[0] - com(q - step * v)[0]) / (2 * step)  # d/dt x_G along the motion
+        assert abs(x_rate) > 0.05  # mid-push: the velocity term matters
+        assert log.icp[k] == pytest.approx(x + x_rate / math.sqrt(9.81 / (z - dipm.sole_z)), abs=1e-8)
 
 
 def test_log_round_trip(tmp_path, dipm):
