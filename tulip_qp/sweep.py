@@ -328,7 +328,7 @@ class _Search:
             contact=job.config.contact,
             engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
-            checks=checks,
+            checks={key: _significant(value) for key, value in checks.items()},
             disturbance=job.disturbance,
             rod_distance_m=(
                 round(distance_for_impulse(low, job.rod), 4) if job.disturbance == "rod" and low > 0 else None
@@ -336,6 +336,16 @@ class _Search:
             actuator=job.config.actuator,
             sensing=job.config.sensing,
         )
+
+
+def _significant(value: int | float) -> int | float:
+    """``value`` with floats rounded to 9 significant digits.
+
+    The same push simulated in two fresh processes can differ in the last bits: with ProxQP one
+    process in six gave a minimum F_z 4e-13 N off the others' 164.3 N (DAQP: none in six). Rounded,
+    the JSON is the same from run to run.
+    """
+    return float(f"{value:.9g}") if isinstance(value, float) else value
 
 
 def largest_impulse(job: SweepJob) -> SweepResult:
