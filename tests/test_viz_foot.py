@@ -2,8 +2,9 @@
 
 The scene is recorded offline (:class:`~tulip_qp.viz.meshcat_html.SceneRecorder`)
 and its commands decoded back from the HTML, as the viewer gets them: the
-tests read the animation tracks (one key per frame for transforms, a key per
-change for visibility) of the robot's visuals and markers.
+tests read the animation tracks (three.js's ``times`` / ``values``; a key per
+frame for what moves, a key per change for visibility, none while a node stands
+still) of the robot's visuals and markers, and evaluate them as three.js does.
 """
 
 from __future__ import annotations
@@ -28,26 +29,41 @@ RUN = "/meshcat/runs/run0"
 FPS = 100.0
 
 
+WIDTH = {"vector3": 3, "quaternion": 4, "boolean": 1}
+
+
 def decode(page: str) -> tuple[set, dict]:
     """Paths with an object, and per animated path its tracks: name -> list of (frame, value)."""
     commands = decode_commands(page)
     objects = {command["path"] for command in commands if command["type"] == "set_object"}
     (animation,) = [command for command in commands if command["type"] == "set_animation"]
-    tracks = {
-        clip["path"]: {
-            track["name"]: [(key["time"], key["value"]) for key in track["keys"]] for track in clip["clip"]["tracks"]
-        }
-        for clip in animation["animations"]
-    }
+    tracks = {}
+    for clip in animation["animations"]:
+        tracks[clip["path"]] = {}
+        for track in clip["clip"]["tracks"]:
+            width = WIDTH[track["type"]]
+            values = [track["values"][i * width : (i + 1) * width] for i in range(len(track["times"]))]
+            tracks[clip["path"]][track["name"]] = [
+                (t, v if width > 1 else v[0]) for t, v in zip(track["times"], values, strict=True)
+            ]
     return objects, tracks
 
 
+def value_at(keys: list, frame: int) -> np.ndarray:
+    """A vector track's value at ``frame`` as three.js plays it: linear between keys, held beyond the ends."""
+    times = np.array([time for time, _ in keys], dtype=float)
+    values = np.array([value for _, value in keys], dtype=float)
+    return np.array([np.interp(frame, times, values[:, i]) for i in range(values.shape[1])])
+
+
 def matrix(tracks: dict, path: str, frame: int) -> np.ndarray:
-    """The 4x4 transform keyed for ``path`` at ``frame`` (three.js quaternion order x, y, z, w)."""
-    position = dict(tracks[path][".position"])[frame]
-    x, y, z, w = dict(tracks[path][".quaternion"])[frame]
+    """The 4x4 transform shown for ``path`` at ``frame`` (three.js quaternion order x, y, z, w; no quaternion
+    track: no rotation)."""
+    position = value_at(tracks[path][".position"], frame)
+    keys = tracks[path].get(".quaternion")
+    x, y, z, w = value_at(keys, frame) if keys else (0.0, 0.0, 0.0, 1.0)
     placement = np.eye(4)
-    placement[:3, :3] = pin.Quaternion(w, x, y, z).toRotationMatrix()
+    placement[:3, :3] = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
     placement[:3, 3] = position
     return placement
 
@@ -83,7 +99,7 @@ def floating_placements(log, step: int) -> dict[str, np.ndarray]:
 @pytest.fixture(scope="module")
 def foot_scene():
     log = foot_run()
-    page, summary = scene_page([log], PlaybackOptions(fps=FPS))
+    page, summary, _ = scene_page([log], PlaybackOptions(fps=FPS))
     return log, summary, *decode(page)
 
 
@@ -176,7 +192,7 @@ def test_fall_continues_about_the_toe_from_the_floating_state(foot_scene):
 def test_fixed_foot_log_is_drawn_as_on_the_fixed_model():
     log = run("dipm", "vmc-ankle", 5.0)
     assert log.meta["config"]["contact"] == "fixed" and not np.any(log.foot_q)
-    page, summary = scene_page([log], PlaybackOptions(fps=FPS, duration=1.0))
+    page, summary, _ = scene_page([log], PlaybackOptions(fps=FPS, duration=1.0))
     objects, tracks = decode(page)
     model = ROBOT.model
     geom = pin.buildGeomFromUrdf(model, str(ROBOT.path), pin.GeometryType.VISUAL)

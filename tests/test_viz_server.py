@@ -121,7 +121,12 @@ def test_in_process_server_round_trip():
         summary = send_scene(server, [log, log], PlaybackOptions(duration=0.2, fps=20))
         assert summary["frames"] == 5
         objects, animations = scene_paths(meshcat.Visualizer(zmq_url=server.zmq_url).static_html())
-        assert {"/meshcat/runs/run0/label", "/meshcat/runs/run1/label"} <= objects
+        assert {"/meshcat/runs/run0/markers/com", "/meshcat/runs/run1/markers/com"} <= objects
+        assert "/Cameras/default/rotated" in objects  # the orthographic side view
         assert len(animations) == 1
+        # the viewer page is the playback's: its layer (labels, controls, camera fit) on meshcat's live viewer
+        with urllib.request.urlopen(server.web_url, timeout=10) as response:
+            page = response.read().decode("utf-8")
+        assert "var TULIP_SPEC = " in page and "viewer.connect();" in page and 'src="main.min.js"' in page
         with pytest.raises(PortInUseError, match="already in use"):
             MeshcatServer(port=server.port).start()

@@ -1,9 +1,11 @@
 """Subcommands ``view`` and ``plot`` of ``tulip-qp`` (registered by :func:`register`).
 
-``tulip-qp view RUN.npz [RUN2.npz ...] [--html FILE] [--serve] [--port N] [--json PATH]``
+``tulip-qp view RUN.npz [RUN2.npz ...] [--html FILE] [--serve] [--port N] [--filmstrip PNG] [--screenshot PNG]``
     Side-by-side meshcat playback: ``--html`` writes a self-contained page,
-    ``--serve`` serves it live until Ctrl-C (both may be given; with neither,
-    ``--html view.html`` is assumed).
+    ``--serve`` serves it live until Ctrl-C, ``--filmstrip`` writes the key
+    frames of every run as one PNG, ``--screenshot`` the page as a window of
+    ``--window`` shows it at ``--at`` seconds (both drawn by a headless
+    Chromium); with none of these, ``--html view.html`` is assumed.
 ``tulip-qp plot RUN.npz ... --out DIR [--results SWEEP.json] [--json PATH]``
     Thesis-style figures (PNG and PDF) in DIR.
 
@@ -15,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -59,20 +63,31 @@ def cmd_view(args: argparse.Namespace) -> int:
             raise ValueError(f"--port must be in 1..65535, got {args.port}")
         check_output(args.html, "--html")
         check_output(args.json, "--json")
+        check_output(args.filmstrip, "--filmstrip")
+        check_output(args.screenshot, "--screenshot")
+        window = _pictures_settings(args)
         options = PlaybackOptions(
-            fps=args.fps, speed=args.speed, duration=args.duration, fall_time=args.fall_time, loop=not args.once
+            fps=args.fps,
+            speed=args.speed,
+            duration=args.duration,
+            fall_time=args.fall_time,
+            loop=not (args.once or args.autoplay),
+            autoplay=args.autoplay,
         )
         logs = _load_logs(args.runs)
     except ValueError as error:
         print(f"tulip-qp view: error: {error}", file=sys.stderr)
         return EXIT_USAGE
-    html = args.html if args.html is not None or args.serve else "view.html"
+    pictures = args.filmstrip is not None or args.screenshot is not None
+    html = args.html if args.html is not None or args.serve or pictures else "view.html"
     summary: dict = {"command": "view", "inputs": args.runs}
     if html is not None:
         written = write_html(logs, html, options)
         summary.update(written)
         if args.json != "-":
             print(f"wrote {written['html']} ({written['bytes'] / 1e6:.2f} MB, {written['frames']} frames)")
+    if pictures and _write_pictures(args, logs, options, window, summary) != EXIT_OK:
+        return EXIT_ERROR
     if not args.serve:
         _emit(summary, args.json)
         return EXIT_OK
@@ -88,6 +103,56 @@ def cmd_view(args: argparse.Namespace) -> int:
     except (PortInUseError, ValueError) as error:
         print(f"tulip-qp view: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    return EXIT_OK
+
+
+def _pictures_settings(args: argparse.Namespace) -> tuple[int, int]:
+    """The ``--window`` size; ``ValueError`` naming the option for a bad size, time or picture file name."""
+    for option, path in (("--filmstrip", args.filmstrip), ("--screenshot", args.screenshot)):
+        if path is not None:
+            _check_writable(Path(path), option)
+    if not (math.isfinite(args.at) and args.at >= 0.0):
+        raise ValueError(f"--at must be a finite time >= 0 s, got {args.at}")
+    match = re.fullmatch(r"(\d+)x(\d+)", args.window)
+    if match is None or not all(100 <= int(side) <= 8000 for side in match.groups()):
+        raise ValueError(f"--window must be WIDTHxHEIGHT in pixels (100 to 8000 each), got '{args.window}'")
+    return int(match.group(1)), int(match.group(2))
+
+
+def _check_writable(path: Path, option: str) -> None:
+    """``ValueError`` naming ``option`` unless ``path`` is a .png file that can be written (tried, then removed)."""
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"{option} {path}: must be a .png file")
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "ab"):
+            pass
+    except OSError as error:
+        raise ValueError(f"{option} {path}: cannot be written ({error.strerror or error})") from error
+    if not existed:
+        path.unlink()
+
+
+def _write_pictures(args: argparse.Namespace, logs: list[RunLog], options, window: tuple[int, int], summary: dict):
+    """``--filmstrip`` and ``--screenshot`` through one headless Chromium; a one-line error if it fails."""
+    from tulip_qp.viz.chromium import ChromiumError, HeadlessChromium
+    from tulip_qp.viz.filmstrip import write_filmstrip, write_screenshot
+
+    try:
+        with HeadlessChromium() as browser:
+            if args.filmstrip is not None:
+                summary["filmstrip"] = write_filmstrip(logs, args.filmstrip, options, browser=browser)
+            if args.screenshot is not None:
+                shot = write_screenshot(logs, args.screenshot, window, args.at, options, browser=browser)
+                summary["screenshot"] = shot
+    except (ChromiumError, OSError) as error:
+        print(f"tulip-qp view: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    if args.json != "-":
+        for key in ("filmstrip", "screenshot"):
+            if key in summary:
+                print(f"wrote {summary[key][key]} ({summary[key]['bytes'] / 1e3:.0f} kB)")
     return EXIT_OK
 
 
@@ -132,7 +197,16 @@ def register(subparsers) -> None:
     view.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
     view.add_argument("--duration", type=float, default=None, help="simulated seconds shown (default: longest run)")
     view.add_argument("--fall-time", type=float, default=2.0, help="seconds a fallen robot is shown tipping over")
-    view.add_argument("--once", action="store_true", help="play once instead of looping")
+    view.add_argument("--once", action="store_true", help="the page's loop switch starts off")
+    view.add_argument(
+        "--autoplay", action="store_true", help="start playing (once) on load; else the page opens paused at t = 0"
+    )
+    view.add_argument(
+        "--filmstrip", default=None, metavar="PNG", help="key frames of every run side by side (headless Chromium)"
+    )
+    view.add_argument("--screenshot", default=None, metavar="PNG", help="the page as --window shows it at --at s")
+    view.add_argument("--window", default="1400x800", help="window size of --screenshot (default 1400x800)")
+    view.add_argument("--at", type=float, default=1.0, help="simulated time of --screenshot in s (default 1)")
     view.add_argument("--json", default=None, metavar="PATH", help="machine-readable summary to PATH ('-' = stdout)")
     view.set_defaults(func=cmd_view)
 

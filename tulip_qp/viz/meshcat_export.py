@@ -12,19 +12,25 @@ from tulip_qp.viz.meshcat_html import SceneRecorder
 from tulip_qp.viz.meshcat_playback import PlaybackOptions, build_scene
 
 
-def scene_page(logs: Sequence[RunLog], options: PlaybackOptions | None = None) -> tuple[str, dict]:
-    """HTML page of the playback of ``logs`` and the scene summary (no server, no file)."""
-    recorder = SceneRecorder(title="tulip_qp: " + ", ".join(str(log.meta["controller"]) for log in logs))
+def page_title(logs: Sequence[RunLog]) -> str:
+    """Title of a playback page: the controllers shown."""
+    return "tulip_qp: " + ", ".join(str(log.meta["controller"]) for log in logs)
+
+
+def scene_page(logs: Sequence[RunLog], options: PlaybackOptions | None = None) -> tuple[str, dict, dict]:
+    """HTML page of the playback of ``logs``, the scene summary and the page description (no server, no file)."""
+    recorder = SceneRecorder(title=page_title(logs))
     summary = build_scene(meshcat.Visualizer(window=recorder), logs, options)
-    return recorder.get_scene(), summary.as_dict()
+    return recorder.get_scene(summary.page), summary.as_dict(), summary.page
 
 
 def write_html(logs: Sequence[RunLog], path: str | Path, options: PlaybackOptions | None = None) -> dict:
     """Write the playback of ``logs`` as one self-contained HTML file.
 
-    The page is meshcat's static viewer with the scene and its animation
-    inlined (see :mod:`tulip_qp.viz.meshcat_html`); it needs no server or
-    network. Append ``#t=1.5`` to its URL to open it paused at t = 1.5 s.
+    The page is meshcat's static viewer with the scene, its animation and the
+    playback's labels, legend, controls and traces inlined (see
+    :mod:`tulip_qp.viz.meshcat_html`); it needs no server or network. It
+    opens paused at t = 0; append ``#t=1.5`` to its URL to open it at 1.5 s.
 
     Parameters
     ----------
@@ -40,7 +46,7 @@ def write_html(logs: Sequence[RunLog], path: str | Path, options: PlaybackOption
     dict
         Summary: ``html`` (path), ``bytes``, ``frames``, ``fps``, ``duration_s``, ``runs``.
     """
-    page, summary = scene_page(logs, options)
+    page, summary, _ = scene_page(logs, options)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page, encoding="utf-8")

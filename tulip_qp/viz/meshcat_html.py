@@ -7,14 +7,21 @@ tree that meshcat's server keeps, and :meth:`SceneRecorder.get_scene` turns it
 into the same static HTML as the server's ``static_html()`` (viewer script and
 msgpack commands inlined), so the file plays from disk with no network.
 
-One addition to meshcat's page: a URL fragment ``#t=SECONDS`` pauses the
-animation at that time once it is loaded (for links to a moment of a run and
-for the browser tests); the page title then becomes ``meshcat t=SECONDS``.
+The page is meshcat's viewer plus the playback's own layer
+(:mod:`tulip_qp.viz.meshcat_overlay`: labels, legend, controls, traces,
+camera fit; a URL fragment ``#t=SECONDS`` opens it paused at that time).
+:func:`live_html` is the same page for a running meshcat server, which sends
+the scene over its WebSocket instead.
+
+Animation tracks are written in three.js's own keyframe format (``times``
+and flat ``values`` arrays, which ``THREE.AnimationClip.parse`` reads as it
+reads meshcat's list of ``{time, value}`` keys), a third smaller.
 """
 
 from __future__ import annotations
 
 import base64
+import html
 import re
 from pathlib import Path
 
@@ -22,45 +29,29 @@ import meshcat
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
-VIEWER_SCRIPT = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
+from tulip_qp.viz.meshcat_overlay import CSS, overlay_script
 
-#: Seeks the animation to the time in ``#t=...`` and pauses it.
-SEEK_SCRIPT = """
-(function () {
-    var match = /[#&]t=([0-9.eE+-]+)/.exec(window.location.hash);
-    if (!match) { return; }
-    var time = parseFloat(match[1]);
-    function seek() {
-        var animator = viewer.animator;
-        if (!animator || animator.actions.length === 0) { window.setTimeout(seek, 50); return; }
-        animator.pause();
-        animator.seek(time);
-        animator.display_progress(time);
-        document.title = "meshcat t=" + time;
-    }
-    seek();
-})();
-"""
+VIEWER_SCRIPT = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
 
 PAGE = """<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>{title}</title></head>
-<body>
-<div id="meshcat-pane"></div>
-<script>
-{viewer}
-</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-{commands}
-</script>
-<script>
-{seek}
-</script>
+<head><meta charset="utf-8"><title>{title}</title>
 <style>
 body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+{css}
 </style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+{viewer}
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+</script>
+{overlay}
+<script>
+{commands}
+</script>
 </body>
 </html>
 """
@@ -83,6 +74,8 @@ class SceneRecorder:
         """Record one meshcat command (set_object, set_transform, set_property, set_animation, delete)."""
         data = command.lower()
         path = [part for part in data["path"].split("/") if part]
+        if data["type"] == "set_animation":
+            data = compact_animation(data)
         packed = umsgpack.packb(data)
         self.commands_sent += 1
         kind = data["type"]
@@ -106,23 +99,60 @@ class SceneRecorder:
         else:
             raise ValueError(f"meshcat command '{kind}' cannot be recorded")
 
-    def get_scene(self) -> str:
-        """The self-contained HTML page of the recorded scene (what ``Visualizer.static_html()`` returns)."""
-        return scene_html(self.tree, self.title)
+    def get_scene(self, spec: dict) -> str:
+        """The self-contained HTML page of the recorded scene and its layer described by ``spec``."""
+        return scene_html(self.tree, spec, self.title)
 
     def close(self) -> None:
         """Nothing to close (meshcat's window interface)."""
 
 
-def scene_html(tree, title: str = "tulip_qp playback") -> str:
-    """HTML page with meshcat's viewer script and the tree's commands inlined (server order: per node
-    object, properties, transform, animation)."""
+def compact_animation(command: dict) -> dict:
+    """A ``set_animation`` command with each track's ``keys`` as three.js's ``times`` and flat ``values``."""
+    animations = []
+    for animation in command["animations"]:
+        tracks = []
+        for track in animation["clip"]["tracks"]:
+            values = []
+            for key in track["keys"]:
+                value = key["value"]
+                values.extend(value if isinstance(value, list) else [value])
+            tracks.append(
+                {
+                    "name": track["name"],
+                    "type": track["type"],
+                    "times": [k["time"] for k in track["keys"]],
+                    "values": values,
+                }
+            )
+        animations.append({"path": animation["path"], "clip": {**animation["clip"], "tracks": tracks}})
+    return {**command, "animations": animations}
+
+
+def scene_html(tree, spec: dict, title: str = "tulip_qp playback") -> str:
+    """Self-contained page: meshcat's viewer script, the playback layer and the tree's commands inlined (server
+    order: per node object, properties, transform, animation)."""
     commands = []
     for node in walk(tree):
         blobs = [node.object, *node.properties, node.transform, node.animation]
         commands.extend(COMMAND.format(base64.b64encode(blob).decode("ascii")) for blob in blobs if blob is not None)
     return PAGE.format(
-        title=title, viewer=VIEWER_SCRIPT.read_text(encoding="utf-8"), commands="".join(commands), seek=SEEK_SCRIPT
+        title=html.escape(title),
+        css=CSS,
+        viewer="<script>\n" + VIEWER_SCRIPT.read_text(encoding="utf-8") + "\n</script>",
+        overlay=overlay_script(spec, len(commands)),
+        commands="".join(commands),
+    )
+
+
+def live_html(spec: dict, title: str = "tulip_qp playback") -> str:
+    """The same page for a meshcat server: the viewer script from the server, the scene over its WebSocket."""
+    return PAGE.format(
+        title=html.escape(title),
+        css=CSS,
+        viewer='<script src="main.min.js"></script>',
+        overlay=overlay_script(spec, None),
+        commands="viewer.connect();",
     )
 
 

@@ -1,20 +1,24 @@
 """Several push runs side by side in one meshcat scene, played back as a meshcat animation.
 
 Each :class:`~tulip_qp.simulation.RunLog` becomes one robot, drawn by
-Pinocchio's ``MeshcatVisualizer`` from the URDF's own visuals and offset
-sideways (along y) from the others. Every robot is placed with its free-foot
-model (``robot.floating_model`` at ``robot.floating_configuration(q, foot_q)``),
-so that in foot-contact logs the foot, and everything on it, moves, tips and
+Pinocchio's ``MeshcatVisualizer`` from the URDF's own visuals. The robots
+stand in a row along x, :func:`~tulip_qp.viz.camera.robot_spacing` apart (1.3
+robot heights, more if a fall sweeps more), and an orthographic camera looks
+at the row along +y (:mod:`tulip_qp.viz.camera`): the sagittal plane of every
+robot at one scale. Every robot is placed with its free-foot model
+(``robot.floating_model`` at ``robot.floating_configuration(q, foot_q)``), so
+that in foot-contact logs the foot, and everything on it, moves, tips and
 lifts as logged; fixed-foot logs (``foot_q`` zeros) stand exactly as on the
 fixed model. Markers are drawn in world coordinates (the foot's x added back
-to the logged foot-relative x of foot-contact logs). Each robot has:
+to the logged foot-relative x of foot-contact logs), in a plane in front of
+the robot so that its body does not hide them. Each robot has:
 
-- a label above it: controller, model, impulse and outcome;
-- in a plane beside the robot (on the camera's side, so that the body does
-  not hide them): the push as an arrow ending at the logged push point (x, z)
-  while it acts, its length proportional to the force (one scale for all
-  runs); the CoM with a plumb line to the ground; ICP, CoP and desired CoP as
-  spheres on the ground;
+- the push as an arrow ending at the logged push point (x, z) while it acts,
+  its length proportional to the force (one scale for all runs), the force
+  in N beside it; the CoM with a plumb line to the ground; ICP, CoP and
+  desired CoP as spheres on the ground (smallest in front);
+- the traces of :mod:`tulip_qp.viz.traces`: the CoM path and the ICP / CoP
+  of the last second below the ground;
 - the foot's support polygon (heel to toe) as a green plate; for a free foot only
   over the edges on the ground, with a green (carrying) or red (lifted) marker at
   heel and toe (:mod:`tulip_qp.viz.sole_markers`);
@@ -25,10 +29,16 @@ to the logged foot-relative x of foot-contact logs). Each robot has:
   for a free foot the tipping continues from the logged floating state, about the
   edge the foot stands on.
 
-The frames are sampled offline (``fps``, real time by default) into a
-``meshcat.animation.Animation`` and sent once with ``set_animation``: the
-viewer's Animations panel then has play / pause and a time slider. No
-``display()`` call goes to the viewer per control step.
+The labels (controller, push, outcome, time), the legend and the playback
+controls are the page's HTML (:mod:`tulip_qp.viz.meshcat_overlay`), described
+by :attr:`SceneSummary.page`.
+
+The frames are sampled offline (``fps``) at simulated times into a
+``meshcat.animation.Animation`` and sent once with ``set_animation``; the
+page plays it at the chosen speed. No ``display()`` call goes to the viewer
+per control step. Nodes that only move are keyed by position alone, and
+what stays still (a robot's rigid transform before its fall, a hidden trunk
+overlay) is not keyed: three.js holds a track's value between its keys.
 """
 
 from __future__ import annotations
@@ -48,29 +58,43 @@ from pinocchio.visualize import MeshcatVisualizer
 from tulip_qp.controllers.base import MODES
 from tulip_qp.model import Robot
 from tulip_qp.simulation import RunLog
+from tulip_qp.viz.camera import SagittalFrame, robot_spacing, sagittal_frame, set_sagittal_camera
 from tulip_qp.viz.colours import FALLEN_COLOUR, MARKER_COLOURS, MODE_COLOURS, hex_to_int
 from tulip_qp.viz.fall import Tipping, tipping_motion
-from tulip_qp.viz.labels import label_png
 from tulip_qp.viz.meshcat_shapes import (
     AlongX,
     AlongZ,
-    facing_camera,
     foot_half_width,
+    key_position,
     key_visible,
     sphere,
-    textured_plane,
     translation,
-    visual_extent,
+    visual_bounds,
 )
 from tulip_qp.viz.run_info import fell, legend_lines, robot_for_log, run_label
 from tulip_qp.viz.sole_markers import SoleMarkers, free_foot
+from tulip_qp.viz.traces import TRACE_LEGEND, TraceRecorder
 
-#: Scene paths (under meshcat's root ``/meshcat``).
+__all__ = ["PlaybackOptions", "SceneSummary", "build_scene", "fell", "robot_for_log"]
+
+#: Scene path (under meshcat's root ``/meshcat``) of the robots.
 RUNS = "runs"
-LEGEND = "legend"
 
-#: Camera direction: degrees from the side view (-y) towards the front (+x).
-VIEW_AZIMUTH_DEG = 55.0
+#: Speeds offered by the page's speed control (the chosen ``PlaybackOptions.speed`` is added).
+SPEEDS = (0.25, 0.5, 1.0, 2.0)
+
+#: Depth (m per robot height) below the ground of a second of ICP/CoP history.
+TRACE_DEPTH = 0.3
+
+#: Width of the trace ribbons (m per robot height).
+TRACE_WIDTH = 0.01
+
+#: Sphere radii (m) of the markers: CoM, ICP, CoP, desired CoP.
+RADII = {"com": 0.03, "icp": 0.024, "cop": 0.018, "cop_desired": 0.012}
+
+#: Background gradient of the scene (top, bottom; RGB 0-1) and the shade the traces fade to.
+BACKGROUND = ((0.97, 0.97, 0.99), (0.80, 0.84, 0.90))
+FADE_TO = tuple(0.3 * top + 0.7 * bottom for top, bottom in zip(*BACKGROUND, strict=True))
 
 
 @dataclass(frozen=True)
@@ -80,17 +104,19 @@ class PlaybackOptions:
     Attributes
     ----------
     fps : float
-        Animation frames per second (frames are sampled from the 1 kHz logs).
+        Animation frames per simulated second (frames are sampled from the 1 kHz logs).
     speed : float
-        Simulated seconds per second of playback (1 = real time).
+        Playback speed the page starts with, simulated seconds per second (1 = real time).
     duration : float or None
         Simulated time shown (s); None: the longest run, plus ``fall_time`` if it fell.
     fall_time : float
         How long a fallen robot is shown tipping over after its log ends (s).
     spacing : float or None
-        Distance between neighbouring robots along y (m); None: from the robots' widths.
+        Distance between neighbouring robots along x (m); None: from the robots' heights and falls.
     loop : bool
-        Loop the animation (else it plays once).
+        Whether the page's loop switch starts on.
+    autoplay : bool
+        Start playing as soon as the page has loaded (else it opens paused at t = 0).
     """
 
     fps: float = 50.0
@@ -99,6 +125,7 @@ class PlaybackOptions:
     fall_time: float = 2.0
     spacing: float | None = None
     loop: bool = True
+    autoplay: bool = False
 
     def __post_init__(self) -> None:
         for name in ("fps", "speed"):
@@ -109,19 +136,22 @@ class PlaybackOptions:
             raise ValueError(f"duration must be > 0 s, got {self.duration}")
         if not (math.isfinite(self.fall_time) and self.fall_time >= 0.0):
             raise ValueError(f"fall_time must be >= 0 s, got {self.fall_time}")
+        if self.spacing is not None and not (math.isfinite(self.spacing) and self.spacing > 0.0):
+            raise ValueError(f"spacing must be > 0 m, got {self.spacing}")
 
 
 @dataclass
 class SceneSummary:
-    """What :func:`build_scene` drew (for ``--json`` and tests)."""
+    """What :func:`build_scene` drew (for ``--json`` and tests); ``page`` describes the page's layer."""
 
     frames: int
     fps: float
     duration: float
     runs: list[dict] = field(default_factory=list)
+    page: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        """JSON-ready form."""
+        """JSON-ready form (without the page description)."""
         return {"frames": self.frames, "fps": self.fps, "duration_s": self.duration, "runs": self.runs}
 
 
@@ -133,14 +163,16 @@ class _Run:
     robot: Robot
     viz: MeshcatVisualizer
     path: str
-    y: float
+    x: float
     marker_y: float
     trunk_visuals: list[str]
     overlay_states: list[str]
     tipping: Tipping | None
     end_time: float
+    traces: TraceRecorder
     sole: SoleMarkers | None = None
     visible_state: dict = field(default_factory=dict)
+    push: dict = field(default_factory=dict)
 
 
 def build_scene(
@@ -161,7 +193,7 @@ def build_scene(
     Returns
     -------
     SceneSummary
-        Frame count, duration and per-run layout.
+        Frame count, duration, per-run layout and the page description.
     """
     if not logs:
         raise ValueError("no run logs to show")
@@ -172,36 +204,51 @@ def build_scene(
         id(robot): pin.buildGeomFromUrdf(robot.floating_model, str(robot.path), pin.GeometryType.VISUAL)
         for robot in robots
     }
-    extents = [
-        visual_extent(robot, robot.floating_model, geometries[id(robot)], _configuration(robot, log, 0))
+    tippings = [_tipping(robot, log, options.fall_time) for robot, log in zip(robots, logs, strict=True)]
+    ends = [float(log.t[-1]) for log in logs]
+    shown = [
+        end + (options.fall_time if tipping is not None else 0.0) for end, tipping in zip(ends, tippings, strict=True)
+    ]
+    duration = options.duration if options.duration is not None else max(shown)
+    frames = int(math.floor(duration * options.fps + 1e-9)) + 1
+    times = np.arange(frames) / options.fps
+
+    swept = [
+        _swept_bounds(robot, geometries[id(robot)], log, tipping, end, times)
+        for robot, log, tipping, end in zip(robots, logs, tippings, ends, strict=True)
+    ]
+    standing = [
+        visual_bounds(robot.floating_model, geometries[id(robot)], _configuration(robot, log, 0))
         for robot, log in zip(robots, logs, strict=True)
     ]
-    top = max(extent[0] for extent in extents)
-    half_width = max(extent[1] for extent in extents)
-    marker_offset = half_width + 0.05
-    spacing = options.spacing if options.spacing is not None else 2.0 * marker_offset + 0.45
+    sole = min(robot.sole_z for robot in robots)
+    height = max(float(bounds[2, 1]) for bounds in standing) - sole
+    marker_offset = max(float(np.abs(bounds[1]).max()) for bounds in standing) + 0.05
+    spacing = options.spacing or robot_spacing(height, [float(b[0, 1] - b[0, 0]) for b in swept])
+    offsets = [index * spacing for index in range(len(logs))]
+    depth = TRACE_DEPTH * height
+    frame = sagittal_frame(
+        lanes=[x + robot.foot_middle_x for x, robot in zip(offsets, robots, strict=True)],
+        swept=[bounds + np.array([[x], [0.0], [0.0]]) for bounds, x in zip(swept, offsets, strict=True)],
+        spacing=spacing,
+        below=sole - depth,
+        margin=0.05 * height,
+    )
 
     vis[RUNS].delete()
-    _set_view(vis, logs, robots, spacing, top)
+    _set_view(vis, frame)
     peak = max((float(np.max(np.abs(log.push_force))) for log in logs), default=0.0)
     arrow_scale = 0.35 / peak if peak > 0.0 else 0.0  # m per N: the strongest push is drawn 0.35 m long
 
-    runs = []
-    for index, (log, robot) in enumerate(zip(logs, robots, strict=True)):
-        y = (index - (len(logs) - 1) / 2.0) * spacing  # the first run nearest the camera, on the left
-        geom_model = geometries[id(robot)]
-        runs.append(_draw_run(vis, index, log, robot, geom_model, y, marker_offset, top, options))
-
-    log_ends = [run.end_time + (options.fall_time if run.tipping is not None else 0.0) for run in runs]
-    duration = options.duration if options.duration is not None else max(log_ends)
-    frames = int(math.floor(duration / options.speed * options.fps + 1e-9)) + 1
+    runs = [
+        _draw_run(vis, index, log, robot, geometries[id(robot)], x, marker_offset, tipping, frames, depth)
+        for index, (log, robot, x, tipping) in enumerate(zip(logs, robots, offsets, tippings, strict=True))
+    ]
     animation = Animation(default_framerate=options.fps)
-    for frame in range(frames):
-        time = frame / options.fps * options.speed
+    for index, time in enumerate(times):
         for run in runs:
-            _record_frame(animation, vis, frame, time, run, arrow_scale)
-    repetitions = 10**6 if options.loop else 1
-    vis.set_animation(animation, play=True, repetitions=repetitions)
+            _record_frame(animation, vis, index, float(time), run, arrow_scale, 1.0 / options.fps)
+    vis.set_animation(animation, play=options.autoplay, repetitions=10**6 if options.loop else 1)
 
     summary = SceneSummary(frames=frames, fps=options.fps, duration=duration)
     for run in runs:
@@ -213,36 +260,53 @@ def build_scene(
                 "recovered": bool(run.log.meta["outcome"]["recovered"]),
                 "log_end_s": run.end_time,
                 "fall_shown": run.tipping is not None,
-                "y_offset_m": run.y,
+                "x_offset_m": run.x,
                 "path": run.path,
             }
         )
+    summary.page = _page(options, frames, duration, frame, arrow_scale, height, runs, swept)
     return summary
 
 
-def _set_view(
-    vis: meshcat.Visualizer, logs: Sequence[RunLog], robots: Sequence[Robot], spacing: float, top: float
-) -> None:
-    """Light background, and a camera in front of and beside the row of robots, seeing all of them."""
-    vis["/Background"].set_property("top_color", [0.97, 0.97, 0.99])
-    vis["/Background"].set_property("bottom_color", [0.80, 0.84, 0.90])
-    width = spacing * max(len(logs) - 1, 0) + 1.0
-    target = np.array([np.mean([robot.foot_middle_x for robot in robots]), 0.0, 0.55 * top])
-    distance = max(0.6 * width, 1.9 * top) + 0.5
-    azimuth, elevation = math.radians(VIEW_AZIMUTH_DEG), math.radians(12.0)
-    offset = distance * np.array(
-        [math.sin(azimuth) * math.cos(elevation), -math.cos(azimuth) * math.cos(elevation), math.sin(elevation)]
-    )
-    vis["/Cameras/default"].set_transform(translation(*target))
-    # The camera's own position is in three.js's y-up frame: (x, z, -y).
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
-    png, aspect = label_png(legend_lines(any(free_foot(log) for log in logs)), font_size=30)
-    height = 0.8
-    legend = vis[LEGEND]
-    textured_plane(legend, png, aspect * height, height)
-    side = spacing * (len(logs) - 1) / 2.0 + spacing * 1.4
-    legend.set_transform(facing_camera(target[0] + 0.15, side, 0.5 * top, azimuth))
+def _tipping(robot: Robot, log: RunLog, fall_time: float) -> Tipping | None:
+    """The rigid tipping shown after a fall, or None (no fall, or no time to show it)."""
+    if not fell(log) or fall_time <= 0.0:
+        return None
+    foot_state = {"foot_q": log.foot_q[-1], "foot_v": log.foot_v[-1]} if free_foot(log) else {}
+    return tipping_motion(robot, log.q[-1], log.v[-1], float(log.icp[-1]), duration=fall_time, **foot_state)
+
+
+def _shown(log: RunLog, tipping: Tipping | None, end_time: float, time: float) -> tuple[int, np.ndarray, bool]:
+    """Log step, rigid body transform and whether the log has ended, at simulated ``time``."""
+    after = time > end_time + 1e-9
+    step = int(min(round(time / log.meta["config"]["dt"]), len(log.t) - 1))
+    body = tipping.transform(time - end_time) if (after and tipping is not None) else np.eye(4)
+    return step, body, after
+
+
+def _swept_bounds(
+    robot: Robot,
+    geom_model: pin.GeometryModel,
+    log: RunLog,
+    tipping: Tipping | None,
+    end_time: float,
+    times: np.ndarray,
+) -> np.ndarray:
+    """Bounds (rows x, y, z; min, max) of everything the robot's visuals cover over the playback's frames."""
+    frames = []
+    for time in times:
+        step, body, _ = _shown(log, tipping, end_time, float(time))
+        frames.append(visual_bounds(robot.floating_model, geom_model, _configuration(robot, log, step), body))
+    stacked = np.stack(frames)
+    return np.column_stack([stacked[:, :, 0].min(axis=0), stacked[:, :, 1].max(axis=0)])
+
+
+def _set_view(vis: meshcat.Visualizer, frame: SagittalFrame) -> None:
+    """Light background, no axes, and the sagittal camera on ``frame``."""
+    vis["/Background"].set_property("top_color", list(BACKGROUND[0]))
+    vis["/Background"].set_property("bottom_color", list(BACKGROUND[1]))
     vis["/Axes"].set_property("visible", False)
+    set_sagittal_camera(vis, frame)
 
 
 def _configuration(robot: Robot, log: RunLog, step: int) -> np.ndarray:
@@ -256,24 +320,24 @@ def _draw_run(
     log: RunLog,
     robot: Robot,
     geom_model: pin.GeometryModel,
-    y: float,
+    x: float,
     marker_offset: float,
-    top: float,
-    options: PlaybackOptions,
+    tipping: Tipping | None,
+    frames: int,
+    depth: float,
 ) -> _Run:
-    """Static part of one robot: visuals, trunk overlays, support polygon, markers, label."""
+    """Static part of one robot: visuals, trunk overlays, support polygon, markers."""
     path = f"{RUNS}/run{index}"
     root = vis[path]
-    root.set_transform(translation(0.0, y, 0.0))
+    root.set_transform(translation(x, 0.0, 0.0))
     model = robot.floating_model
     viz = MeshcatVisualizer(model, None, geom_model)
     viz.initViewer(viewer=root["body"])
     viz.loadViewerModel(rootNodeName="robot")
     viz.display(_configuration(robot, log, 0))
 
-    fallen = fell(log)
     modes = sorted({MODES[int(m)] for m in np.unique(log.mode)} - {"ankle"} if len(log.mode) else set())
-    overlay_states = [mode for mode in modes if MODE_COLOURS.get(mode)] + (["fallen"] if fallen else [])
+    overlay_states = [mode for mode in modes if MODE_COLOURS.get(mode)] + (["fallen"] if fell(log) else [])
     trunk_visuals = []
     trunk_joint = model.getJointId(robot.model.names[robot.trunk_joint])
     for obj in geom_model.geometryObjects:
@@ -298,57 +362,50 @@ def _draw_run(
     )
     support.set_transform(translation(robot.foot_middle_x, 0.5 * (plate_low + plate_high), robot.sole_z + 0.002))
     markers = root["markers"]
-    sphere(markers["com"], 0.022, MARKER_COLOURS["com"])
-    markers["plumb"].set_object(AlongZ(1.0, 0.003), mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["com"])))
-    sphere(markers["icp"], 0.016, MARKER_COLOURS["icp"])
-    sphere(markers["cop"], 0.014, MARKER_COLOURS["cop"])
-    sphere(markers["cop_desired"], 0.010, MARKER_COLOURS["cop_desired"])
+    for name, radius in RADII.items():
+        sphere(markers[name], radius, MARKER_COLOURS[name])
+    markers["plumb"].set_object(AlongZ(1.0, 0.004), mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["com"])))
     push_material = mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["push"]))
     markers["push"]["shaft"].set_object(AlongX(1.0, 0.012), push_material)
     markers["push"]["head"].set_object(AlongX(0.07, radiusTop=0.0, radiusBottom=0.032), push_material)
     markers["push"].set_property("visible", False)
 
-    png, aspect = label_png(run_label(log))
-    height = 0.22
-    label = root["label"]
-    textured_plane(label, png, aspect * height, height)
-    label.set_transform(facing_camera(robot.foot_middle_x, 0.0, top + 0.15, math.radians(VIEW_AZIMUTH_DEG)))
-
-    end_time = float(log.t[-1])
     free = free_foot(log)
     sole = SoleMarkers(root, robot, log, -foot - 0.012, 0.5 * (plate_low + plate_high)) if free else None
-    tipping = None
-    if fallen and options.fall_time > 0.0:
-        foot_state = {"foot_q": log.foot_q[-1], "foot_v": log.foot_v[-1]} if free else {}
-        tipping = tipping_motion(
-            robot, log.q[-1], log.v[-1], float(log.icp[-1]), duration=options.fall_time, **foot_state
-        )
+    traces = TraceRecorder(frames, -marker_offset, robot.sole_z, depth, (x + robot.heel_x, x + robot.toe_x))
     return _Run(
         log=log,
         robot=robot,
         viz=viz,
         path=path,
-        y=y,
+        x=x,
         marker_y=-marker_offset,
         trunk_visuals=trunk_visuals,
         overlay_states=overlay_states,
         tipping=tipping,
-        end_time=end_time,
+        end_time=float(log.t[-1]),
+        traces=traces,
         sole=sole,
     )
 
 
 def _record_frame(
-    animation: Animation, vis: meshcat.Visualizer, frame: int, time: float, run: _Run, arrow_scale: float
+    animation: Animation,
+    vis: meshcat.Visualizer,
+    frame: int,
+    time: float,
+    run: _Run,
+    arrow_scale: float,
+    frame_time: float,
 ) -> None:
-    """Key frame ``frame`` (simulated time ``time``) of one robot."""
+    """Key frame ``frame`` (simulated time ``time``) of one robot, and its traces."""
     log, robot = run.log, run.robot
     frame_vis = animation.at_frame(vis, frame)[run.path]
-    after = time > run.end_time + 1e-9
-    step = int(min(round(time / log.meta["config"]["dt"]), len(log.t) - 1))
+    step, body, after = _shown(log, run.tipping, run.end_time, time)
     tipping = run.tipping if after else None
-    body = np.eye(4) if tipping is None else tipping.transform(time - run.end_time)
-    frame_vis["body"].set_transform(body)
+    next_after = time + frame_time > run.end_time + 1e-9
+    if frame == 0 or after or (next_after and run.tipping is not None):  # still before the fall: not keyed
+        frame_vis["body"].set_transform(body)
 
     run.viz.viewer = frame_vis["body"]
     run.viz.display(_configuration(robot, log, step))
@@ -359,28 +416,29 @@ def _record_frame(
         key_visible(frame_vis, run.visible_state, f"body/robot/visuals/{name}", state not in run.overlay_states)
         for overlay in run.overlay_states:
             key = f"body/overlay/{overlay}/{name}"
-            frame_vis[key].set_transform(placement)
+            if overlay == state or frame == 0:  # a hidden overlay's placement is not needed
+                frame_vis[key].set_transform(placement)
             key_visible(frame_vis, run.visible_state, key, overlay == state)
 
     if run.sole is not None:
         run.sole.record(frame_vis, run.visible_state, step, body, tipping)
     origin = float(log.foot_q[step][0]) if run.sole is not None else 0.0  # foot-contact x are from the foot's
-    com = np.array([log.com[step][0] + origin, 0.0, log.com[step][1], 1.0])
-    com_world = body @ com
+    com_world = body @ np.array([log.com[step][0] + origin, 0.0, log.com[step][1], 1.0])
     y = run.marker_y
-    frame_vis["markers/com"].set_transform(translation(com_world[0], y, com_world[2]))
-    plumb = translation(com_world[0], y, robot.sole_z)
-    frame_vis["markers/plumb"].set_transform(plumb)
+    key_position(frame_vis, "markers/com", com_world[0], y, com_world[2])
+    key_position(frame_vis, "markers/plumb", com_world[0], y, robot.sole_z)
     frame_vis["markers/plumb"].set_property("scale", "vector3", [1.0, 1.0, max(com_world[2] - robot.sole_z, 1e-3)])
-    lane = robot.sole_z + 0.016
-    frame_vis["markers/icp"].set_transform(translation(float(log.icp[step]) + origin, y - 0.03, lane))
-    frame_vis["markers/cop"].set_transform(translation(float(log.cop[step]) + origin, y, lane))
+    lane = robot.sole_z + RADII["icp"]
+    icp = float(log.icp[step]) + origin
+    cop = float(log.cop[step]) + origin
+    key_position(frame_vis, "markers/icp", icp, y + 0.03, lane)
+    key_position(frame_vis, "markers/cop", cop, y, lane)
     cop_desired = float(log.cop_desired[step])
     has_desired = math.isfinite(cop_desired)
-    desired_x = cop_desired + origin if has_desired else 0.0
-    frame_vis["markers/cop_desired"].set_transform(translation(desired_x, y + 0.03, lane))
+    key_position(frame_vis, "markers/cop_desired", cop_desired + origin if has_desired else 0.0, y - 0.03, lane)
     key_visible(frame_vis, run.visible_state, "markers/cop", not after)
     key_visible(frame_vis, run.visible_state, "markers/cop_desired", has_desired and not after)
+    run.traces.record(frame, (run.x + com_world[0], com_world[2]), None if after else (run.x + icp, run.x + cop))
 
     force = float(log.push_force[step]) if not after else 0.0
     peak = float(np.max(np.abs(log.push_force))) if len(log.push_force) else 0.0
@@ -395,3 +453,61 @@ def _record_frame(
         frame_vis["markers/push/shaft"].set_property(
             "scale", "vector3", [max(abs(force) * arrow_scale, 1e-3), 1.0, 1.0]
         )
+        run.push[frame] = (force, run.x + float(point[0]) + origin, float(point[1]))
+
+
+def _page(
+    options: PlaybackOptions,
+    frames: int,
+    duration: float,
+    frame: SagittalFrame,
+    arrow_scale: float,
+    height: float,
+    runs: list[_Run],
+    swept: list[np.ndarray],
+) -> dict:
+    """What the page's layer needs (:mod:`tulip_qp.viz.meshcat_overlay`), JSON-ready."""
+    legend = legend_lines(any(run.sole is not None for run in runs)) + TRACE_LEGEND
+    return {
+        "fps": options.fps,
+        "frames": frames,
+        "duration": duration,
+        "speed": options.speed,
+        "speeds": sorted({*SPEEDS, options.speed}),
+        "loop": options.loop,
+        "autoplay": options.autoplay,
+        "frame": frame.as_dict(),
+        "arrow_scale": arrow_scale,
+        "legend": [list(entry) for entry in legend],
+        "trace": {
+            "width": TRACE_WIDTH * height,
+            "background": list(FADE_TO),
+            "colours": {
+                "com": MARKER_COLOURS["com"],
+                "icp": MARKER_COLOURS["icp"],
+                "cop": MARKER_COLOURS["cop"],
+                "edge": "#606060",
+            },
+        },
+        "runs": [_page_run(run, bounds) for run, bounds in zip(runs, swept, strict=True)],
+    }
+
+
+def _page_run(run: _Run, swept: np.ndarray) -> dict:
+    """One robot's entry of the page description: label, lane, sweep, push force and traces."""
+    first = min(run.push, default=0)
+    last = max(run.push, default=-1)
+    pushes = [run.push.get(frame) for frame in range(first, last + 1)]
+    return {
+        "path": run.path,
+        "x": run.x + run.robot.foot_middle_x,
+        "label": [list(line) for line in run_label(run.log)],
+        "end": run.end_time,
+        "sweep": [run.x + float(swept[0, 0]), run.x + float(swept[0, 1]), float(swept[2, 0]), float(swept[2, 1])],
+        "push": {
+            "first": first,
+            "force": [None if p is None else round(p[0], 1) for p in pushes],
+            "point": [None if p is None else [round(p[1], 4), round(p[2], 4)] for p in pushes],
+        },
+        "traces": run.traces.as_dict(),
+    }

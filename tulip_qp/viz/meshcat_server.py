@@ -6,6 +6,11 @@ the first free web port from 7000; :class:`MeshcatServer` runs meshcat's
 chosen and a busy port is reported as :class:`PortInUseError` rather than
 silently moved. Scenes are sent to it through a normal
 ``meshcat.Visualizer(zmq_url=server.zmq_url)``, i.e. over its real ZMQ socket.
+
+Its viewer page (``/static/``) is the playback's page
+(:func:`~tulip_qp.viz.meshcat_html.live_html`: labels, legend, controls,
+traces, the sagittal camera fit) once :func:`send_scene` has sent a scene,
+meshcat's plain viewer before; the viewer's script and files are meshcat's.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ from collections.abc import Sequence
 import meshcat
 
 from tulip_qp.simulation import RunLog
+from tulip_qp.viz.meshcat_export import page_title
+from tulip_qp.viz.meshcat_html import live_html
 from tulip_qp.viz.meshcat_playback import PlaybackOptions, build_scene
 
 DEFAULT_PORT = 7000
@@ -66,6 +73,7 @@ class MeshcatServer:
         self._bridge = None
         self._ready = threading.Event()
         self._error: BaseException | None = None
+        self.page: str | None = None
 
     def start(self, timeout: float = 10.0) -> MeshcatServer:
         """Start serving; raises :class:`PortInUseError` if a port is taken."""
@@ -84,12 +92,10 @@ class MeshcatServer:
         return self
 
     def _serve(self) -> None:
-        from meshcat.servers.zmqserver import ZMQWebSocketBridge
-
         asyncio.set_event_loop(asyncio.new_event_loop())
         try:
             with contextlib.redirect_stdout(io.StringIO()):
-                self._bridge = ZMQWebSocketBridge(zmq_url=self.zmq_url, host=self.host, port=self.port)
+                self._bridge = _bridge_class()(self, zmq_url=self.zmq_url, host=self.host, port=self.port)
         except Exception as error:  # noqa: BLE001 - reported to the starting thread
             self._error = error
             self._ready.set()
@@ -119,6 +125,46 @@ class MeshcatServer:
         self.stop()
 
 
+def _bridge_class():
+    """meshcat's bridge whose ``/static/`` is the server's :attr:`MeshcatServer.page` (imported when first served)."""
+    import tornado.web
+    from meshcat.servers.zmqserver import (
+        VIEWER_HTML,
+        VIEWER_ROOT,
+        StaticFileHandlerNoCache,
+        WebSocketHandler,
+        ZMQWebSocketBridge,
+    )
+
+    class PageHandler(tornado.web.RequestHandler):
+        def initialize(self, server: MeshcatServer) -> None:
+            self.server = server
+
+        def get(self) -> None:
+            self.set_header("Cache-Control", "no-store, no-cache, must-revalidate, max-age=0")
+            if self.server.page is None:
+                with open(f"{VIEWER_ROOT}/{VIEWER_HTML}", encoding="utf-8") as plain:
+                    self.write(plain.read())
+            else:
+                self.write(self.server.page)
+
+    class PlaybackBridge(ZMQWebSocketBridge):
+        def __init__(self, server: MeshcatServer, **kwargs) -> None:
+            self.server = server
+            super().__init__(**kwargs)
+
+        def make_app(self):
+            return tornado.web.Application(
+                [
+                    (r"/static/", PageHandler, {"server": self.server}),
+                    (r"/static/(.*)", StaticFileHandlerNoCache, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+                    (r"/", WebSocketHandler, {"bridge": self}),
+                ]
+            )
+
+    return PlaybackBridge
+
+
 def _free_port(host: str) -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.bind((host, 0))
@@ -126,8 +172,10 @@ def _free_port(host: str) -> int:
 
 
 def send_scene(server: MeshcatServer, logs: Sequence[RunLog], options: PlaybackOptions | None = None) -> dict:
-    """Draw ``logs`` on ``server`` through a ZMQ client; returns the scene summary."""
-    return build_scene(server.visualizer(), logs, options).as_dict()
+    """Draw ``logs`` on ``server`` through a ZMQ client and make its page the playback's; returns the summary."""
+    summary = build_scene(server.visualizer(), logs, options)
+    server.page = live_html(summary.page, page_title(logs))
+    return summary.as_dict()
 
 
 def serve(

@@ -1,18 +1,15 @@
-"""Meshcat building blocks of the playback: transforms, marker shapes, label planes, visual sizes.
+"""Meshcat building blocks of the playback: transforms, marker shapes, animation keys, visual sizes.
 
 Split from :mod:`tulip_qp.viz.meshcat_playback`, which composes them into the scene.
 """
 
 from __future__ import annotations
 
-import math
-
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.model import Robot
 from tulip_qp.viz.colours import hex_to_int
 
 
@@ -41,21 +38,6 @@ class AlongX(mg.Cylinder):
     def intrinsic_transform(self) -> np.ndarray:
         """Shape-to-node transform (transposed for three.js, see :class:`AlongZ`)."""
         return np.array([[0, 1, 0, -self.height / 2], [-1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float).T
-
-
-def facing_camera(x: float, y: float, z: float, azimuth: float) -> np.ndarray:
-    """Transform of a label plane (drawn in the x-z plane) turned about z to face the camera."""
-    c, s = math.cos(azimuth), math.sin(azimuth)
-    matrix = translation(x, y, z)
-    matrix[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return matrix
-
-
-def textured_plane(node: meshcat.Visualizer, png: bytes, width: float, height: float) -> None:
-    """An opaque thin box in the x-z plane showing the PNG ``png`` (a label)."""
-    texture = mg.ImageTexture(image=mg.PngImage(png))
-    material = mg.MeshBasicMaterial(map=texture, transparent=False)
-    node.set_object(mg.Box([width, 0.002, height]), material)  # opaque: the back face must not show through
 
 
 def sphere(node: meshcat.Visualizer, radius: float, colour: str) -> None:
@@ -88,24 +70,30 @@ def foot_joint(model: pin.Model) -> int:
     return int(model.parents[model.getJointId("ankle_pitch")])
 
 
-def visual_extent(
-    robot: Robot, model: pin.Model, geom_model: pin.GeometryModel, configuration: np.ndarray
-) -> tuple[float, float]:
-    """Highest z and largest |y| of the robot's box / cylinder / sphere visuals (m).
+def key_position(frame_vis, key: str, x: float, y: float, z: float) -> None:
+    """Key the position of node ``key`` in this frame (a node that only moves, never turns: no rotation keys)."""
+    frame_vis[key].set_property("position", "vector3", [float(x), float(y), float(z)])
+
+
+def visual_bounds(
+    model: pin.Model, geom_model: pin.GeometryModel, configuration: np.ndarray, transform: np.ndarray | None = None
+) -> np.ndarray:
+    """Axis-aligned bounds of the robot's box / cylinder / sphere visuals (m): rows x, y, z; columns min, max.
 
     Parameters
     ----------
-    robot
-        The robot (for its sole height).
     model, geom_model
         The Pinocchio model (fixed or floating) and its visual geometry.
     configuration
         A configuration of ``model``.
+    transform
+        Optional 4x4 rigid transform applied to the whole robot (a fall's tipping).
     """
     data, geom_data = model.createData(), geom_model.createData()
     pin.forwardKinematics(model, data, configuration)
     pin.updateGeometryPlacements(model, data, geom_model, geom_data)
-    top, half_width = robot.sole_z, 0.0
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    points = []
     for index, obj in enumerate(geom_model.geometryObjects):
         shape = obj.geometry
         if hasattr(shape, "halfSide"):
@@ -117,11 +105,11 @@ def visual_extent(
         else:
             half = np.zeros(3)
         placement = geom_data.oMg[index]
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-        world = corners @ placement.rotation.T + placement.translation
-        top = max(top, float(world[:, 2].max()))
-        half_width = max(half_width, float(np.abs(world[:, 1]).max()))
-    return top, half_width
+        points.append(corners * half @ placement.rotation.T + placement.translation)
+    world = np.vstack(points)
+    if transform is not None:
+        world = world @ transform[:3, :3].T + transform[:3, 3]
+    return np.column_stack([world.min(axis=0), world.max(axis=0)])
 
 
 def foot_half_width(model: pin.Model, geom_model: pin.GeometryModel, fallback: float) -> float:

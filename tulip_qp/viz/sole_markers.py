@@ -21,7 +21,7 @@ from tulip_qp.model import Robot
 from tulip_qp.simulation import RunLog
 from tulip_qp.viz.colours import MARKER_COLOURS
 from tulip_qp.viz.fall import Tipping
-from tulip_qp.viz.meshcat_shapes import key_visible, sphere, translation
+from tulip_qp.viz.meshcat_shapes import key_position, key_visible, sphere
 
 #: The sole edges, in the order of ``RunLog.sole_height`` and of the (f_x, f_z) pairs of ``contact_forces``.
 EDGES = ("heel", "toe")
@@ -33,7 +33,7 @@ LIFT_TOLERANCE = 1e-5
 STRIP = 0.01
 
 #: Radius (m) of the contact markers.
-MARKER_RADIUS = 0.011
+MARKER_RADIUS = 0.018
 
 
 def free_foot(log: RunLog) -> bool:
@@ -112,7 +112,7 @@ class SoleMarkers:
         carrying = self.state(step, tipping)
         for edge, point, on in zip(EDGES, points, carrying, strict=True):
             # resting on the ground beside the edge while it is down, rising with it when it lifts
-            frame_vis[f"contact/{edge}"].set_transform(translation(point[0], self.side_y, point[2] + MARKER_RADIUS))
+            key_position(frame_vis, f"contact/{edge}", point[0], self.side_y, point[2] + MARKER_RADIUS)
             key_visible(frame_vis, visible, f"contact/{edge}/carrying", bool(on))
             key_visible(frame_vis, visible, f"contact/{edge}/lifted", not on)
         xs = np.array([point[0] for point in points])
@@ -122,8 +122,6 @@ class SoleMarkers:
             if high - low < STRIP:
                 low, high = 0.5 * (low + high - STRIP), 0.5 * (low + high + STRIP)
             length = self.robot.toe_x - self.robot.heel_x
-            frame_vis["ground/support"].set_transform(
-                translation(0.5 * (low + high), self.plate_y, self.robot.sole_z + 0.002)
-            )
+            key_position(frame_vis, "ground/support", 0.5 * (low + high), self.plate_y, self.robot.sole_z + 0.002)
             frame_vis["ground/support"].set_property("scale", "vector3", [(high - low) / length, 1.0, 1.0])
         return xs
