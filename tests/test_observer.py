@@ -56,7 +56,7 @@ def test_observer_recovers_a_known_push_and_ignores_the_ground(dipm):
 
 def test_observer_bandwidth_is_checked(dipm):
     with pytest.raises(ValueError, match="bandwidth"):
-        MomentumObserver(dipm, 1e-3, bandwidth=2500.0)
+        MomentumObserver(dipm, 1e-3, bandwidth=2500.0, tolerance=1e-4)
 
 
 NUDGE = 1e-3  # rad/s on the ankle

@@ -28,8 +28,8 @@ from tulip_qp.controllers import make_controller
 from tulip_qp.dynamics import ground_wrench, push_forces
 from tulip_qp.model import load_robot
 from tulip_qp.plants.base import two_point_split
-from tulip_qp.qp_problem import step_state
 from tulip_qp.simulation import TORQUE_TOLERANCE
+from tulip_qp.step_state import StepState
 
 ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
 MAX_TEST_PUSH = 200.0  # N: the peak force of a 6.7 N s push (sigma = 0.08 / 6 s)
@@ -53,10 +53,10 @@ def _realised(robot, controller, q, v, tau, push):
     data = robot.data()
     pin.forwardKinematics(robot.model, data, q)
     fext = push_forces(robot, data, robot.frame_ids["push"], np.array([push, 0.0, 0.0]))
-    stops = controller.stop.in_contact(q)
+    stops = _on_stop(robot, controller, q)
     total = tau.copy()
     for joint in stops:
-        target = -controller.stop.damping * v[joint]
+        target = -controller.gains.stop_damping * v[joint]
         a0 = pin.aba(robot.model, data, q, v, total, fext)[joint]
         unit = total.copy()
         unit[joint] += 1.0
@@ -68,6 +68,11 @@ def _realised(robot, controller, q, v, tau, push):
     return a, ground_wrench(robot, data, q, v, a, fext)
 
 
+def _on_stop(robot, controller, q):
+    """Joints resting on their mechanical stop at q (the controller's stop band)."""
+    return [j for j in controller.stop_joints if q[j] <= robot.lower[j] + controller.gains.stop_band]
+
+
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
 def test_foot_rows_and_torque_map_match_fixed_foot_rnea(name):
     """Free-foot model at a flat resting foot: foot rows = fixed-foot RNEA ground wrench, torques = RNEA."""
@@ -77,13 +82,13 @@ def test_foot_rows_and_torque_map_match_fixed_foot_rnea(name):
     for _ in range(10):
         q = rng.uniform(0.5 * robot.lower, 0.5 * robot.upper)
         v, a = rng.normal(size=robot.nq), rng.normal(size=robot.nq) * 5
-        state = step_state(robot, robot.floating_model.createData(), q, v)
+        state = StepState(robot)
+        state.update(q, v)
         pin.forwardKinematics(robot.model, data, q)  # ground_wrench needs data.oMi of q
         wrench = ground_wrench(robot, data, q, v, a)  # ankle wrench + the foot's weight
         assert state.foot_matrix @ a + state.foot_bias == pytest.approx(wrench, abs=1e-9)
-        T, t = state.torque_map()
-        x = np.concatenate([a, rng.normal(size=state.nx - robot.nq)])  # the forces do not enter the torques
-        assert T @ x + t == pytest.approx(np.array(pin.rnea(robot.model, data, q, v, a)), abs=1e-9)
+        rnea = np.array(pin.rnea(robot.model, data, q, v, a))
+        assert state.mass_matrix @ a + state.bias == pytest.approx(rnea, abs=1e-9)
         # B maps heel/toe forces to the wrench about the foot origin: the two-point split inverts it
         split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
         assert state.contact_matrix @ split == pytest.approx(wrench, abs=1e-9)
@@ -116,15 +121,17 @@ def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip,
     com = pin.centerOfMass(robot.model, data, q)
     assume(robot.heel_x + 0.01 <= com[0] <= robot.toe_x - 0.01)  # a reachable standing state
     # the push acts from the start; the observer's estimate converges within SETTLE_STEPS steps
+    failed = 0
     for _ in range(SETTLE_STEPS):
         tau = controller(q, v)
-        assume(not controller.status.solver_failed)
+        failed += controller.status.solver_failed
         a, _ = _realised(robot, controller, q, v, tau, push)
         q, v = q + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
     tau = controller(q, v)
+    failed += controller.status.solver_failed
+    assert failed == 0  # every drawn state is a reachable standing state: no step may fall back
     assert np.all(np.isfinite(tau))
-    assert np.all(np.abs(tau) <= robot.effort_limit + TORQUE_TOLERANCE)  # the simulator counts beyond this
-    assume(controller.status.mode != "fallback" or not controller.status.solver_failed)
+    assert np.all(np.abs(tau) <= robot.effort_limit + TORQUE_TOLERANCE)  # unclipped: the simulator counts beyond
     a, wrench = _realised(robot, controller, q, v, tau, push)
     force_x, force_z, _ = wrench
     cop = cop_from_wrench(wrench, robot.sole_z)
@@ -134,9 +141,9 @@ def test_returned_torques_satisfy_constraints(name, controller_name, ankle, hip,
     a_free, wrench_free = _realised(robot, controller, q, v, tau, 0.0)
     assert wrench_free[1] >= 10.0 - 1e-6
     # joint-limit viability of the next state (no push): each joint can still stop inside its range
-    joint_limits = next(c for c in controller.constraints if c.name == "joint_limits")
+    joint_limits = controller.joint_limits
     for i in range(robot.nq):
-        if i in controller.stop.in_contact(q):
+        if i in _on_stop(robot, controller, q):
             continue
         q1, v1 = q[i] + 1e-3 * v[i] + 0.5e-6 * a_free[i], v[i] + 1e-3 * a_free[i]
         q_max = robot.upper[i] - joint_limits.position_margin
@@ -164,5 +171,5 @@ def test_knee_stop_torque_pushes(tulip):
     # rigid stop at rest: the stop supplies what gravity needs beyond the knee torque
     gravity = pin.computeGeneralizedGravity(tulip.model, data, q)
     assert np.delete(tau - gravity, tulip.knee) == pytest.approx(0.0, abs=1e-6)
-    assert gravity[tulip.knee] - tau[tulip.knee] >= controller.stop.minimum_torque - 1e-6
+    assert gravity[tulip.knee] - tau[tulip.knee] >= controller.gains.stop_torque_minimum - 1e-6
     assert not math.isnan(controller.status.desired_cop)

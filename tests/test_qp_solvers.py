@@ -42,25 +42,26 @@ def backend_cases():
 @pytest.mark.parametrize("name, controller_name, backend", backend_cases())
 def test_backends_agree(name, controller_name, backend):
     robot = load_robot(name)
-    reference = make_controller(controller_name, robot, solver="proxqp")
+    reference = make_controller(controller_name, robot, solver="daqp")
     controller = make_controller(controller_name, robot, solver=backend)
     for q, v in STATES[name]:
         tau = controller(q, v)
         assert not controller.status.solver_failed
-        assert tau == pytest.approx(reference(q, v), abs=1e-5)
+        # OSQP is a first-order method (ADMM): it meets its 1e-8 residuals, not 1e-8 on the torques
+        assert tau == pytest.approx(reference(q, v), abs=1e-4 if backend == "osqp" else 1e-7)
 
 
-def test_persistent_proxqp_matches_fresh_solve(dipm):
-    """The warm-started solver gives the same answer as a fresh one on a sequence of states."""
-    controller = make_controller("qp", dipm)
-    fresh = QpSolver("proxqp")
+@pytest.mark.parametrize("backend", ["daqp", "proxqp"])
+def test_warm_started_solver_matches_fresh_solve(dipm, backend):
+    """The warm-started solver (DAQP's active set, ProxQP's persistent QP) gives a fresh solver's answer."""
+    controller = make_controller("qp", dipm, solver=backend)
+    fresh = QpSolver(backend)
     for q, v in STATES["dipm"] * 3:
-        tau = controller(q, v)
-        problem, state = controller.build(q, v)
+        controller(q, v)
         fresh.reset()
-        x = fresh.solve(*problem.matrices())
-        T, t = state.torque_map()
-        assert tau == pytest.approx(np.clip(T @ x + t, -dipm.effort_limit, dipm.effort_limit), abs=1e-6)
+        solution = fresh.solve(controller.problem, retry=False)  # the problem of the step just taken
+        assert solution.status == "solved"
+        assert solution.x == pytest.approx(controller.last_solution, abs=1e-8)
 
 
 @pytest.mark.parametrize("backend", available_backends())

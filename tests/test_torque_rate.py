@@ -6,12 +6,13 @@ import pytest
 from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.controllers import make_controller
 from tulip_qp.posture import nominal_posture
+from tulip_qp.qp_problem import QpLayout
 
 SEA = (150.0, 1.67, 0.01)  # k_s (N m/rad), w_max (rad/s), horizon (s)
 
 
 def test_bounds_follow_the_motor_speed_and_the_joint_velocity():
-    constraint = TorqueRateConstraint(*SEA)
+    constraint = TorqueRateConstraint(QpLayout(2), (), *SEA)
     constraint.set_measurement(np.array([5.0, 0.0]), np.array([0.0, 2.0]))
     lower, upper = constraint.bounds()
     reach = 150.0 * 0.01
@@ -20,7 +21,7 @@ def test_bounds_follow_the_motor_speed_and_the_joint_velocity():
     # unloads its spring whatever the motor does: the upper bound is then negative
 
 
-def test_the_qp_plans_only_reachable_torques_and_adds_no_rows_without_a_measurement(tulip):
+def test_the_qp_plans_only_reachable_torques_and_is_free_without_a_measurement(tulip):
     controller = make_controller("qp", tulip, torque_rate=SEA)
     q = nominal_posture(tulip, controller.icp_desired)
     v = np.zeros(tulip.nq)
@@ -37,4 +38,4 @@ def test_the_qp_plans_only_reachable_torques_and_adds_no_rows_without_a_measurem
 @pytest.mark.parametrize("bad", [(0.0, 1.0, 0.01), (150.0, -1.0, 0.01), (150.0, 1.0, float("nan"))])
 def test_bad_constants_are_named(bad):
     with pytest.raises(ValueError, match="torque-rate"):
-        TorqueRateConstraint(*bad)
+        TorqueRateConstraint(QpLayout(2), (), *bad)

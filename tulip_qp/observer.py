@@ -38,6 +38,8 @@ It reads ``M``, ``g`` and the trunk's Jacobian from the controller's Pinocchio p
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tulip_qp.model import Robot
@@ -45,23 +47,24 @@ from tulip_qp.step_state import FOOT, StepState
 
 
 def horizontal_force_on_trunk(
-    robot: Robot, trunk_jacobian: np.ndarray, external: np.ndarray
-) -> tuple[float, np.ndarray]:
-    """Horizontal force F (N) on the trunk that explains the ankle and hip rows of ``external``.
+    robot: Robot, trunk_jacobian: np.ndarray, joint_rows: list[float]
+) -> tuple[float, list[float]]:
+    """Horizontal force F (N) on the trunk that explains the ankle and hip rows of ``joint_rows``.
 
-    ``trunk_jacobian`` (6 x nv, world-aligned at the trunk joint) and ``external`` belong to the
-    free-foot model (foot first). A horizontal force F at height dz above the hip gives coordinate j
-    the force F (dx_hip/dq_j + domega_y/dq_j dz). The hip row gives F dz, the ankle row then F.
-    Returns F and the generalised force it implies on every coordinate, the foot's included.
-    (0, zeros) where the ankle's lever vanishes.
+    ``trunk_jacobian`` (6 x nv, world-aligned at the trunk joint) belongs to the free-foot model
+    (foot first); ``joint_rows`` is a generalised force on the joints. A horizontal force F at
+    height dz above the hip gives coordinate j the force F (dx_hip/dq_j + domega_y/dq_j dz). The hip
+    row gives F dz, the ankle row then F. Returns F and the generalised force it implies on every
+    coordinate, the foot's included. (0, zeros) where the ankle's lever vanishes.
     """
-    linear, angular = trunk_jacobian[0], trunk_jacobian[4]
+    linear, angular = trunk_jacobian[0].tolist(), trunk_jacobian[4].tolist()
     ankle, hip = FOOT + robot.ankle, FOOT + robot.hip
-    if abs(linear[ankle]) < 1e-6 or abs(angular[hip]) < 1e-12:
-        return 0.0, np.zeros(len(external))
-    force_times_height = external[hip] / angular[hip]
-    force = (external[ankle] - angular[ankle] * force_times_height) / linear[ankle]
-    return float(force), force * linear + angular * force_times_height
+    lever, hip_arm = linear[ankle], angular[hip]
+    if abs(lever) < 1e-6 or abs(hip_arm) < 1e-12:
+        return 0.0, [0.0] * len(linear)
+    force_times_height = joint_rows[robot.hip] / hip_arm
+    force = (joint_rows[robot.ankle] - angular[ankle] * force_times_height) / lever
+    return force, [force * dx + dtheta * force_times_height for dx, dtheta in zip(linear, angular, strict=True)]
 
 
 class MomentumObserver:
@@ -91,55 +94,62 @@ class MomentumObserver:
 
     def reset(self) -> None:
         """Forget the history."""
-        self.previous: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
-        self.residual = np.zeros(self.robot.nq)
+        self.previous: tuple[list, list, list, list] | None = None
+        self.residual = [0.0] * self.robot.nq
         self.estimate = np.zeros(self.nv)
         self.force_x = 0.0
-        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._pending: tuple[list, list, list] | None = None
 
     def update(self, state: StepState, applied: np.ndarray | None = None) -> np.ndarray:
         """Estimate (free-foot coordinates) at the state of this step; then call :meth:`commit` with the torques sent.
 
         ``applied``: the joint torques that acted over the last period where they are measured (a
-        series-elastic actuator's spring), instead of the torques sent then.
+        series-elastic actuator's spring), instead of the torques sent then. The joint rows are
+        short (nq = 2-3), so the filter runs on Python floats.
         """
-        configuration, velocity = state.configuration.copy(), state.velocity.copy()
-        joint_rows = state.mass[FOOT:]
-        momentum = joint_rows @ velocity
+        velocity = state.velocity
+        configuration_values, velocity_values = state.configuration.tolist(), velocity.tolist()
+        momentum = (state.mass[FOOT:] @ velocity).tolist()
         # beta = g - C^T v on the joint rows: (C^T v)_j = C[:, j] . v
-        beta = state.gravity_torque[FOOT:] - state.coriolis()[:, FOOT:].T @ velocity
+        beta = (state.gravity_torque[FOOT:] - velocity @ state.coriolis()[:, FOOT:]).tolist()
         self.force_x = 0.0
+        self._pending = (configuration_values, velocity_values, beta)
         if self.previous is not None:
             q_previous, v_previous, beta_previous, tau_previous = self.previous
-            tau_previous = tau_previous if applied is None else np.asarray(applied, dtype=float)
-            jump = np.max(np.abs(configuration - q_previous - 0.5 * self.dt * (velocity + v_previous)))
-            if jump > self.tolerance or not np.all(np.isfinite(momentum)):
+            if applied is not None:
+                tau_previous = applied.tolist()
+            half_dt = 0.5 * self.dt
+            jump = max(
+                abs(q1 - q0 - half_dt * (v1 + v0))
+                for q1, q0, v1, v0 in zip(configuration_values, q_previous, velocity_values, v_previous, strict=True)
+            )
+            if not jump <= self.tolerance or not math.isfinite(sum(momentum)):  # NaN fails the first test
                 self.previous = None
-        self._pending = (configuration, velocity, beta)
         if self.previous is None:
-            self.residual = np.zeros(self.robot.nq)
+            self.residual = [0.0] * self.robot.nq
             self.estimate = np.zeros(self.nv)
             self.momentum = momentum
             return self.estimate
-        predicted = self.momentum + self.dt * (tau_previous + self.residual - 0.5 * (beta_previous + beta))
-        residual = self.residual + self.bandwidth * (momentum - predicted)
+        dt, gain = self.dt, self.bandwidth
+        residual = [
+            r + gain * (p - (p0 + dt * (tau + r - 0.5 * (b0 + b))))
+            for r, p, p0, tau, b0, b in zip(
+                self.residual, momentum, self.momentum, tau_previous, beta_previous, beta, strict=True
+            )
+        ]
         self.momentum = momentum
-        if not np.all(np.isfinite(residual)):
+        if not math.isfinite(sum(residual)):
             self.reset()
             return self.estimate
         self.residual = residual
-        external = np.zeros(self.nv)
-        external[FOOT:] = residual
-        self.force_x, estimate = horizontal_force_on_trunk(self.robot, state.trunk_jacobian(), external)
+        self.force_x, implied = horizontal_force_on_trunk(self.robot, state.trunk_jacobian(), residual)
         # foot rows from the fitted force: their measured rows hold the ground's forces; a joint on
         # its stop keeps the fitted value too, its row mixes the push with the stop's torque
-        on_stop = state.on_stop
+        estimate = implied[:FOOT] + residual
         for index, joint in enumerate(state.stop_joints):
-            if on_stop[index]:
-                residual = residual.copy()
-                residual[joint] = estimate[FOOT + joint]
-        estimate[FOOT:] = residual
-        self.estimate = estimate
+            if state.on_stop[index]:
+                estimate[FOOT + joint] = implied[FOOT + joint]
+        self.estimate = np.array(estimate)
         return self.estimate
 
     @property
@@ -150,5 +160,5 @@ class MomentumObserver:
     def commit(self, tau: np.ndarray) -> None:
         """Remember the torques sent at the state of the last :meth:`update`."""
         configuration, velocity, beta = self._pending
-        self.previous = (configuration, velocity, beta, np.array(tau, dtype=float))
+        self.previous = (configuration, velocity, beta, np.asarray(tau, dtype=float).tolist())
         self._pending = None

@@ -86,8 +86,18 @@ def torque_columns(layout: QpLayout, stop_joints: tuple[int, ...], rows: np.ndar
         rows[joint, layout.nq + column] = -1.0
 
 
+def _rebind(block) -> None:
+    """Let a task or constraint refresh its cached views after its arrays moved into the stack."""
+    bind = getattr(block, "bind", None)
+    if bind is not None:
+        bind()
+
+
 class QpProblem:
     """The stacked QP of one controller: tasks' rows, constraints' rows and variable bounds (module docstring).
+
+    Blocks whose class sets ``constant = True`` are computed once, when the problem is built. A
+    block that caches views of its arrays defines ``bind()``, called again after the move.
 
     Parameters
     ----------
@@ -124,6 +134,7 @@ class QpProblem:
             rows = slice(start, start + len(task.b))
             self.A[rows], self.b[rows], self.weights[rows] = task.A, task.b, task.weights
             task.A, task.b, task.weights = self.A[rows], self.b[rows], self.weights[rows]
+            _rebind(task)
             start = rows.stop
         constraint_rows = sum(len(c.lower) for c in self.constraints)
         self.C = np.zeros((constraint_rows, nx))
@@ -137,31 +148,43 @@ class QpProblem:
             rows = slice(start, start + len(constraint.lower))
             self.C[rows], self.lower[rows], self.upper[rows] = constraint.C, constraint.lower, constraint.upper
             constraint.C, constraint.lower, constraint.upper = self.C[rows], self.lower[rows], self.upper[rows]
+            _rebind(constraint)
             start = rows.stop
+        # constant blocks are filled once; the step only visits the others
+        self._varying = [c for c in self.constraints if not getattr(c, "constant", False)]
+        for bound in self.bounds:
+            if getattr(bound, "constant", False):
+                self.x_lower[bound.variables], self.x_upper[bound.variables] = bound.compute(None)
+        self._varying_bounds = [b for b in self.bounds if not getattr(b, "constant", False)]
         self.H = np.zeros((nx, nx))
         self.g = np.zeros(nx)
         self._weighted = np.zeros_like(self.A)
+        self._weighted_targets = np.zeros_like(self.b)
+        # the weights are fixed once built (a task switches a row off by zeroing it): H = A^T (2W) A
+        self._double_weights = (2.0 * self.weights)[:, None]
+        self._minus_double_weights = -2.0 * self.weights
+        self._penalty_rows = self.A[self._penalty]
+        self._penalty_targets = self.b[self._penalty]
+        self._equality_rows = self.C[: self.equality_rows]
+        self._equality_targets = self.lower[: self.equality_rows]
 
     def assemble(self, state: StepState) -> None:
         """Fill every block from ``state`` and form ``H`` and ``g``."""
         for task in self.tasks:
             task.compute(state)
-        for constraint in self.constraints:
+        for constraint in self._varying:
             constraint.compute(state)
-        A_eq, b_eq = self.equalities
-        self.A[self._penalty] = A_eq
-        self.b[self._penalty] = b_eq
-        for bound in self.bounds:
+        self._penalty_rows[:] = self._equality_rows
+        self._penalty_targets[:] = self._equality_targets
+        for bound in self._varying_bounds:
             lower, upper = bound.compute(state)
             self.x_lower[bound.variables] = lower
             self.x_upper[bound.variables] = upper
-        weighted = self._weighted
-        np.multiply(self.A, self.weights[:, None], out=weighted)
-        np.dot(weighted.T, self.A, out=self.H)
-        np.dot(weighted.T, self.b, out=self.g)
         # H = 2 A^T W A, g = -2 A^T W b
-        self.H *= 2.0
-        self.g *= -2.0
+        np.multiply(self.A, self._double_weights, out=self._weighted)
+        np.dot(self._weighted.T, self.A, out=self.H)
+        np.multiply(self.b, self._minus_double_weights, out=self._weighted_targets)
+        np.dot(self.A.T, self._weighted_targets, out=self.g)
 
     @property
     def equalities(self) -> tuple[np.ndarray, np.ndarray]:

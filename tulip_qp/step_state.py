@@ -56,7 +56,8 @@ class StepState:
     nonlinear, gravity_torque : ndarray
         ``h = C v + g`` and ``g`` of the floating model (N, N m).
     external : ndarray
-        The observed push's generalised force (floating coordinates), :meth:`set_external`.
+        The observed push's generalised force (floating coordinates), valid while ``external_set``
+        (:meth:`set_external`).
     bias, foot_bias : ndarray
         ``h_j - tau_ext,j`` (N m) and ``h_f - tau_ext,f``: ``tau = M_jj a_j + bias - S^T lambda`` and
         the foot rows ``M_fj a_j + foot_bias = B f``.
@@ -71,9 +72,12 @@ class StepState:
         Trunk angle in the world and its rate (rad, rad/s, thesis sign: positive tilts back).
     trunk_row : ndarray
         ``d trunk_pitch / d q`` over the joints (pitch signs of the joints below the trunk).
-    on_stop : ndarray of bool
+    on_stop : list of bool
         For each of ``stop_joints``, whether it rests on its stop this step (within ``stop_band``,
         rad, of its lower limit).
+    q_values, v_values : list of float
+        ``q`` and ``v`` as Python floats, for the scalar code of the tasks and constraints (at
+        nq = 2-3 a Python float operation costs a tenth of a numpy call).
     """
 
     def __init__(self, robot: Robot, stop_joints: tuple[int, ...] = (), stop_band: float = 0.01) -> None:
@@ -92,6 +96,8 @@ class StepState:
         self.nonlinear = np.zeros(nv)
         self.gravity_torque = np.zeros(nv)
         self.external = np.zeros(nv)
+        self.external_set = False
+        self._foot_moved = False
         self._bias = np.zeros(nv)
         self.bias, self.foot_bias = self._bias[FOOT:], self._bias[:FOOT]
         self.external_force_x = 0.0
@@ -104,14 +110,19 @@ class StepState:
         self.trunk_rate = 0.0
         below = chain_below_trunk(robot)
         self.trunk_row = np.array([robot.pitch_sign(j) if j in below else 0.0 for j in range(nq)])
-        self.on_stop = np.zeros(len(self.stop_joints), dtype=bool)
+        self.on_stop = [False] * len(self.stop_joints)
+        self.q_values: list[float] = [0.0] * nq
+        self.v_values: list[float] = [0.0] * nq
         self._stop_levels = [float(robot.lower[j]) + stop_band for j in self.stop_joints]
-        self._lower_triangle = np.tril_indices(nv, -1)
+        self._lower_triangle = np.tril(np.ones((nv, nv), dtype=bool), -1)
         # constants of the closed-form foot kinematics (module docstring)
         model = self.model
-        self._edges = [model.frames[model.getFrameId(name)].placement.translation.copy() for name in ("heel", "toe")]
+        self._edges = [
+            model.frames[model.getFrameId(name)].placement.translation.tolist() for name in ("heel", "toe")
+        ]
         foot = robot.foot_inertia
-        self._foot_mass, self._foot_lever = float(foot.mass), np.array(foot.lever, dtype=float)
+        self._foot_mass, self._foot_lever = float(foot.mass), [float(value) for value in foot.lever]
+        self._trunk_row = self.trunk_row.tolist()
         self._total_mass = robot.mass + self._foot_mass
         self._trunk_pitch_offset = self._rotation_pitch(np.zeros(nv))
 
@@ -126,55 +137,67 @@ class StepState:
         self, q: np.ndarray, v: np.ndarray, foot_q: np.ndarray | None = None, foot_v: np.ndarray | None = None
     ) -> None:
         """Compute every quantity of (q, v) and the foot's state (None: at rest at the origin)."""
-        self.q[:] = q
-        self.v[:] = v
-        if foot_q is None:
-            self.foot_q[:] = 0.0
-            self.foot_v[:] = 0.0
-        else:
-            self.foot_q[:] = foot_q
-            self.foot_v[:] = foot_v
-        model, data = self.model, self.data
-        pin.computeAllTerms(model, data, self.configuration, self.velocity)
+        configuration, velocity = self.configuration, self.velocity
+        configuration[FOOT:] = q
+        velocity[FOOT:] = v
+        if foot_q is not None:
+            configuration[:FOOT] = foot_q
+            velocity[:FOOT] = foot_v
+            self._foot_moved = True
+        elif self._foot_moved:  # the fixed foot: at rest at the origin
+            configuration[:FOOT] = 0.0
+            velocity[:FOOT] = 0.0
+            self._foot_moved = False
+        data = self.data
+        pin.computeAllTerms(self.model, data, configuration, velocity)
         mass = self.mass
         mass[:] = data.M  # upper triangle only
-        mass[self._lower_triangle] = mass.T[self._lower_triangle]
+        np.copyto(mass, mass.T, where=self._lower_triangle)
         self.nonlinear[:] = data.nle
         self.gravity_torque[:] = data.g
-        self.set_external(None, 0.0)
+        self._bias[:] = self.nonlinear
+        self.external_force_x = 0.0
+        self.external_set = False
         # foot kinematics in closed form (module docstring); the foot's CoM taken out of the whole robot's
-        pitch, pitch_rate = float(self.foot_q[2]), float(self.foot_v[2])
+        foot_x, foot_z, pitch = configuration[:FOOT].tolist()
+        foot_vx, foot_vz, pitch_rate = velocity[:FOOT].tolist()
         c, s = math.cos(pitch), math.sin(pitch)
         B = self.contact_matrix
-        for column, edge in zip((0, 2), self._edges, strict=True):
-            B[2, column] = -s * edge[0] + c * edge[2]  # r_z: moment of f_x
-            B[2, column + 1] = -(c * edge[0] + s * edge[2])  # -r_x: moment of f_z
-        lever_x, lever_z = self._foot_lever[0], self._foot_lever[2]
+        (heel_x, _, heel_z), (toe_x, _, toe_z) = self._edges
+        B[2, 0] = -s * heel_x + c * heel_z  # r_z: moment of f_x
+        B[2, 1] = -(c * heel_x + s * heel_z)  # -r_x: moment of f_z
+        B[2, 2] = -s * toe_x + c * toe_z
+        B[2, 3] = -(c * toe_x + s * toe_z)
+        lever_x, _, lever_z = self._foot_lever
         offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
-        foot_com_x, foot_com_z = self.foot_q[0] + offset_x, self.foot_q[1] + offset_z
-        foot_velocity_x = self.foot_v[0] + pitch_rate * offset_z
-        foot_velocity_z = self.foot_v[1] - pitch_rate * offset_x
-        com = data.com[0]
-        velocity = data.Jcom @ self.velocity
+        com_x, _, com_z = data.com[0].tolist()
+        com_vx, _, com_vz = (data.Jcom @ velocity).tolist()
         total, foot_mass, mass_above = self._total_mass, self._foot_mass, self.robot.mass
-        self.com[0] = (total * com[0] - foot_mass * foot_com_x) / mass_above - self.foot_q[0]
-        self.com[1] = (total * com[2] - foot_mass * foot_com_z) / mass_above
-        self.com_velocity[0] = (total * velocity[0] - foot_mass * foot_velocity_x) / mass_above
-        self.com_velocity[1] = (total * velocity[2] - foot_mass * foot_velocity_z) / mass_above
-        trunk_row = self.trunk_row
-        self.trunk_pitch = self._trunk_pitch_offset + float(trunk_row @ self.q) - pitch
-        self.trunk_rate = float(trunk_row @ self.v) - pitch_rate
+        self.com[0] = (total * com_x - foot_mass * (foot_x + offset_x)) / mass_above - foot_x
+        self.com[1] = (total * com_z - foot_mass * (foot_z + offset_z)) / mass_above
+        self.com_velocity[0] = (total * com_vx - foot_mass * (foot_vx + pitch_rate * offset_z)) / mass_above
+        self.com_velocity[1] = (total * com_vz - foot_mass * (foot_vz - pitch_rate * offset_x)) / mass_above
+        q_values, v_values = configuration[FOOT:].tolist(), velocity[FOOT:].tolist()
+        self.q_values, self.v_values = q_values, v_values
+        pitch_sum = rate_sum = 0.0
+        for sign, angle, rate in zip(self._trunk_row, q_values, v_values, strict=True):
+            pitch_sum += sign * angle
+            rate_sum += sign * rate
+        self.trunk_pitch = self._trunk_pitch_offset + pitch_sum - pitch
+        self.trunk_rate = rate_sum - pitch_rate
         for index, joint in enumerate(self.stop_joints):
-            self.on_stop[index] = self.q[joint] <= self._stop_levels[index]
+            self.on_stop[index] = q_values[joint] <= self._stop_levels[index]
 
     def set_external(self, external: np.ndarray | None, force_x: float) -> None:
-        """Put an observed push in the dynamics: its generalised force (None: none) and its size F_x (N)."""
+        """Put an observed push in the dynamics: its generalised force (None: none) and its size F_x (N).
+
+        :meth:`update` clears it; ``external`` is then stale until set again."""
         if external is None:
-            self.external[:] = 0.0
             self._bias[:] = self.nonlinear
         else:
             self.external[:] = external
             np.subtract(self.nonlinear, external, out=self._bias)
+        self.external_set = external is not None
         self.external_force_x = float(force_x)
 
     def coriolis(self) -> np.ndarray:

@@ -26,6 +26,7 @@ class ContactForceConstraint:
     """Bounds ``f_z >= minimum`` (N) on the heel's and the toe's normal force (module docstring)."""
 
     name = "contact_forces"
+    constant = True
 
     def __init__(self, layout: QpLayout, minimum: float) -> None:
         self.minimum = minimum

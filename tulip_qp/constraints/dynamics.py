@@ -37,12 +37,17 @@ class FootDynamics:
         self.negative_unit = -layout.force_unit
         self.lower = np.zeros(3)
         self.upper = np.zeros(3)
+        self.bind()
+
+    def bind(self) -> None:
+        """Cache the views of the changing blocks (again after a QpProblem moved ``C``)."""
+        self._joint_block = self.C[:, self.layout.accelerations]
+        self._moment_row = self.C[2, self.layout.forces]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The joint block, the moment row of ``-B`` and the right-hand side of this step."""
-        layout, C = self.layout, self.C
-        C[:, layout.accelerations] = state.foot_matrix
-        np.multiply(state.contact_matrix[2], self.negative_unit, out=C[2, layout.forces])
+        self._joint_block[:] = state.foot_matrix
+        np.multiply(state.contact_matrix[2], self.negative_unit, out=self._moment_row)
         np.negative(state.foot_bias, out=self.lower)
         self.upper[:] = self.lower
-        return C, self.lower, self.upper
+        return self.C, self.lower, self.upper

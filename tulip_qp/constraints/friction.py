@@ -16,6 +16,7 @@ class FrictionConstraint:
     """
 
     name = "friction"
+    constant = True
     equality = False
 
     def __init__(self, layout: QpLayout, mu: float, margin: float) -> None:

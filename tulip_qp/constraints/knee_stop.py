@@ -61,7 +61,7 @@ class MechanicalStopConstraint:
         lower, upper = self.lower, self.upper
         for index, joint in enumerate(self.joints):
             if state.on_stop[index]:
-                lower[2 * index] = upper[2 * index] = -self.damping * state.v[joint]
+                lower[2 * index] = upper[2 * index] = -self.damping * state.v_values[joint]
                 lower[2 * index + 1], upper[2 * index + 1] = self.minimum_torque, math.inf
             else:
                 lower[2 * index], upper[2 * index] = -math.inf, math.inf

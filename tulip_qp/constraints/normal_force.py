@@ -12,6 +12,7 @@ class NormalForceConstraint:
     """``F_z >= minimum`` (N)."""
 
     name = "normal_force"
+    constant = True
     equality = False
 
     def __init__(self, layout: QpLayout, minimum: float) -> None:

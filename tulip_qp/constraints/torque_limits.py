@@ -26,10 +26,15 @@ class TorqueLimitConstraint:
         torque_columns(layout, stop_joints, self.C)
         self.lower = np.zeros(layout.nq)
         self.upper = np.zeros(layout.nq)
+        self.bind()
+
+    def bind(self) -> None:
+        """Cache the view of the ``M_jj`` block (again after a QpProblem moved ``C``)."""
+        self._joint_block = self.C[:, self.layout.accelerations]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The ``M_jj`` block and the bounds of this step."""
-        self.C[:, self.layout.accelerations] = state.mass_matrix
+        self._joint_block[:] = state.mass_matrix
         np.subtract(self.negative_limit, state.bias, out=self.lower)
         np.subtract(self.limit, state.bias, out=self.upper)
         return self.C, self.lower, self.upper

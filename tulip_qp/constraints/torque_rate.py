@@ -63,6 +63,11 @@ class TorqueRateConstraint:
         torque_columns(layout, stop_joints, self.C)
         self.lower = np.full(layout.nq, -np.inf)
         self.upper = np.full(layout.nq, np.inf)
+        self.bind()
+
+    def bind(self) -> None:
+        """Cache the view of the ``M_jj`` block (again after a QpProblem moved ``C``)."""
+        self._joint_block = self.C[:, self.layout.accelerations]
 
     def set_measurement(self, torque: np.ndarray | None, joint_velocity: np.ndarray) -> None:
         """The spring torques measured now (None: no rows) and the joint velocities (rad/s)."""
@@ -77,7 +82,7 @@ class TorqueRateConstraint:
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One two-sided row per joint; infinite bounds without a measurement."""
-        self.C[:, self.layout.accelerations] = state.mass_matrix
+        self._joint_block[:] = state.mass_matrix
         if self.torque is None:
             self.lower[:] = -np.inf
             self.upper[:] = np.inf

@@ -182,6 +182,7 @@ class QpController:
             self.torque_rate = TorqueRateConstraint(layout, stops, *gains.torque_rate)
             constraints.append(self.torque_rate)
         self.problem = QpProblem(layout, tasks, constraints, [self.contact_forces, self.joint_limits])
+        self._force_columns = layout.forces
         self.reset()
 
     def reset(self) -> None:
@@ -227,26 +228,24 @@ class QpController:
 
         Never raises on a solver failure or a non-finite state (module docstring).
         """
-        q = np.asarray(q, dtype=float)
-        v = np.asarray(v, dtype=float)
-        foot_q, foot_v = (None, None) if foot is None else (np.asarray(foot[0]), np.asarray(foot[1]))
-        finite = math.isfinite(float(q.sum() + v.sum())) and (
-            foot_q is None or math.isfinite(float(foot_q.sum() + foot_v.sum()))
-        )
-        solution = QpSolution(None, "failed", self.solver.backend)
-        if finite:
-            solution = self._solve(q, v, foot_q, foot_v, torque)
+        foot_q, foot_v = (None, None) if foot is None else foot
+        solution = self._solve(q, v, foot_q, foot_v, torque)
         failed = solution.status == "relaxed" or not solution.ok
         if solution.ok:
             x = solution.x
             self.last_solution = x
             tau = self._torque(x)
             self.planned_acceleration = x[: self.robot.nq]
-            forces = x[self.layout.forces] * self.layout.force_unit
-            B = self.state.contact_matrix
-            wrench = (forces[0] + forces[2], forces[1] + forces[3], float(B[2] @ forces))
+            unit = self.layout.force_unit
+            heel_x, heel_z, toe_x, toe_z = (force * unit for force in x[self._force_columns].tolist())
+            moments = self.state.contact_matrix[2].tolist()  # M_y of each unit force
+            wrench = (
+                heel_x + toe_x,
+                heel_z + toe_z,
+                moments[0] * heel_x + moments[1] * heel_z + moments[2] * toe_x + moments[3] * toe_z,
+            )
             cop = cop_from_wrench(wrench, self.robot.sole_z)
-            mode = "fallback" if failed else self._mode(forces, x)
+            mode = "fallback" if failed else self._mode(heel_z, toe_z, x)
         else:
             self.planned_acceleration = np.zeros(self.robot.nq)
             tau = self._fallback_torque(q)
@@ -260,11 +259,15 @@ class QpController:
         return tau
 
     def _solve(self, q, v, foot_q, foot_v, torque) -> QpSolution:
-        """Estimate, build and solve this step's QP; the relaxed problem if it has no solution."""
+        """Estimate, build and solve this step's QP; the relaxed problem if it has no solution.
+
+        A state that is not finite is not solved (a failed step)."""
         if self.velocity_estimator is not None:
             v = self.velocity_estimator.update(q, v, self.planned_acceleration)
         state = self.state
         state.update(q, v, foot_q, foot_v)
+        if not math.isfinite(float(state.configuration.sum() + state.velocity.sum())):
+            return QpSolution(None, "failed", self.solver.backend)
         if self.torque_rate is not None:
             self.torque_rate.set_measurement(torque, state.v)
         if self.observer is not None:
@@ -292,10 +295,10 @@ class QpController:
             tau[joint] -= x[layout.nq + column]
         return tau
 
-    def _mode(self, forces: np.ndarray, x: np.ndarray) -> str:
-        """``"lunge"`` if heel or toe is at its least force and the hip accelerates, else ``"ankle"``."""
-        floor = self.gains.contact_force_minimum + self.gains.saturation_tolerance * (forces[1] + forces[3])
-        saturated = forces[1] <= floor or forces[3] <= floor
+    def _mode(self, heel_z: float, toe_z: float, x: np.ndarray) -> str:
+        """``"lunge"`` if heel or toe is at its least force (N) and the hip accelerates, else ``"ankle"``."""
+        floor = self.gains.contact_force_minimum + self.gains.saturation_tolerance * (heel_z + toe_z)
+        saturated = heel_z <= floor or toe_z <= floor
         hip_used = abs(x[self.robot.hip]) > self.gains.lunge_acceleration
         return "lunge" if saturated and hip_used else "ankle"
 

@@ -90,6 +90,7 @@ class QpSolver:
         """Drop warm starts and the retry count (a new run)."""
         self._proxqp.clear()
         self._active: np.ndarray | None = None
+        self._sense: np.ndarray | None = None
         self.retries = 0
 
     def solve(self, problem, retry: bool = True) -> QpSolution:
@@ -128,23 +129,29 @@ class QpSolver:
         import daqp
 
         lower, upper = problem.lower_all, problem.upper_all
-        sense = np.where(lower == upper, DAQP_EQUALITY, DAQP_FREE).astype(np.int32)
-        if warm and self._active is not None and len(self._active) == len(sense):
-            # the previous step's working set, each row at the side it was active on
-            free = sense == DAQP_FREE
-            sense[free] = self._active[free]
+        if self._sense is None or len(self._sense) != len(lower):
+            self._sense = np.zeros(len(lower), dtype=np.int32)
+            self._equal = np.zeros(len(lower), dtype=bool)
+            self._active = None
+        sense = self._sense
+        if warm and self._active is not None:
+            sense[:] = self._active  # the previous step's working set, each row at its side
+        else:
+            sense[:] = DAQP_FREE
+        np.equal(lower, upper, out=self._equal)
+        sense[self._equal] = DAQP_EQUALITY
         x, _, exitflag, info = daqp.solve(
             problem.H, problem.g, problem.C, upper, lower, sense, **BACKEND_OPTIONS["daqp"]
         )
         if exitflag < 1:
             self._active = None
             return None
-        if warm:
-            multipliers = np.asarray(info["lam"])
-            self._active = np.where(
-                multipliers > 0.0, DAQP_ACTIVE, np.where(multipliers < 0.0, DAQP_ACTIVE | DAQP_LOWER, DAQP_FREE)
-            ).astype(np.int32)
-        return np.asarray(x, dtype=float)
+        if warm:  # comparisons, not np.sign: a NaN multiplier leaves its row free
+            multipliers = info["lam"]
+            self._active = np.greater(multipliers, 0.0) * DAQP_ACTIVE + np.less(multipliers, 0.0) * (
+                DAQP_ACTIVE | DAQP_LOWER
+            )
+        return x
 
     def _solve_proxqp(self, problem, warm: bool) -> np.ndarray | None:
         import proxsuite

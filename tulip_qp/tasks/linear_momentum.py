@@ -80,12 +80,13 @@ class IcpMomentumTask:
 
     def desired_acceleration(self, state: StepState) -> tuple[float, float]:
         """(xddot_G_des, zddot_G_des) (m/s^2); stores the ICP it used in ``last_icp``."""
-        com_x, com_z = state.com
+        com_x, com_z = state.com.tolist()
+        com_vx, com_vz = state.com_velocity.tolist()
         omega0 = math.sqrt(self.gravity / max(com_z - self.sole_z, 1e-3))
-        icp_x = com_x + state.com_velocity[0] / omega0
+        icp_x = com_x + com_vx / omega0
         cmp_x = icp_x + self.icp_gain * (icp_x - self.icp_desired)
         self.last_icp = icp_x
-        return omega0 * omega0 * (com_x - cmp_x), -self.vertical_damping * state.com_velocity[1]
+        return omega0 * omega0 * (com_x - cmp_x), -self.vertical_damping * com_vz
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """``b = [xddot_des - F_push / m, zddot_des + (m + m_foot) g / m]``; ``A`` is constant."""

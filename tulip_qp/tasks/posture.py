@@ -60,7 +60,7 @@ class PostureTask:
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """``b_i = K_p (q_ref,i - q_i) - K_d v_i``; a joint on its stop gets a zero row."""
-        q, v, on_stop = state.q, state.v, state.on_stop
+        q, v, on_stop = state.q_values, state.v_values, state.on_stop
         for row, joint in enumerate(self.joints):
             stop = self.stop_index[row]
             if stop >= 0 and on_stop[stop]:

@@ -51,6 +51,7 @@ class RegularizationTask:
         self.A = np.zeros((2 * nq + stops + 1, nx))
         self.A[:nq, :nq] = np.eye(nq)
         self.nq = nq
+        self.bind()
         for column, joint in enumerate(stop_joints):
             self.A[2 * nq + column, nq + column] = 1.0 / robot.effort_limit[joint]
         split = layout.force_unit / (robot.mass * robot.gravity)
@@ -60,9 +61,11 @@ class RegularizationTask:
             [acceleration_weight] * nq + [torque_weight] * nq + [stop_weight] * stops + [force_split_weight]
         )
 
+    def bind(self) -> None:
+        """Cache the view of the torque rows (again after a QpProblem moved ``A``)."""
+        self._torque_rows = self.A[self.nq : 2 * self.nq, : self.nq]
+
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """The torque rows ``M_jj / tau_max``; the rest is constant."""
-        nq = self.nq
-        # sliced here, not once: a QpProblem replaces A by a view of its stacked rows
-        np.multiply(state.mass_matrix, self.scale, out=self.A[nq : 2 * nq, :nq])
+        np.multiply(state.mass_matrix, self.scale, out=self._torque_rows)
         return self.A, self.b
