@@ -1,4 +1,4 @@
-"""Text labels for the 3D scene: small PNG images drawn with Pillow, shown as textured planes in meshcat."""
+"""Text labels as small PNG images drawn with Pillow (the filmstrip's run labels, :mod:`tulip_qp.viz.filmstrip`)."""
 
 from __future__ import annotations
 
