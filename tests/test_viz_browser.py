@@ -185,12 +185,12 @@ def test_push_arrow_is_labelled_in_newtons(page):
 @needs_chromium
 def test_controls_play_at_a_speed_and_stop_at_the_end(browser, tmp_path):
     html = tmp_path / "one.html"
-    options = PlaybackOptions(duration=1.0, fps=25, autoplay=True, loop=False)  # what 'view --autoplay' asks for
+    options = PlaybackOptions(duration=5.0, fps=10, autoplay=True, loop=False)  # what 'view --autoplay' asks for
     write_html([run("dipm", "vmc-ankle", 5.0)], html, options)
     browser.open_file(html, ready=READY)
     time.sleep(0.2)
     state = browser.evaluate("tulip.state()")
-    assert state["playing"] and 0.0 < state["time"] < 1.0 and not state["loop"]  # --autoplay: plays, once
+    assert state["playing"] and 0.0 < state["time"] < 5.0 and not state["loop"]  # --autoplay: plays, once
     browser.evaluate("document.querySelector('.tulip-controls button').click()")  # pause
     paused = browser.evaluate("tulip.state()")
     time.sleep(0.1)
@@ -199,19 +199,24 @@ def test_controls_play_at_a_speed_and_stop_at_the_end(browser, tmp_path):
         "(function () { var s = document.querySelector('.tulip-controls select'); s.value = '0.25';"
         " s.dispatchEvent(new Event('change')); document.querySelector('.tulip-controls button').click(); })()"
     )
-    start, clock = browser.evaluate("tulip.state()")["time"], time.monotonic()
+    first = browser.evaluate("tulip.state()")
     time.sleep(0.3)
-    advanced = browser.evaluate("tulip.state()")["time"] - start
-    assert 0.1 < advanced / (0.25 * (time.monotonic() - clock)) < 1.3  # a quarter of real time
+    then = browser.evaluate("tulip.state()")
+    assert then["speed"] == 0.25 and then["playing"]
+    ratio = (then["time"] - first["time"]) / (then["clock"] - first["clock"])  # the page's own clock
+    assert ratio == pytest.approx(0.25, rel=1e-6)  # a quarter of real time
     browser.evaluate(
         "(function () { var s = document.querySelector('.tulip-controls select'); s.value = '1';"
-        " s.dispatchEvent(new Event('change'));"
-        " document.querySelector('.tulip-controls input[type=checkbox]').click(); })()"  # loop on
+        " s.dispatchEvent(new Event('change')); tulip.seek(4.9); tulip.play(); })()"
     )
-    browser.evaluate("tulip.seek(0.9); tulip.play()")
     time.sleep(0.3)
     state = browser.evaluate("tulip.state()")
-    assert state["loop"] and state["playing"] and state["time"] < 0.9  # wrapped round to the start
+    assert state["time"] == 5.0 and not state["playing"]  # loop off: stops at the end
+    browser.evaluate("document.querySelector('.tulip-controls input[type=checkbox]').click()")  # loop on
+    browser.evaluate("tulip.seek(4.9); tulip.play()")
+    time.sleep(0.3)
+    state = browser.evaluate("tulip.state()")
+    assert state["loop"] and state["playing"] and state["time"] < 4.9  # wrapped round to the start
 
 
 @needs_chromium

@@ -102,6 +102,7 @@ class HeadlessChromium:
             target = self.send("Target.createTarget", url="about:blank")["targetId"]
             self._session = self.send("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
             self.send("Page.enable", session=True)
+            self.send("Runtime.enable", session=True)
             self.set_window(width, height)
         except ChromiumError:
             self.close()
@@ -153,11 +154,19 @@ class HeadlessChromium:
         )
 
     def open(self, url: str, ready: str = "true", timeout: float = 60.0) -> None:
-        """Load ``url`` and wait until the JavaScript expression ``ready`` is true in it."""
+        """Load ``url`` and wait until the JavaScript expression ``ready`` is true in it.
+
+        Raises :class:`ChromiumError` at once if the page's script throws, or after ``timeout`` s.
+        """
         self._events.clear()
         self.send("Page.navigate", session=True, url=url)
         deadline = time.monotonic() + timeout
         while not self.evaluate(f"document.readyState === 'complete' && Boolean({ready})"):
+            for event in self._events:
+                if event.get("method") == "Runtime.exceptionThrown":
+                    details = event["params"]["exceptionDetails"]
+                    text = details.get("exception", {}).get("description") or details.get("text", "exception")
+                    raise ChromiumError(f"{url}: the page's script failed: {text.splitlines()[0]}")
             if time.monotonic() > deadline:
                 raise ChromiumError(f"{url} did not become ready ({ready}) within {timeout:.0f} s")
             time.sleep(0.05)

@@ -73,7 +73,7 @@ var tulip = (function () {
     var MARGIN = 12, GAP = 8, LABEL_GAP = 12, FONT = @FONT@, MIN_FONT = @MIN_FONT@;
     var state = {time: 0, playing: spec.autoplay, loop: spec.loop, speed: spec.speed, actions: null, camera: null,
                  size: "", applied: null, commands: 0, lastCommand: performance.now(), isolated: null,
-                 labelTop: 0, labelHeight: 0, labelWidth: 0, font: FONT, last: null, fitted: false};
+                 labelTop: 0, labelHeight: 0, labelWidth: 0, font: FONT, anchor: [0, 0], fitted: false};
     var seekTo = /[#&]t=([0-9.eE+-]+)/.exec(window.location.hash);
     if (seekTo) { state.time = parseFloat(seekTo[1]); state.playing = false; }
 
@@ -139,15 +139,45 @@ var tulip = (function () {
                                  new THREE.Color(spec.trace.background[0], spec.trace.background[1],
                                                  spec.trace.background[2]));
 
+    // While playing, the time follows the page's clock from an anchor (clock, time) set at every change,
+    // so that it runs at the chosen speed however often frames are drawn.
+    function wallClock() { return performance.now() / 1000; }
+    function complete() {
+        var quiet = TULIP_COMMANDS === null ? performance.now() - state.lastCommand > 500
+                                            : state.commands >= TULIP_COMMANDS;
+        return state.actions !== null && quiet;
+    }
     function clampTime(time) { return Math.max(0, Math.min(spec.duration, time)); }
+    function setTime(time) { state.time = clampTime(time); state.anchor = [wallClock(), state.time]; }
+    function advance() {
+        if (!state.playing) { return; }
+        if (!complete()) { setTime(state.time); return; }  // the clock starts once the whole scene is there
+        var time = state.anchor[1] + (wallClock() - state.anchor[0]) * state.speed;
+        if (time >= spec.duration) {
+            if (state.loop && spec.duration > 0) {
+                setTime(time % spec.duration);
+                return;
+            }
+            time = spec.duration;
+            state.playing = false;
+        }
+        state.time = time;
+    }
     function togglePlay() {
+        advance();
         if (!state.playing && state.time >= spec.duration - 1e-9) { state.time = 0; }
         state.playing = !state.playing;
+        setTime(state.time);
         updateControls();
     }
+    setTime(state.time);
     play.addEventListener("click", togglePlay);
-    slider.addEventListener("input", function () { state.time = clampTime(parseFloat(slider.value)); });
-    speed.addEventListener("change", function () { state.speed = parseFloat(speed.value); });
+    slider.addEventListener("input", function () { setTime(parseFloat(slider.value)); });
+    speed.addEventListener("change", function () {
+        advance();
+        state.speed = parseFloat(speed.value);
+        setTime(state.time);
+    });
     loop.addEventListener("change", function () { state.loop = loop.checked; });
     reset.addEventListener("click", function () {
         viewer.camera.zoom = 1;
@@ -259,22 +289,10 @@ var tulip = (function () {
         updateControls();
         state.applied = state.time;
     }
-    function tick(now) {
+    function tick() {
         requestAnimationFrame(tick);
-        var step = state.last === null ? 0 : Math.min(0.1, (now - state.last) / 1000);
-        state.last = now;
         if (viewer.animator.actions.length > 0 && viewer.animator.actions !== state.actions) { takeOver(); }
-        if (state.playing) {
-            state.time += step * state.speed;
-            if (state.time >= spec.duration) {
-                if (state.loop) {
-                    state.time = state.time % spec.duration;
-                } else {
-                    state.time = spec.duration;
-                    state.playing = false;
-                }
-            }
-        }
+        advance();
         refit();
         if (state.actions !== null && state.applied !== state.time) { apply(); }
         placeLabels();
@@ -313,13 +331,11 @@ var tulip = (function () {
     }
     return {
         ready: function () {
-            var quiet = TULIP_COMMANDS === null ? performance.now() - state.lastCommand > 500
-                                                : state.commands >= TULIP_COMMANDS;
-            return state.actions !== null && state.fitted && state.applied === state.time && quiet;
+            return complete() && state.fitted && state.applied === state.time;
         },
         seek: function (time) {
             state.playing = false;
-            state.time = clampTime(time);
+            setTime(time);
             refit();
             if (state.actions !== null) { apply(); }
             placeLabels();
@@ -329,7 +345,9 @@ var tulip = (function () {
         play: function () { if (!state.playing) { togglePlay(); } },
         pause: function () { if (state.playing) { togglePlay(); } },
         state: function () {
-            return {time: state.time, playing: state.playing, loop: state.loop, speed: state.speed, font: state.font};
+            advance();
+            return {time: state.time, playing: state.playing, loop: state.loop, speed: state.speed, font: state.font,
+                    clock: wallClock()};
         },
         layout: function () {
             refit();
