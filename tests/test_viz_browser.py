@@ -183,7 +183,7 @@ def test_push_arrow_is_labelled_in_newtons(page):
 
 
 @needs_chromium
-def test_controls_play_at_a_speed_and_stop_at_the_end(browser, tmp_path):
+def test_controls_autoplay_pause_speed_loop_and_reset_view(browser, tmp_path):
     html = tmp_path / "one.html"
     options = PlaybackOptions(duration=5.0, fps=10, autoplay=True, loop=False)  # what 'view --autoplay' asks for
     write_html([run("dipm", "vmc-ankle", 5.0)], html, options)
@@ -217,6 +217,11 @@ def test_controls_play_at_a_speed_and_stop_at_the_end(browser, tmp_path):
     time.sleep(0.3)
     state = browser.evaluate("tulip.state()")
     assert state["loop"] and state["playing"] and state["time"] < 4.9  # wrapped round to the start
+    # "reset view" brings an orbited, zoomed camera back to the side view
+    browser.evaluate("viewer.camera.position.set(3, 2, 1); viewer.camera.zoom = 3")
+    browser.evaluate("Array.from(document.querySelectorAll('.tulip-controls button')).at(-2).click()")
+    camera = browser.evaluate("[viewer.camera.position.toArray(), viewer.camera.zoom, TULIP_SPEC.frame]")
+    assert camera[0] == pytest.approx([*camera[2]["centre"], camera[2]["distance"]]) and camera[1] == 1
 
 
 @needs_chromium

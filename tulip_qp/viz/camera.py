@@ -65,7 +65,12 @@ class SagittalFrame:
 
     def as_dict(self) -> dict:
         """JSON-ready form for the page script."""
-        return {"box": [self.x0, self.x1, self.z0, self.z1], "centre": list(self.centre), "spacing": self.spacing}
+        return {
+            "box": [self.x0, self.x1, self.z0, self.z1],
+            "centre": list(self.centre),
+            "spacing": self.spacing,
+            "distance": DISTANCE,
+        }
 
 
 def robot_spacing(height: float, swept_widths: list[float]) -> float:
