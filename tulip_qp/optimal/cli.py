@@ -1,0 +1,113 @@
+"""``tulip-qp bound``: the largest push any torque history within the robot's limits recovers from.
+
+Registered through :data:`tulip_qp.cli.PLUGINS`; CasADi is imported only when the command runs, so
+the rest of the command line works without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tulip_qp.push import DEFAULT_SIGMA
+
+
+def cmd_bound(args: argparse.Namespace) -> int:
+    """Compute one bound, print it, store it in the cache and optionally as JSON."""
+    from tulip_qp.optimal.backend import require_ipopt
+
+    require_ipopt()
+    from tulip_qp.optimal.bound import compute_bound
+    from tulip_qp.optimal.cache import store_bound
+    from tulip_qp.optimal.settings import BoundSettings
+
+    settings = BoundSettings(
+        model=args.model, hip=args.hip, push_frame=args.push_frame, sigma=args.sigma, direction=args.direction
+    )
+    steps = tuple(step / 1e3 for step in args.grid_ms)
+    for step in steps:
+        if not step > 0.0:
+            raise ValueError(f"--grid-ms values must be positive, got {step * 1e3:g}")
+
+    def report(line: str) -> None:
+        if not args.quiet:
+            print(line, file=sys.stderr if args.json == "-" else sys.stdout, flush=True)
+
+    report(f"bound: {args.model}, hip {args.hip}, push at '{args.push_frame}', sigma {args.sigma:.4g} s")
+    result, trajectory = compute_bound(
+        settings,
+        steps=steps,
+        horizon=args.horizon,
+        certify_bound=not args.no_certify,
+        sensitivity=not args.no_sensitivity,
+        report=report,
+    )
+    record = result.to_json()
+    if not args.no_cache:
+        record["cache_file"] = str(store_bound(record, trajectory, settings, args.cache_dir))
+    if args.json:
+        text = json.dumps(record, indent=2)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).write_text(text + "\n")
+    grids = ", ".join(f"{entry['step_s'] * 1e3:g} ms {entry['bound_Ns']:.3f}" for entry in result.grids)
+    certified = f"certified >= {result.certified_Ns:.3f} N s" if result.certified_Ns is not None else "not certified"
+    change = result.grids[-1].get("change")
+    onset = result.onset_sensitivity.get("Ns_per_10ms_later")
+    lines = [
+        f"{args.model}, hip {args.hip}: {certified}, grid-converged ~ {result.bound_Ns:.3f} N s",
+        f"  grids: {grids}" + (f" (last change {100 * change:.3f} %)" if change is not None else ""),
+        f"  IPOPT: {result.solver_status}; defect {result.residuals['defect_max']:.1e}, "
+        f"row violation {result.residuals['row_violation_max']:.1e}",
+    ]
+    if onset is not None:
+        lines.append(f"  torques freed 10 ms later: {onset:+.3f} N s (per 10 ms)")
+    lines.append(
+        f"  wall time {result.wall_s:.0f} s" + (f"; stored in {record['cache_file']}" if "cache_file" in record else "")
+    )
+    report("\n".join(lines))
+    return 0
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``bound`` subcommand to an argparse subparsers object."""
+    parser = subparsers.add_parser(
+        "bound",
+        help="largest push any torque history within the limits recovers from (trajectory optimisation)",
+        description="Maximise the push's impulse over every torque history within the robot's limits on the "
+        "fixed foot (CasADi + IPOPT, direct multiple shooting on the simulator's RK4), refine the grid, and "
+        "certify the optimum by replaying it in the simulator. Needs CasADi: pip install -e '.[bound]'.",
+    )
+    parser.add_argument("--model", default="dipm", help="dipm, tulip (packaged URDFs) or a URDF path (default: dipm)")
+    parser.add_argument(
+        "--hip", default="free", choices=("free", "locked"), help="free: hip-ankle strategy; locked: ankle strategy"
+    )
+    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
+    parser.add_argument("--direction", type=int, default=1, choices=(1, -1), help="+1 forward, -1 backward push")
+    parser.add_argument(
+        "--grid-ms",
+        type=float,
+        nargs="+",
+        default=[10.0, 5.0, 2.0, 1.0],
+        help="grid steps in ms, coarse to fine, refined further until the bound moves < 0.5 %% (default 10 5 2 1)",
+    )
+    parser.add_argument(
+        "--horizon", type=float, default=None, help="s from the push's onset to the end (default: to its end + 3 s)"
+    )
+    parser.add_argument("--no-certify", action="store_true", help="skip the replay in the simulator")
+    parser.add_argument("--no-sensitivity", action="store_true", help="skip the onset-sensitivity solves")
+    parser.add_argument(
+        "--cache-dir",
+        type=Path,
+        default=None,
+        help="where bounds are stored (default: the repository's results/bounds)",
+    )
+    parser.add_argument("--no-cache", action="store_true", help="do not store the bound")
+    parser.add_argument("--json", default=None, help="write the result as JSON to this path (- for stdout)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.set_defaults(func=cmd_bound)
+    return parser
