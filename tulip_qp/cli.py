@@ -35,7 +35,13 @@ from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, writ
 #: Default largest scanned impulse by disturbance (N s): the rod's cables reach about 11.7 N s.
 ROD_MAXIMUM = {"rod": 10.0}
 #: Modules that add their own subcommands through ``register(subparsers)``.
-PLUGINS = ("tulip_qp.simple_models", "tulip_qp.viz.cli", "tulip_qp.experiment", "tulip_qp.optimal.cli")
+PLUGINS = (
+    "tulip_qp.simple_models",
+    "tulip_qp.viz.cli",
+    "tulip_qp.experiment",
+    "tulip_qp.optimal.cli",
+    "tulip_qp.atlas.cli",
+)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -6,8 +6,8 @@ all time is a sigma sqrt(2 pi) (N s). Defaults: centre c = 0.1 s, sigma =
 
 Two push models:
 
-- ``"force"`` (correct physics): a horizontal force at the origin of a named
-  frame, passed to Pinocchio as an external force.
+- ``"force"`` (correct physics): a horizontal force at a push point, passed to
+  Pinocchio as an external force.
 - ``"thesis-printed"``: the generalised force of thesis Appendix B-7d as
   printed, Q = [-P l1 cos(phi_a), -P (l2 / 2) cos(phi_a + phi_h)]. Its first
   row is the moment of P about the ankle with the lever of the *hip* (l1 cos
@@ -16,11 +16,20 @@ Two push models:
   the trunk CoM would. Generalised to any chain: joints below the hip see the
   push with the hip's lever, the hip and above with the push point's lever.
   It exists only to explain the thesis's numbers.
+
+The push point is a frame of the URDF (its origin), ``"trunk_com"``, or a height
+h in m above the hip: the point (0, 0, h) of the trunk's frame (the hip joint's),
+on the trunk's axis, given as a number or as a string that reads as one
+(``"0.3"``, as the command line passes it). A frame of the URDF keeps its
+meaning even if its name reads as a number. A height must lie on the trunk: within
+the z extent of the trunk link's box, cylinder and sphere geometry in the URDF.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,8 +57,9 @@ class GaussianPush:
         Width sigma (s).
     direction : int
         +1 pushes forward (towards the toe, +x), -1 backward.
-    frame : str
-        Frame at which the push acts (``"push"`` by default).
+    frame : str or float
+        Push point (module docstring): a frame name (``"push"`` by default), ``"trunk_com"``, or a
+        height above the hip in m.
     model : str
         ``"force"`` or ``"thesis-printed"`` (see module docstring).
     """
@@ -58,7 +68,7 @@ class GaussianPush:
     centre: float = DEFAULT_CENTRE
     sigma: float = DEFAULT_SIGMA
     direction: int = 1
-    frame: str = "push"
+    frame: str | float = "push"
     model: str = "force"
 
     def __post_init__(self) -> None:
@@ -102,18 +112,96 @@ def _check_sigma(sigma: float) -> None:
         raise ValueError(f"push sigma must be finite and > 0 s, got {sigma}")
 
 
+def push_height(frame: str | float) -> float | None:
+    """The height above the hip (m) that a push point names, or None if it names a frame.
+
+    Parameters
+    ----------
+    frame
+        A push point (module docstring): a real number or a string that reads as one is a height.
+    """
+    if isinstance(frame, bool):
+        return None
+    if isinstance(frame, numbers.Real):
+        return float(frame)
+    try:
+        return float(frame)
+    except (TypeError, ValueError):
+        return None
+
+
+def trunk_extent(robot: Robot) -> tuple[float, float]:
+    """Lowest and highest z (m) of the trunk link's geometry in its frame (the hip joint's).
+
+    Reads the ``<visual>`` and ``<collision>`` boxes, cylinders and spheres of the trunk link (the
+    child of ``hip_pitch``) in the URDF, with their origins' offsets and rotations.
+
+    Raises
+    ------
+    ModelError
+        If the trunk link has no such geometry: a push height could not be checked against it.
+    """
+    link_name = robot.model.frames[_body_frame(robot)].name
+    link = next(
+        (link for link in ET.parse(robot.path).getroot().findall("link") if link.get("name") == link_name), None
+    )
+    spans = []
+    for element in [] if link is None else link.findall("visual") + link.findall("collision"):
+        origin = element.find("origin")
+        xyz = np.array((origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split(), dtype=float)
+        rpy = np.array((origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split(), dtype=float)
+        vertical = pin.rpy.rpyToMatrix(*rpy)[2]  # z of the world-in-link axes: row 2 of the rotation
+        geometry = element.find("geometry")
+        shape = None if geometry is None else next(iter(geometry), None)
+        if shape is None:
+            continue
+        if shape.tag == "box":
+            reach = float(np.abs(vertical) @ (0.5 * np.array(shape.get("size").split(), dtype=float)))
+        elif shape.tag == "cylinder":
+            radius, length = float(shape.get("radius")), float(shape.get("length"))
+            reach = abs(vertical[2]) * 0.5 * length + radius * math.sqrt(max(0.0, 1.0 - vertical[2] ** 2))
+        elif shape.tag == "sphere":
+            reach = float(shape.get("radius"))
+        else:
+            continue
+        spans.append((xyz[2] - reach, xyz[2] + reach))
+    if not spans:
+        raise ModelError(
+            f"{robot.path}: link '{link_name}' has no box, cylinder or sphere geometry to check a push height "
+            "against; push at a frame instead"
+        )
+    return float(min(low for low, _ in spans)), float(max(high for _, high in spans))
+
+
 class PushApplicator:
-    """Turns a push force into Pinocchio inputs for one robot (external forces or a generalised force)."""
+    """Turns a push force into Pinocchio inputs for one robot (external forces or a generalised force).
+
+    Raises
+    ------
+    ModelError
+        If the push point is neither a frame of the URDF, ``"trunk_com"`` nor a height on the trunk
+        (:func:`trunk_extent`); the message names the point.
+    """
 
     def __init__(self, robot: Robot, push: GaussianPush) -> None:
         model = robot.model
         names = [frame.name for frame in model.frames]
+        height = None if push.frame in names else push_height(push.frame)
         if push.frame == "trunk_com":
             self.frame_id = _body_frame(robot)
             self.point = robot.trunk_com_offset
         elif push.frame in names:
             self.frame_id = model.getFrameId(push.frame)
             self.point = np.zeros(3)
+        elif height is not None:
+            low, high = trunk_extent(robot)
+            if not low <= height <= high:
+                raise ModelError(
+                    f"{robot.path}: push height {height} m above the hip is outside the trunk "
+                    f"({low:.3f} to {high:.3f} m above the hip)"
+                )
+            self.frame_id = _body_frame(robot)
+            self.point = np.array([0.0, 0.0, height])
         else:
             raise ModelError(f"{robot.path}: push frame '{push.frame}' not found")
         self.robot = robot

@@ -22,6 +22,7 @@ import json
 import math
 import numbers
 import os
+import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
@@ -52,7 +53,8 @@ ROD_REACH = 0.9
 class SweepJob:
     """One largest-push search: model, controller and push settings.
 
-    ``push_frame`` None means the URDF's ``push`` frame. ``controller_options``
+    ``push_frame`` is the push point (:mod:`tulip_qp.push`): a frame of the URDF (default its ``push``
+    frame), ``"trunk_com"``, or a height above the hip in m on the trunk. ``controller_options``
     go to :func:`tulip_qp.controllers.make_controller` (e.g. ``gains``, ``solver``).
     ``disturbance`` ``"gaussian"`` (eq. 4-3, of width ``sigma``) or ``"rod"`` (the thesis's
     disturbance rod, :mod:`tulip_qp.rod`, of parameters ``rod``): the rod's search runs over its
@@ -62,7 +64,7 @@ class SweepJob:
 
     model: str
     controller: str
-    push_frame: str = "push"
+    push_frame: str | float = "push"
     push_model: str = "force"
     sigma: float = DEFAULT_SIGMA
     direction: int = 1
@@ -85,6 +87,12 @@ class SweepJob:
         ):
             if value not in known:
                 raise ValueError(f"{name} must be one of {', '.join(map(str, known))}, got {value!r}")
+        # a frame name or a height; whether the robot has that frame, or a trunk at that height, is
+        # checked where the robot is loaded
+        if isinstance(self.push_frame, bool) or not isinstance(self.push_frame, str | numbers.Real):
+            raise ValueError(f"push_frame must be a frame name or a height in m, got {self.push_frame!r}")
+        if isinstance(self.push_frame, numbers.Real) and not math.isfinite(self.push_frame):
+            raise ValueError(f"push height must be finite (m above the hip), got {self.push_frame}")
         # ``maximum`` is named as the command line's --max-impulse, as in the rod's message below
         for name, label, unit in (
             ("sigma", "sigma", "s"),
@@ -124,7 +132,7 @@ class SweepResult:
 
     model: str
     controller: str
-    push_frame: str
+    push_frame: str | float
     push_model: str
     sigma_s: float
     direction: int
@@ -348,12 +356,33 @@ def _significant(value: int | float) -> int | float:
     return float(f"{value:.9g}") if isinstance(value, float) else value
 
 
-def largest_impulse(job: SweepJob) -> SweepResult:
-    """Search one job in this process, one push at a time (see module docstring)."""
+def largest_impulse(job: SweepJob, timeout: float | None = None) -> SweepResult:
+    """Search one job in this process, one push at a time (see module docstring).
+
+    Parameters
+    ----------
+    job
+        The search.
+    timeout
+        Wall-clock limit (s) of the whole search, checked after each push (a push in progress is
+        not interrupted); None for no limit.
+
+    Raises
+    ------
+    TimeoutError
+        If the search is still running after ``timeout`` s; the message gives the pushes done.
+    ValueError
+        If ``timeout`` is not a number > 0.
+    """
+    if timeout is not None and not (isinstance(timeout, numbers.Real) and timeout > 0.0):
+        raise ValueError(f"timeout must be > 0 s or None, got {timeout}")
+    start = time.monotonic()
     evaluate = _Evaluator(job)
     search = _Search(job)
     while points := search.next_points(1):
         search.record(points[0], *evaluate(points[0]))
+        if timeout is not None and time.monotonic() - start > timeout:
+            raise TimeoutError(f"search not done after {timeout:g} s ({len(search.outcomes)} pushes)")
     return search.result()
 
 
