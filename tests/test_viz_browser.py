@@ -204,7 +204,7 @@ def test_controls_autoplay_pause_speed_loop_and_reset_view(browser, tmp_path):
     then = browser.evaluate("tulip.state()")
     assert then["speed"] == 0.25 and then["playing"]
     ratio = (then["time"] - first["time"]) / (then["clock"] - first["clock"])  # the page's own clock
-    assert ratio == pytest.approx(0.25, rel=1e-6)  # a quarter of real time
+    assert ratio == pytest.approx(0.25, rel=1e-2)  # a quarter of real time (the page clock ticks in 0.1 ms)
     browser.evaluate(
         "(function () { var s = document.querySelector('.tulip-controls select'); s.value = '1';"
         " s.dispatchEvent(new Event('change')); tulip.seek(4.9); tulip.play(); })()"
