@@ -51,7 +51,8 @@ def test_symbolic_dynamics_equal_pinocchio(name, frame, request):
         expected = pin.aba(model, data, q, v, tau, applicator.external_forces(data, force))
         assert np.abs(np.array(f["aba"](q, v, tau, force)).ravel() - expected).max() < 1e-10
         assert np.abs(np.array(f["mass"](q)) - pin.crba(model, data, q)).max() < 1e-10
-        com, _ = com_above_foot(robot, robot.floating_model, floating, robot.floating_configuration(q), np.zeros(robot.nq + 3))
+        configuration = robot.floating_configuration(q)
+        com, _ = com_above_foot(robot, robot.floating_model, floating, configuration, np.zeros(robot.nq + 3))
         assert np.abs(np.array(f["com"](q)).ravel() - com).max() < 1e-12
         pin.forwardKinematics(model, data, q)
         assert np.abs(np.array(f["point"](q)).ravel() - applicator.point_world(data)[[0, 2]]).max() < 1e-12
