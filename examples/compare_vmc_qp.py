@@ -40,7 +40,7 @@ def parse_arguments() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], help="dipm, tulip or URDF paths")
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
-    parser.add_argument("--solver", default="proxqp", help="QP backend (proxqp, osqp, daqp, quadprog, clarabel)")
+    parser.add_argument("--solver", default="daqp", help="QP backend (daqp, proxqp, osqp, quadprog, clarabel)")
     parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com")
     parser.add_argument("--push-model", default="force", choices=PUSH_MODELS)
     parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width (s)")

@@ -19,7 +19,7 @@ STATES = {
 
 
 def test_reference_backends_are_installed():
-    assert {"proxqp", "osqp"} <= set(available_backends())
+    assert {"daqp", "proxqp", "osqp"} <= set(available_backends())  # core dependencies
 
 
 def backend_cases():

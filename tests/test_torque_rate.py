@@ -6,13 +6,12 @@ import pytest
 from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.controllers import make_controller
 from tulip_qp.posture import nominal_posture
-from tulip_qp.qp_problem import QpLayout
 
 SEA = (150.0, 1.67, 0.01)  # k_s (N m/rad), w_max (rad/s), horizon (s)
 
 
 def test_bounds_follow_the_motor_speed_and_the_joint_velocity():
-    constraint = TorqueRateConstraint(QpLayout(2), (), *SEA)
+    constraint = TorqueRateConstraint(*SEA)
     constraint.set_measurement(np.array([5.0, 0.0]), np.array([0.0, 2.0]))
     lower, upper = constraint.bounds()
     reach = 150.0 * 0.01
@@ -38,4 +37,4 @@ def test_the_qp_plans_only_reachable_torques_and_is_free_without_a_measurement(t
 @pytest.mark.parametrize("bad", [(0.0, 1.0, 0.01), (150.0, -1.0, 0.01), (150.0, 1.0, float("nan"))])
 def test_bad_constants_are_named(bad):
     with pytest.raises(ValueError, match="torque-rate"):
-        TorqueRateConstraint(QpLayout(2), (), *bad)
+        TorqueRateConstraint(*bad)

@@ -39,14 +39,18 @@ def desired_cop(icp_x: float, icp_desired: float, gain: float, heel_x: float, to
     return float(np.clip(icp_x - gain * (icp_desired - icp_x), heel_x, toe_x))
 
 
-def cop_from_wrench(wrench: np.ndarray, sole_z: float) -> float:
-    """CoP along x (m) of a ground wrench ``[F_x, F_z, M_y]`` taken about the foot-frame origin.
+def cop_moment(wrench, sole_z: float) -> float:
+    """``x_CoP F_z = sole_z F_x - M_y`` (N m) of a ground wrench ``[F_x, F_z, M_y]`` about the foot-frame origin.
 
-    ``M_y`` is the moment about +y. The moment about the sole point
-    p = (x, sole_z) vanishes where M_y - (sole_z F_x - x F_z) = 0, so
-    x_CoP = (sole_z F_x - M_y) / F_z. Returns NaN when F_z <= 0 (no contact).
+    ``M_y`` is the moment about +y. The moment about the sole point p = (x, sole_z) vanishes where
+    M_y - (sole_z F_x - x F_z) = 0; for point forces on the sole it is ``sum x_i f_z_i``.
     """
-    force_x, force_z, moment_y = wrench
+    return sole_z * wrench[0] - wrench[2]
+
+
+def cop_from_wrench(wrench, sole_z: float) -> float:
+    """CoP along x (m) of a ground wrench ``[F_x, F_z, M_y]``: ``cop_moment / F_z``; NaN when F_z <= 0."""
+    force_z = wrench[1]
     if force_z <= 0.0:
         return math.nan
-    return (sole_z * force_x - moment_y) / force_z
+    return cop_moment(wrench, sole_z) / force_z

@@ -1,4 +1,4 @@
-"""Rigid-body dynamics through Pinocchio: forward dynamics, external pushes, ground wrench.
+"""Rigid-body dynamics through Pinocchio: external pushes, ground wrench, the CoM above the foot.
 
 Frames and units: world = foot frame (x forward, z up), SI units. Planar
 wrenches are ``[F_x, F_z, M_y]`` with ``M_y`` about +y at the foot-frame
@@ -58,15 +58,6 @@ def point_jacobian_x(robot: Robot, data: pin.Data, q: np.ndarray, frame_id: int,
     return jacobian[0] + jacobian[4] * lever[2] - jacobian[5] * lever[1]
 
 
-def forward_dynamics(
-    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, tau: np.ndarray, fext: list | None = None
-) -> np.ndarray:
-    """Joint accelerations (rad/s^2) by Pinocchio's ABA."""
-    if fext is None:
-        return np.array(pin.aba(robot.model, data, q, v, tau))
-    return np.array(pin.aba(robot.model, data, q, v, tau, fext))
-
-
 def ground_wrench(
     robot: Robot,
     data: pin.Data,
@@ -114,11 +105,6 @@ def foot_weight_wrench(robot: Robot) -> np.ndarray:
 def _joint_axis(robot: Robot, index: int) -> np.ndarray:
     """Unit axis of joint ``index`` in its local frame (planar pitch: +-y)."""
     return np.array([0.0, -robot.pitch_sign(index), 0.0])
-
-
-def gravity_torque(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """Static joint torques (N m) that hold configuration q against gravity."""
-    return np.array(pin.computeGeneralizedGravity(robot.model, data, q))
 
 
 def com_above_foot(

@@ -117,9 +117,7 @@ class StepState:
         self._lower_triangle = np.tril(np.ones((nv, nv), dtype=bool), -1)
         # constants of the closed-form foot kinematics (module docstring)
         model = self.model
-        self._edges = [
-            model.frames[model.getFrameId(name)].placement.translation.tolist() for name in ("heel", "toe")
-        ]
+        self._edges = [model.frames[model.getFrameId(name)].placement.translation.tolist() for name in ("heel", "toe")]
         foot = robot.foot_inertia
         self._foot_mass, self._foot_lever = float(foot.mass), [float(value) for value in foot.lever]
         self._trunk_row = self.trunk_row.tolist()

@@ -1,10 +1,17 @@
 """Record the QP step's torques on fixed state sequences: the reference that pins later rewrites of the step.
 
-Recorded once with the step as it was before the fixed-layout rewrite (commit c881d5f), with the exact
-active-set backend quadprog; ``tests/test_qp_regression.py`` replays the same inputs through today's
-controller. Rerun only to pin a deliberate change of the controller's behaviour::
+Recorded with the exact active-set backend quadprog; ``tests/test_qp_regression.py`` replays the
+same inputs through today's controller with every exact backend. Rerun only to pin a deliberate
+change of the controller's behaviour, and say in the commit what moved and why::
 
     python tests/reference/record_qp_step.py
+
+History: first recorded from the step before the fixed-layout rewrite (commit c881d5f); the
+rewrite reproduced it to 5e-11 N m with the same backend. Then the contact forces became variables
+in units of the robot's weight and the foot rows an augmented-Lagrangian cost (H positive definite):
+the torques moved by up to 2.3e-3 N m on the few steps where a friction row is active, where the old
+QP was solved only to about four digits (its optimum 1e-8 worse in objective), and every backend
+now returns the same torques; the reference was recorded again then (commit after 1400132).
 
 Sequences, per model: the states of a 5 N s ``vmc-hip-ankle`` push run on the fixed foot (the
 benchmark's states) and on the free foot (foot pose and rates included), fed in order so that the

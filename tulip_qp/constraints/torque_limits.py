@@ -1,9 +1,15 @@
-"""Joint torque limits from the URDF: ``|tau_i| <= effort_i`` with ``tau = M_jj a + bias - S_stop^T lambda``."""
+"""Joint torque limits: ``|tau_i| <= effort_i`` (URDF) with ``tau = M_jj a + bias - S_stop^T lambda``.
+
+With series-elastic actuators the same rows also carry the torque band the springs can reach within
+the planning horizon (:mod:`tulip_qp.constraints.torque_rate`): the bounds are the intersection of
+the two, so the rows are not duplicated (a pair of identical rows makes an active-set solver cycle).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.model import Robot
 from tulip_qp.qp_problem import QpLayout, torque_columns
 from tulip_qp.step_state import StepState
@@ -12,14 +18,23 @@ from tulip_qp.step_state import StepState
 class TorqueLimitConstraint:
     """``-effort - bias <= [M_jj, -S^T, 0] x <= effort - bias`` (N m), one row per joint.
 
-    ``margin`` (<= 1) scales the effort limits.
+    ``margin`` (<= 1) scales the effort limits; ``reach`` (a :class:`TorqueRateConstraint`)
+    narrows them to the torques the actuators can reach.
     """
 
     name = "torque_limits"
     equality = False
 
-    def __init__(self, robot: Robot, layout: QpLayout, stop_joints: tuple[int, ...], margin: float = 1.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        layout: QpLayout,
+        stop_joints: tuple[int, ...],
+        margin: float = 1.0,
+        reach: TorqueRateConstraint | None = None,
+    ) -> None:
         self.layout = layout
+        self.reach = reach
         self.limit = margin * robot.effort_limit
         self.negative_limit = -self.limit
         self.C = np.zeros((layout.nq, layout.nx))
@@ -35,6 +50,11 @@ class TorqueLimitConstraint:
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The ``M_jj`` block and the bounds of this step."""
         self._joint_block[:] = state.mass_matrix
-        np.subtract(self.negative_limit, state.bias, out=self.lower)
-        np.subtract(self.limit, state.bias, out=self.upper)
+        if self.reach is None or self.reach.torque is None:
+            np.subtract(self.negative_limit, state.bias, out=self.lower)
+            np.subtract(self.limit, state.bias, out=self.upper)
+        else:
+            reach_lower, reach_upper = self.reach.bounds()
+            np.subtract(np.maximum(self.negative_limit, reach_lower), state.bias, out=self.lower)
+            np.subtract(np.minimum(self.limit, reach_upper), state.bias, out=self.upper)
         return self.C, self.lower, self.upper

@@ -9,7 +9,7 @@ sections 2-2-2 and 10-1-2). From the measured spring torque ``tau_m``, within a 
 
 so the QP plans torques the actuators can reach, and its CoP and friction rows hold for the
 torques that will act rather than for commands the springs cannot follow. Without a measurement
-(ideal actuators) its rows have infinite bounds.
+(ideal actuators) there is no band.
 """
 
 from __future__ import annotations
@@ -18,19 +18,15 @@ import math
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout, torque_columns
-from tulip_qp.step_state import StepState
-
 
 class TorqueRateConstraint:
-    """``tau_m + k_s (-w_max - qdot) h <= T x + t <= tau_m + k_s (w_max - qdot) h`` (N m), module docstring.
+    """The reachable band ``tau_m + k_s (-w_max - qdot) h <= tau <= tau_m + k_s (w_max - qdot) h`` (N m).
+
+    Its bounds narrow the torque rows of :class:`~tulip_qp.constraints.torque_limits.TorqueLimitConstraint`
+    (module docstring there); it has no rows of its own.
 
     Parameters
     ----------
-    layout
-        The QP's variables.
-    stop_joints
-        Joints with a mechanical stop (their stop torque is part of the joint torque).
     spring_stiffness
         ``k_s`` (N m / rad).
     speed_limit
@@ -40,16 +36,8 @@ class TorqueRateConstraint:
     """
 
     name = "torque_rate"
-    equality = False
 
-    def __init__(
-        self,
-        layout: QpLayout,
-        stop_joints: tuple[int, ...],
-        spring_stiffness: float,
-        speed_limit: float,
-        horizon: float,
-    ) -> None:
+    def __init__(self, spring_stiffness: float, speed_limit: float, horizon: float) -> None:
         named = (("spring_stiffness", spring_stiffness), ("speed_limit", speed_limit), ("horizon", horizon))
         for label, value in named:
             if not (math.isfinite(value) and value > 0):
@@ -58,19 +46,9 @@ class TorqueRateConstraint:
         self.speed_limit = speed_limit
         self.torque: np.ndarray | None = None
         self.joint_velocity: np.ndarray | None = None
-        self.layout = layout
-        self.C = np.zeros((layout.nq, layout.nx))
-        torque_columns(layout, stop_joints, self.C)
-        self.lower = np.full(layout.nq, -np.inf)
-        self.upper = np.full(layout.nq, np.inf)
-        self.bind()
-
-    def bind(self) -> None:
-        """Cache the view of the ``M_jj`` block (again after a QpProblem moved ``C``)."""
-        self._joint_block = self.C[:, self.layout.accelerations]
 
     def set_measurement(self, torque: np.ndarray | None, joint_velocity: np.ndarray) -> None:
-        """The spring torques measured now (None: no rows) and the joint velocities (rad/s)."""
+        """The spring torques measured now (None: no band) and the joint velocities (rad/s)."""
         self.torque = None if torque is None else np.asarray(torque, dtype=float)
         self.joint_velocity = np.asarray(joint_velocity, dtype=float)
 
@@ -79,15 +57,3 @@ class TorqueRateConstraint:
         lower = self.torque + self.reach * (-self.speed_limit - self.joint_velocity)
         upper = self.torque + self.reach * (self.speed_limit - self.joint_velocity)
         return lower, upper
-
-    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One two-sided row per joint; infinite bounds without a measurement."""
-        self._joint_block[:] = state.mass_matrix
-        if self.torque is None:
-            self.lower[:] = -np.inf
-            self.upper[:] = np.inf
-        else:
-            lower, upper = self.bounds()
-            np.subtract(lower, state.bias, out=self.lower)
-            np.subtract(upper, state.bias, out=self.upper)
-        return self.C, self.lower, self.upper

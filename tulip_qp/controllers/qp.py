@@ -127,9 +127,7 @@ class QpController:
             else None
         )
         self.velocity_estimator = (
-            None
-            if gains.acceleration_noise is None
-            else JointVelocityEstimator(robot.nq, dt, gains.acceleration_noise)
+            None if gains.acceleration_noise is None else JointVelocityEstimator(robot.nq, dt, gains.acceleration_noise)
         )
 
         self.momentum = IcpMomentumTask(
@@ -149,38 +147,54 @@ class QpController:
         tasks = [
             self.momentum,
             TrunkOrientationTask(
-                layout, self.state.trunk_row, gains.trunk_weight, gains.trunk_stiffness, gains.trunk_damping,
+                layout,
+                self.state.trunk_row,
+                gains.trunk_weight,
+                gains.trunk_stiffness,
+                gains.trunk_damping,
                 trunk_reference,
             ),
             PostureTask(
-                layout, posture_joints, nominal[posture_joints], gains.posture_weight, gains.posture_stiffness,
-                gains.posture_damping, stops,
+                layout,
+                posture_joints,
+                nominal[posture_joints],
+                gains.posture_weight,
+                gains.posture_stiffness,
+                gains.posture_damping,
+                stops,
             ),
             RegularizationTask(
-                robot, layout, stops, gains.acceleration_weight, gains.torque_weight, gains.stop_weight,
+                robot,
+                layout,
+                stops,
+                gains.acceleration_weight,
+                gains.torque_weight,
+                gains.stop_weight,
                 gains.force_split_weight,
             ),
         ]
         if hip_locked:
             tasks.append(
                 PostureTask(
-                    layout, [robot.hip], np.zeros(1), gains.hip_lock_weight, gains.hip_lock_stiffness,
-                    gains.hip_lock_damping, stops,
+                    layout,
+                    [robot.hip],
+                    np.zeros(1),
+                    gains.hip_lock_weight,
+                    gains.hip_lock_stiffness,
+                    gains.hip_lock_damping,
+                    stops,
                 )
             )
         self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
+        self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = [
             FootDynamics(layout),
             MechanicalStopConstraint(layout, stops, gains.stop_torque_minimum, gains.stop_damping),
             NormalForceConstraint(layout, gains.min_normal_force),
             FrictionConstraint(layout, gains.mu, gains.friction_margin),
-            TorqueLimitConstraint(robot, layout, stops),
+            TorqueLimitConstraint(robot, layout, stops, reach=self.torque_rate),
         ]
-        self.torque_rate = None
-        if gains.torque_rate is not None:
-            self.torque_rate = TorqueRateConstraint(layout, stops, *gains.torque_rate)
-            constraints.append(self.torque_rate)
         self.problem = QpProblem(layout, tasks, constraints, [self.contact_forces, self.joint_limits])
         self._force_columns = layout.forces
         self.reset()

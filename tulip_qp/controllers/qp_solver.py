@@ -11,7 +11,10 @@ through :func:`qpsolvers.solve_qp` with tight tolerances, for the cross-backend 
 ``--solver`` option (OSQP through its own API with two-sided rows scaled to unit norm).
 
 A solve returns a :class:`QpSolution` with a status. If the backend fails, the other exact
-backends are tried (``retries`` counts the steps they rescued). Any exception a backend raises is a
+backends are tried (``retries`` counts the steps they rescued), except when DAQP has certified the
+problem infeasible (its exit flag -1): an exact active-set method does not give false infeasibility
+answers, and a first-order retry of a truly infeasible problem costs hundreds of iterations, which a
+1 kHz loop cannot afford. Any exception a backend raises is a
 failed solve, unless the solver is ``strict``: then it propagates, so that programming errors show.
 """
 
@@ -44,6 +47,8 @@ BACKEND_OPTIONS: dict[str, dict] = {
 }
 #: Exact backends tried, in this order, when the chosen one fails.
 RETRY_ORDER = ("daqp", "proxqp", "quadprog")
+#: DAQP's exit flag of a problem it proved infeasible.
+DAQP_INFEASIBLE = -1
 
 
 def available_backends() -> list[str]:
@@ -91,14 +96,16 @@ class QpSolver:
         self._proxqp.clear()
         self._active: np.ndarray | None = None
         self._sense: np.ndarray | None = None
+        self._certified_infeasible = False
         self.retries = 0
 
     def solve(self, problem, retry: bool = True) -> QpSolution:
         """Solve; on failure try the other exact backends if ``retry`` (module docstring)."""
+        self._certified_infeasible = False
         x = self._solve(self.backend, problem, warm=True)
         if x is not None:
             return QpSolution(x, "solved", self.backend)
-        if retry:
+        if retry and not self._certified_infeasible:
             for backend in RETRY_ORDER:
                 if backend != self.backend and backend in available_backends():
                     x = self._solve(backend, problem, warm=False)
@@ -145,6 +152,7 @@ class QpSolver:
         )
         if exitflag < 1:
             self._active = None
+            self._certified_infeasible = exitflag == DAQP_INFEASIBLE
             return None
         if warm:  # comparisons, not np.sign: a NaN multiplier leaves its row free
             multipliers = info["lam"]

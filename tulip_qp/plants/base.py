@@ -23,7 +23,7 @@ from typing import Protocol
 
 import numpy as np
 
-from tulip_qp.capture import cop_from_wrench
+from tulip_qp.capture import cop_from_wrench, cop_moment
 from tulip_qp.model import Robot
 from tulip_qp.push import GaussianPush
 
@@ -78,9 +78,8 @@ def two_point_split(wrench: np.ndarray, heel_x: float, toe_x: float, sole_z: flo
     the tangential force is shared in proportion to the normal forces (equal friction use).
     A CoP outside the foot gives a negative normal force: the flat-foot assumption fails there.
     """
-    force_x, force_z, moment_y = wrench
-    # M_y about +y of point forces (x_i, sole_z): sum(sole_z f_x - x_i f_z)
-    moment_at_sole = sole_z * force_x - moment_y  # = sum x_i f_z_i
+    force_x, force_z, _ = wrench
+    moment_at_sole = cop_moment(wrench, sole_z)  # = sum x_i f_z_i
     length = toe_x - heel_x
     toe_z = (moment_at_sole - heel_x * force_z) / length
     heel_z = force_z - toe_z
@@ -135,7 +134,7 @@ def cop_limited(
     slope = wrench_of(probe) - wrench  # d wrench / d tau_a
 
     def margins(w: np.ndarray) -> np.ndarray:
-        moment = robot.sole_z * w[0] - w[2]  # = x_CoP F_z
+        moment = cop_moment(w, robot.sole_z)  # = x_CoP F_z
         return np.array([robot.toe_x * w[1] - moment, moment - robot.heel_x * w[1]])
 
     ankle = tau[robot.ankle]
