@@ -251,3 +251,25 @@ def test_the_command_writes_table_ranking_and_figures(client, first_run, capsys)
     assert lines[1].startswith("dipm,vmc-ankle,table-7-2,0.1,0.1,forward,")
     for name in ("ranking.md", "run.json", "impulse_vs_height.png", "heatmap_dipm.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_bound_columns_read_the_stored_bounds(tmp_path):
+    """``--bound``: a stored bound of the job's hip mode and push gives the percentage; a missing one, its command."""
+    from tulip_qp.atlas.bound import bound_columns
+    from tulip_qp.optimal.cache import cache_path
+    from tulip_qp.optimal.settings import BoundSettings
+
+    ankle, lunge = build_grid(["dipm"], ["vmc-ankle", "qp"], ["0.2"], ["backward"], ["table-7-2"])
+    stored = BoundSettings(model="dipm", hip="locked", push_frame="0.2", direction=-1)
+    cache_path(stored, tmp_path).write_text('{"bound_Ns": 8.0, "certified_Ns": 7.9}')
+    records = [{"job": job, "status": "ok", "result": {"max_impulse_Ns": 6.0}} for job in (ankle, lunge)]
+    found, missing = bound_columns(records, tmp_path)
+    assert found == {
+        "bound_hip": "locked",
+        "bound_Ns": 8.0,
+        "certified_bound_Ns": 7.9,
+        "percent_of_bound": 75.0,
+        "bound_note": "",
+    }
+    assert missing["bound_hip"] == "free" and missing["bound_Ns"] is None
+    assert "tulip-qp bound --model dipm --hip free --push-frame 0.2 --direction -1" in missing["bound_note"]

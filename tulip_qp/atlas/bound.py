@@ -12,6 +12,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from tulip_qp.optimal.cache import BoundNotCachedError, hip_mode, load_bound
+from tulip_qp.optimal.settings import BoundSettings
+
 
 def bound_push_frame(point: str | float) -> str:
     """The ``--push-frame`` value of ``tulip-qp bound`` for a push point (a height as the shortest decimal)."""
@@ -28,9 +31,6 @@ def bound_columns(records: list[dict], directory: str | Path | None = None) -> l
     directory
         The bound store (default: :data:`tulip_qp.optimal.cache.BOUNDS_DIR`).
     """
-    from tulip_qp.optimal.cache import BoundNotCachedError, hip_mode, load_bound
-    from tulip_qp.optimal.settings import BoundSettings
-
     columns = []
     for record in records:
         job = record["job"]

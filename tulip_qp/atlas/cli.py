@@ -18,23 +18,9 @@ from tulip_qp.push import DEFAULT_SIGMA
 from tulip_qp.simulation import CONTACTS, ENGINES
 
 
-def cmd_atlas(args: argparse.Namespace) -> int:
-    """Build the grid, run it (cache first), write the table, the ranking and the figures."""
-    from tulip_qp.atlas.run import dask_client, require_dask, run_atlas
-    from tulip_qp.atlas.table import atlas_rows, ranking, ranking_markdown, write_csv, write_json
-    from tulip_qp.cli import check_output
-
-    require_dask()
-    check_output(args.out, "--out", directory=True)
-    check_output(args.figures, "--figures", directory=True)
-    check_output(args.json, "--json")
-    if args.timeout is not None and not args.timeout > 0.0:
-        raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
-    if args.engine == "mujoco":
-        import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
-    if args.bound:
-        from tulip_qp.atlas.bound import bound_columns
-    jobs = build_grid(
+def _grid(args: argparse.Namespace) -> list:
+    """The jobs of the command's options (:func:`~tulip_qp.atlas.grid.build_grid`)."""
+    return build_grid(
         args.models,
         args.controllers,
         args.push_heights,
@@ -48,53 +34,74 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         contact=args.contact,
         engine=args.engine,
     )
-    out = Path(args.out)
-    try:
-        with dask_client(args.scheduler, args.workers) as client:
-            workers = len(client.scheduler_info()["workers"])
-            if not args.quiet:
-                where = args.scheduler or "a local cluster"
-                print(f"atlas: {len(jobs)} jobs on {where} of {workers} workers", file=sys.stderr)
-            run = run_atlas(jobs, out / "cache", client, timeout=args.timeout, show_progress=not args.quiet)
-    except KeyboardInterrupt:
-        print(
-            f"tulip-qp atlas: interrupted; finished searches are in {out / 'cache'}, "
-            "the same command resumes from them",
-            file=sys.stderr,
-        )
-        return 130
-    rows = atlas_rows(run.records, bound_columns(run.records) if args.bound else None)
-    paths = [write_csv(rows, out / "atlas.csv")]
-    entries = ranking(rows)
-    paths.append(out / "ranking.md")
-    paths[-1].write_text(ranking_markdown(entries))
-    summary = {
-        "jobs": len(jobs),
-        "computed": run.computed,
-        "cached": run.cached,
-        "failed": run.failed,
-        "wall_s": round(run.wall_s, 1),
-        "workers": workers,
-        "scheduler": args.scheduler or "local",
-    }
-    paths.append(out / "run.json")
-    paths[-1].write_text(json.dumps(summary, indent=2) + "\n")
-    if args.json:
-        paths.append(write_json(rows, args.json))
+
+
+def _write(args: argparse.Namespace, run, workers: int) -> list[Path]:
+    """Write the table, the ranking, the run's summary, the JSON and the figures; print the ranking."""
+    from tulip_qp.atlas.table import atlas_rows, ranking, ranking_markdown, write_csv, write_json
     from tulip_qp.viz.atlas_plots import save_atlas_figures
 
+    out = Path(args.out)
+    bounds = None
+    if args.bound:
+        from tulip_qp.atlas.bound import bound_columns
+
+        bounds = bound_columns(run.records, args.bound_dir)
+    rows = atlas_rows(run.records, bounds)
+    table = ranking_markdown(ranking(rows))
+    paths = [write_csv(rows, out / "atlas.csv"), out / "ranking.md", out / "run.json"]
+    paths[1].write_text(table)
+    summary = {"jobs": len(run.records), "computed": run.computed, "cached": run.cached, "failed": run.failed}
+    summary |= {"wall_s": round(run.wall_s, 1), "workers": workers, "scheduler": args.scheduler or "local"}
+    paths[2].write_text(json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        paths.append(write_json(rows, args.json))
     paths += save_atlas_figures(rows, args.figures or out)
-    print(ranking_markdown(entries), end="")
-    print(
-        f"atlas: {len(jobs)} jobs, {run.computed} computed, {run.cached} from the cache, {run.failed} failed, "
-        f"{run.wall_s:.1f} s on {workers} workers"
-    )
+    print(table, end="")
     for row in rows:
         if row["status"] != "ok":
             print(
                 f"  {row['status']}: {row['model']} {row['controller']} {row['gains']} {row['direction']} "
                 f"{row['push_point']}: {row['error']}"
             )
+    return paths
+
+
+def cmd_atlas(args: argparse.Namespace) -> int:
+    """Build the grid, run it (cache first), write the table, the ranking and the figures."""
+    from tulip_qp.atlas.run import dask_client, require_dask, run_atlas
+    from tulip_qp.cli import check_output
+
+    require_dask()
+    check_output(args.out, "--out", directory=True)
+    check_output(args.figures, "--figures", directory=True)
+    check_output(args.json, "--json")
+    if args.timeout is not None and not args.timeout > 0.0:
+        raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
+    if args.engine == "mujoco":
+        import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
+    if args.bound:
+        import tulip_qp.atlas.bound  # noqa: F401 - here, before any search, if tulip_qp.optimal is missing
+    jobs = _grid(args)
+    cache = Path(args.out) / "cache"
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            workers = len(client.scheduler_info()["workers"])
+            if not args.quiet:
+                where = args.scheduler or "a local cluster"
+                print(f"atlas: {len(jobs)} jobs on {where} of {workers} worker(s)", file=sys.stderr)
+            run = run_atlas(jobs, cache, client, timeout=args.timeout, show_progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(
+            f"tulip-qp atlas: interrupted; the finished searches are in {cache}, the same command resumes from them",
+            file=sys.stderr,
+        )
+        return 130
+    paths = _write(args, run, workers)
+    print(
+        f"atlas: {len(jobs)} jobs, {run.computed} computed, {run.cached} from the cache, {run.failed} failed, "
+        f"{run.wall_s:.1f} s on {workers} worker{'s' if workers != 1 else ''}"
+    )
     for path in paths:
         print(f"wrote {path}")
     return 0
@@ -148,6 +155,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--bound", action="store_true", help="add the stored bounds of tulip-qp bound (fixed foot) to each row"
+    )
+    parser.add_argument(
+        "--bound-dir", type=Path, default=None, help="where tulip-qp bound stored them (default: results/bounds)"
     )
     parser.add_argument("--out", required=True, help="folder of atlas.csv, ranking.md, run.json and cache/")
     parser.add_argument("--figures", default=None, help="folder of the figures (default: --out)")

@@ -102,39 +102,40 @@ def write_json(rows: list[dict], path: str | Path) -> Path:
 def ranking(rows: list[dict]) -> list[dict]:
     """Per model, the controllers (with their gains) ranked by their mean largest impulse over the grid.
 
-    Each entry: ``model``, ``rank``, ``label``, ``mean_Ns`` (over every push point and direction
-    that finished), ``forward_Ns`` and ``backward_Ns`` (means over the push points), ``min_Ns`` and
-    ``max_Ns`` with where they occur, ``best_cells`` (cells in which it is the largest of its
-    model, ties to each) and ``cells`` (finished / all).
+    A cell is a push point and direction. Each entry: ``model``, ``rank``, ``label``, ``mean_Ns``
+    over the cells that every controller of the model finished (all cells when no job failed, so
+    that a failed job's cell does not favour the controller that failed it), ``forward_Ns`` and
+    ``backward_Ns`` (the same means per direction), ``min_Ns`` and ``max_Ns`` over its finished
+    cells with where they occur, ``best_cells`` (cells in which it is the largest of its model,
+    ties to each) and ``cells`` (finished / all).
     """
     entries = []
     for model in dict.fromkeys(row["model"] for row in rows):
         mine = [row for row in rows if row["model"] == model]
-        done = [row for row in mine if row["status"] == "ok"]
         best: dict[tuple, float] = {}
-        for row in done:
-            cell = (row["direction"], row["push_point"])
-            best[cell] = max(best.get(cell, -math.inf), row["max_impulse_Ns"])
-        labelled = {}
+        for row in _finished(mine):
+            best[_key(row)] = max(best.get(_key(row), -math.inf), row["max_impulse_Ns"])
+        labelled: dict[str, list[dict]] = {}
         for row in mine:
             labelled.setdefault(_label(row), []).append(row)
+        common = set.intersection(*({_key(row) for row in _finished(group)} for group in labelled.values()))
         model_entries = []
         for label, group in labelled.items():
-            finished = [row for row in group if row["status"] == "ok"]
-            values = [row["max_impulse_Ns"] for row in finished]
+            finished = _finished(group)
             entry = {"model": model, "label": label, "cells": f"{len(finished)}/{len(group)}"}
-            entry["mean_Ns"] = sum(values) / len(values) if values else math.nan
-            for direction in ("forward", "backward"):
-                side = [row["max_impulse_Ns"] for row in finished if row["direction"] == direction]
-                entry[f"{direction}_Ns"] = sum(side) / len(side) if side else math.nan
+            for name, direction in (("mean_Ns", None), ("forward_Ns", "forward"), ("backward_Ns", "backward")):
+                values = [
+                    row["max_impulse_Ns"]
+                    for row in finished
+                    if _key(row) in common and direction in (None, row["direction"])
+                ]
+                entry[name] = sum(values) / len(values) if values else math.nan
             if finished:
                 low = min(finished, key=lambda row: row["max_impulse_Ns"])
                 high = max(finished, key=lambda row: row["max_impulse_Ns"])
                 entry["min_Ns"], entry["min_at"] = low["max_impulse_Ns"], _cell(low)
                 entry["max_Ns"], entry["max_at"] = high["max_impulse_Ns"], _cell(high)
-            entry["best_cells"] = sum(
-                row["max_impulse_Ns"] == best[(row["direction"], row["push_point"])] for row in finished
-            )
+            entry["best_cells"] = sum(row["max_impulse_Ns"] == best[_key(row)] for row in finished)
             model_entries.append(entry)
         # largest mean first, entries without a finished cell last; ties keep the grid's order
         model_entries.sort(key=lambda entry: (math.isnan(entry["mean_Ns"]), -entry["mean_Ns"]))
@@ -142,6 +143,15 @@ def ranking(rows: list[dict]) -> list[dict]:
             entry["rank"] = rank
         entries += model_entries
     return entries
+
+
+def _finished(rows: list[dict]) -> list[dict]:
+    return [row for row in rows if row["status"] == "ok"]
+
+
+def _key(row: dict) -> tuple:
+    """A row's cell: its direction and push point."""
+    return row["direction"], row["push_point"]
 
 
 def _label(row: dict) -> str:
@@ -155,7 +165,7 @@ def _cell(row: dict) -> str:
 
 
 def ranking_markdown(entries: list[dict]) -> str:
-    """The ranking as a markdown table (impulses in N s)."""
+    """The ranking as a markdown table (impulses in N s; means over the cells every controller finished)."""
 
     def number(value: float | None) -> str:
         return "-" if value is None or math.isnan(value) else f"{value:.2f}"

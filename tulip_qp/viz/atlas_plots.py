@@ -58,7 +58,12 @@ def impulse_vs_height_figure(rows: list[dict]) -> Figure:
     models, directions = list(dict.fromkeys(row["model"] for row in rows)), _directions(rows)
     gains = list(dict.fromkeys(row["gains"] for row in rows if row["gains"]))
     figure, axes = plt.subplots(
-        len(models), len(directions), figsize=(4.8 * len(directions), 3.6 * len(models)), squeeze=False, sharey=True
+        len(models),
+        len(directions),
+        figsize=(4.8 * len(directions), 3.6 * len(models)),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
     )
     for ax_row, model in zip(axes, models, strict=True):
         for ax, direction in zip(ax_row, directions, strict=True):
@@ -96,7 +101,6 @@ def impulse_vs_height_figure(rows: list[dict]) -> Figure:
         ax_row[0].set_ylabel("largest allowable impulse (N s)")
     axes[0][-1].legend(fontsize=7, loc="best")
     figure.suptitle("Largest allowable push against push height", fontsize=11)
-    figure.tight_layout()
     return figure
 
 
@@ -114,12 +118,15 @@ def heatmap_figure(rows: list[dict], model: str) -> Figure:
     labels, heights, directions = list(dict.fromkeys(map(_label, mine))), _heights(mine), _directions(mine)
     values = [row["max_impulse_Ns"] for row in _finished(mine)]
     norm = Normalize(min(values, default=0.0), max(values, default=1.0))
+    colours = plt.get_cmap("viridis").copy()
+    colours.set_bad("0.88")  # cells of failed jobs
     figure, axes = plt.subplots(
         1,
         len(directions),
         figsize=(1.0 + 0.8 * len(heights) * len(directions) + 1.6, 0.9 + 0.45 * len(labels)),
         squeeze=False,
         sharey=True,
+        layout="constrained",
     )
     for ax, direction in zip(axes[0], directions, strict=True):
         grid = np.full((len(labels), len(heights)), np.nan)
@@ -133,9 +140,9 @@ def heatmap_figure(rows: list[dict], model: str) -> Figure:
                 text[i][j] = f"{row['max_impulse_Ns']:.2f}"
             else:
                 text[i][j] = FAILED_TEXT[row["status"]]
-        image = ax.imshow(grid, cmap="viridis", norm=norm, aspect="auto")
+        image = ax.imshow(grid, cmap=colours, norm=norm, aspect="auto")
         for i, j in np.ndindex(grid.shape):
-            light = math.isnan(grid[i, j]) or norm(grid[i, j]) < 0.6
+            light = not math.isnan(grid[i, j]) and norm(grid[i, j]) < 0.6
             ax.text(j, i, text[i][j], ha="center", va="center", fontsize=8, color="white" if light else "black")
         ax.set_xticks(range(len(heights)), [f"{height:g}" for height in heights])
         ax.set_yticks(range(len(labels)), labels)
