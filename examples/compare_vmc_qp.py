@@ -11,10 +11,13 @@ With no arguments, on ``dipm.urdf`` and ``tulip.urdf``:
 2. prints the limits side by side with the thesis's numbers (Table 7-3), and
    the simulator's constraint counts with the foot's largest pitch and
    heel/toe lift in recovered runs;
-3. re-runs, on the first model with the free foot, one push that the best
+3. prints each controller's fixed-foot limit as a percentage of the physical limit of its hip
+   mode (``tulip-qp bound``, read from ``results/bounds``; hip-locked controllers against the
+   hip-locked bound);
+4. re-runs, on the first model with the free foot, one push that the best
    VMC fails (its foot tips over) and the QP survives, for every controller,
-   and writes into the output folder the run logs, the thesis-style plots and
-   a self-contained meshcat HTML playback.
+   and writes into the output folder the run logs, the thesis-style plots, a
+   self-contained meshcat HTML playback and a filmstrip of its key frames.
 
 Run ``python examples/compare_vmc_qp.py --help`` for the options.
 """
@@ -113,6 +116,37 @@ def checks_table(results) -> str:
     return "\n".join(lines)
 
 
+def stored_bounds(models, push_frame: str, sigma: float) -> dict:
+    """Each model's cached hip-free and hip-locked bounds (``tulip-qp bound``); a model without is left out."""
+    from tulip_qp.optimal.cache import BoundNotCachedError, limit_bounds
+
+    bounds = {}
+    for model in models:
+        try:
+            bounds[model] = limit_bounds(model, push_frame=push_frame, sigma=sigma)
+        except BoundNotCachedError as missing:
+            print(f"no physical limit for {model}: {missing}")
+    return bounds
+
+
+def limit_table(results, bounds: dict) -> str:
+    """Fixed-foot Pinocchio limits beside the physical limit of the same hip mode, as a percentage."""
+    from tulip_qp.optimal.cache import hip_mode, percent_of_limit
+
+    header = f"{'model':<8} {'controller':<15} {'limit':>7} {'hip':>7} {'bound':>7} {'certified':>9} {'% of bound':>10}"
+    lines = [header]
+    for r in results:
+        if r.contact != "fixed" or r.engine != "pinocchio" or r.model not in bounds:
+            continue
+        record = bounds[r.model][hip_mode(r.controller)]
+        lines.append(
+            f"{r.model:<8} {r.controller:<15} {r.max_impulse_Ns:>7.2f} {hip_mode(r.controller):>7}"
+            f" {record['bound_Ns']:>7.2f} {record['certified_Ns'] or float('nan'):>9.2f}"
+            f" {percent_of_limit(r.controller, r.max_impulse_Ns, bounds[r.model]):>9.1f}%"
+        )
+    return "\n".join(lines)
+
+
 def controller_options(name: str, solver: str) -> tuple:
     return (("solver", solver),) if name.startswith("qp") else ()
 
@@ -163,12 +197,19 @@ def main() -> None:
     print(summary)
     print("\nConstraint checks by the simulator over every step of the recovered runs of each search")
     print(checks)
+    bounds = stored_bounds(args.models, args.push_frame, args.sigma)
+    limits = limit_table(results, bounds)
+    print("\nFixed-foot limits against the physical limit of any controller (tulip-qp bound, results/bounds)")
+    print(limits)
     write_json(results, out / "largest_impulse.json")
     if args.json:
         write_json(results, args.json)
-    (out / "largest_impulse.txt").write_text(table + "\n\n" + summary + "\n\n" + checks + "\n")
+    (out / "largest_impulse.txt").write_text(table + "\n\n" + summary + "\n\n" + checks + "\n\n" + limits + "\n")
 
     if not args.no_playback:
+        from tulip_qp.optimal.cache import hip_mode
+        from tulip_qp.viz.chromium import ChromiumError
+        from tulip_qp.viz.filmstrip import write_filmstrip
         from tulip_qp.viz.meshcat_export import write_html
         from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
 
@@ -194,13 +235,23 @@ def main() -> None:
             )
         where = "free foot" if contact == "foot" else "fixed foot"
         print(f"playback push {impulse:.2f} N s on {model} ({where}, Pinocchio): {why}")
-        figures = plot_runs(logs, out) + plot_largest_impulse([asdict(result) for result in results], out)
+        bars = [
+            {**asdict(r), "bound_Ns": bounds.get(r.model, {}).get(hip_mode(r.controller), {}).get("bound_Ns")}
+            for r in results
+            if r.contact == "fixed" and r.engine == "pinocchio"
+        ]
+        figures = plot_runs(logs, out) + plot_largest_impulse(bars or [asdict(r) for r in results], out)
         html = out / "playback.html"
         write_html(logs, html)
         print(
             f"wrote {len(figures)} figure files and {html} ({html.stat().st_size / 1e6:.1f} MB); "
             f"open it in a browser, or: tulip-qp view {out}/run_*.npz --serve"
         )
+        try:
+            strip = write_filmstrip(logs, out / "filmstrip.png")
+            print(f"wrote {strip['filmstrip']} ({strip['panels'][0]} runs x {strip['panels'][1]} key frames)")
+        except ChromiumError as error:
+            print(f"no filmstrip ({error})")
     print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
 
 

@@ -196,7 +196,8 @@ def largest_impulse_figure(results: Sequence[dict]) -> Figure:
     results
         Dicts with ``model``, ``controller``, ``max_impulse_Ns`` and
         optionally ``thesis_Ns`` (None or missing: no thesis bar), as in the
-        sweep JSON.
+        sweep JSON, and ``bound_Ns``: the physical limit of the controller's hip mode
+        (``tulip-qp bound``), drawn as a dashed line over the bars.
     """
     if not results:
         raise ValueError("no sweep results to plot")
@@ -214,6 +215,17 @@ def largest_impulse_figure(results: Sequence[dict]) -> Figure:
                 index - width / 2, float(measured), width, color=colour, label="measured" if index == 0 else None
             )
             ax.bar_label(bar, fmt="%.2f", fontsize=8)
+        bound = row.get("bound_Ns")
+        if bound is not None:
+            seen = "physical limit" in ax.get_legend_handles_labels()[1]
+            ax.hlines(
+                float(bound),
+                index - 0.45,
+                index + 0.45,
+                colors="black",
+                linestyles="--",
+                label=None if seen else "physical limit",
+            )
         if thesis is not None:
             bar = ax.bar(
                 index + width / 2,
