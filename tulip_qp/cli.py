@@ -278,7 +278,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    """Print what the URDF gives: masses, limits, foot edges, CoM height."""
+    """Print what the URDF gives: masses, limits, foot edges, CoM height, holding at the range limits."""
+    from tulip_qp.holding import holding_sides
     from tulip_qp.posture import nominal_posture
 
     robot = load_robot(args.model)
@@ -301,11 +302,16 @@ def cmd_info(args: argparse.Namespace) -> int:
         "standing_com_m": [float(com[0]), float(com[2])],
         "standing_q_rad": q0.tolist(),
     }
+    # can each joint hold the robot at its range limits within its effort (tulip_qp.holding)?
+    holding = holding_sides(robot)
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(json.dumps({**info, "holding": [side.to_dict() for side in holding]}, indent=2))
     else:
         for key, value in info.items():
             print(f"{key:>16}: {value}")
+        print(f"{'holding':>16}: gravity at the range limits against the effort (tulip_qp.holding)")
+        for side in holding:
+            print(f"{'':>18}{side.describe()}")
     return 0
 
 
