@@ -11,10 +11,13 @@ rewrite reproduced it to 5e-11 N m with the same backend. Then the contact force
 in units of the robot's weight and the foot rows an augmented-Lagrangian cost (H positive definite):
 the torques moved by up to 2.3e-3 N m on the few steps where a friction row is active, where the old
 QP was solved only to about four digits (its optimum 1e-8 worse in objective), and every backend
-now returns the same torques; the reference was recorded again then (commit after 1400132).
+now returns the same torques; the reference was recorded again then (commit 35a62ac). Then the
+joint-range rows started to brake as the motors can (a state-dependent deceleration instead of a
+constant 12 rad/s^2), which moves the torques near the hip's range limits; recorded again (400
+steps a run).
 
-Sequences, per model: the states of a 5 N s ``vmc-hip-ankle`` push run on the fixed foot (the
-benchmark's states) and on the free foot (foot pose and rates included), fed in order so that the
+Sequences, per model: the first 400 states of a 5 N s ``vmc-hip-ankle`` push run on the fixed foot
+(the benchmark's states) and on the free foot (foot pose and rates included), fed in order so that the
 observer and the warm starts see a real run. Variants: ``qp`` and ``qp-ankle`` with default
 settings, with the experiment's hardware settings, and with torque-rate rows fed the previous
 torques plus a fixed perturbation as the "measured" spring torques.
@@ -33,6 +36,7 @@ from tulip_qp.push import GaussianPush
 from tulip_qp.simulation import SimulationConfig, Simulator
 
 OUT = Path(__file__).with_name("qp_step.npz")
+STEPS = 400  # the push and the hardest part of the recovery
 VARIANTS = {
     "default": {},
     "hardware": {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False},
@@ -47,7 +51,7 @@ def states(model: str, contact: str) -> dict[str, np.ndarray]:
     controller = make_controller("vmc-hip-ankle", robot)
     q0 = equilibrium_posture(robot, controller, None, simulator.stop_torque)
     log = simulator.run(controller, GaussianPush.from_impulse(5.0), q0, duration=1.0)
-    return {"q": log.q, "v": log.v, "foot_q": log.foot_q, "foot_v": log.foot_v}
+    return {"q": log.q[:STEPS], "v": log.v[:STEPS], "foot_q": log.foot_q[:STEPS], "foot_v": log.foot_v[:STEPS]}
 
 
 def replay(controller, inputs: dict[str, np.ndarray], contact: str, rate: bool) -> np.ndarray:
