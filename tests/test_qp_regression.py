@@ -7,8 +7,8 @@ starts as in a run, today's controller must return the same torques to 1e-9 N m 
 default, every variant) and quadprog, and to 1e-8 N m with ProxQP (an augmented-Lagrangian method
 stopped at its 1e-10 residual: measured 4e-9 N m), the other backends on the default settings.
 DAQP and quadprog solve every step themselves; ProxQP hits its 200-iteration cap on some tulip
-steps (39 of 400 on the fixed foot), which DAQP then solves (counted in ``solver.retries``). The first 400 steps of each run hold the push and the
-hardest part of the recovery.
+steps (39 of 400 on the fixed foot), which DAQP then solves (counted in ``solver.retries``). The
+first 400 steps of each run hold the push and the hardest part of the recovery.
 """
 
 from pathlib import Path
