@@ -130,7 +130,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--transition-time", type=float, default=None, help="VMC lunge-to-lock transition in s (default 0.5)"
     )
-    parser.add_argument("--solver", default="proxqp", help="QP backend for qp controllers (default: proxqp)")
+    parser.add_argument("--solver", default="daqp", help="QP backend for qp controllers (default: daqp)")
     parser.add_argument(
         "--cop-limit",
         default="true-fz",
