@@ -206,10 +206,14 @@ def test_an_interrupted_atlas_resumes_and_a_rerun_is_free(client, grid, first_ru
     assert (resumed.computed, resumed.cached) == (1, 3)
     again = run_atlas(grid, cache, client, show_progress=False)
     assert (again.computed, again.cached) == (0, 4)
-    # the same table: every column but the compute time, which the cache keeps from the first run
-    for first, second, third in zip(rows, atlas_rows(resumed.records), atlas_rows(again.records), strict=True):
+    # the same rows, but for the compute time of the search that ran again
+    again_rows = atlas_rows(again.records)
+    for first, second, third in zip(rows, atlas_rows(resumed.records), again_rows, strict=True):
         assert {**first, "compute_s": 0} == {**second, "compute_s": 0} == {**third, "compute_s": 0}
-        assert second["compute_s"] == third["compute_s"]
+    # and the same file from computed and from cached results, but for the last column, compute_s
+    texts = [write_csv(table, tmp_path / f"{index}.csv").read_text() for index, table in enumerate((rows, again_rows))]
+    first_lines, again_lines = ([line.rsplit(",", 1)[0] for line in text.splitlines()] for text in texts)
+    assert first_lines == again_lines and texts[0].splitlines()[0].endswith(",compute_s")
     assert load_entry(cache, replace(grid[0], tolerance=1.0)) is None  # other settings: another key
     entry = cache_file(cache, grid[0])
     text = entry.read_text()

@@ -173,12 +173,10 @@ def run_atlas(
         if entry is not None:
             outcomes[job] = {"status": "ok", "result": entry["result"], "error": "", "compute_s": entry["compute_s"]}
             run.cached += 1
-    pending = list(dict.fromkeys(job for job in jobs if job not in outcomes))
-    # the QP's searches take about ten times the VMC's: start them first, so the short ones fill the end
-    futures = {
-        client.submit(run_job, job, timeout, pure=False, priority=0 if job.controller.startswith("vmc") else 1): job
-        for job in pending
-    }
+    # the QP's searches take a few times the VMC's: submitted first (Dask runs them in that order), so that
+    # the short ones fill the end
+    pending = sorted(dict.fromkeys(job for job in jobs if job not in outcomes), key=lambda job: job.gains != "")
+    futures = {client.submit(run_job, job, timeout, pure=False): job for job in pending}
     with tqdm(total=len(pending), desc="atlas", unit="job", disable=not show_progress) as bar:
         for future in distributed.as_completed(futures):
             job = futures[future]

@@ -14,7 +14,7 @@ import json
 import math
 from pathlib import Path
 
-#: Columns of every row, in order; the check columns follow ``fall_reason``.
+#: Columns of every row, in order; the check columns follow ``fall_reason``, sorted by name.
 SETTINGS_COLUMNS = (
     "model",
     "controller",
@@ -73,9 +73,9 @@ def atlas_rows(records: list[dict], bounds: list[dict] | None = None) -> list[di
 
 
 def columns(rows: list[dict]) -> list[str]:
-    """Every column of ``rows``: settings, result, checks (in the order they first appear), bound, tail."""
+    """Every column of ``rows``: settings, result, checks (sorted, whichever row came from the cache), bound, tail."""
     fixed = set(SETTINGS_COLUMNS + RESULT_COLUMNS + BOUND_COLUMNS + TAIL_COLUMNS)
-    checks = list(dict.fromkeys(key for row in rows for key in row if key not in fixed))
+    checks = sorted({key for row in rows for key in row if key not in fixed})
     bound = [name for name in BOUND_COLUMNS if any(name in row for row in rows)]
     return [*SETTINGS_COLUMNS, *RESULT_COLUMNS, *checks, *bound, *TAIL_COLUMNS]
 
