@@ -118,8 +118,7 @@ def heatmap_figure(rows: list[dict], model: str) -> Figure:
     labels, heights, directions = list(dict.fromkeys(map(_label, mine))), _heights(mine), _directions(mine)
     values = [row["max_impulse_Ns"] for row in _finished(mine)]
     norm = Normalize(min(values, default=0.0), max(values, default=1.0))
-    colours = plt.get_cmap("viridis").copy()
-    colours.set_bad("0.88")  # cells of failed jobs
+    colours = plt.get_cmap("viridis").with_extremes(bad="0.88")  # grey: cells of failed jobs
     figure, axes = plt.subplots(
         1,
         len(directions),
