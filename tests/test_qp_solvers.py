@@ -23,20 +23,17 @@ def test_reference_backends_are_installed():
 
 
 def backend_cases():
-    """(model, controller, backend) for every installed backend; the one known miss marked as such."""
-    cases = []
-    for name in ("dipm", "tulip"):
-        for controller_name in ("qp", "qp-ankle"):
-            for backend in available_backends():
-                marks = ()
-                if (name, controller_name, backend) == ("tulip", "qp-ankle", "osqp"):
-                    # the dominant hip-lock weight makes H ill-conditioned (cond ~3e6 with the free knee);
-                    # OSQP reaches its iteration cap at 1e-8 on the second state
-                    marks = pytest.mark.xfail(
-                        reason="OSQP does not converge to 1e-8 on the hip-locked TULip problem", strict=True
-                    )
-                cases.append(pytest.param(name, controller_name, backend, marks=marks))
-    return cases
+    """(model, controller, backend) for every installed backend.
+
+    OSQP used to miss the hip-locked TULip problem (an xfail): with the contact forces in units of
+    the robot's weight and the foot rows as a cost, H is far better conditioned and it converges.
+    """
+    return [
+        (name, controller_name, backend)
+        for name in ("dipm", "tulip")
+        for controller_name in ("qp", "qp-ankle")
+        for backend in available_backends()
+    ]
 
 
 @pytest.mark.parametrize("name, controller_name, backend", backend_cases())
