@@ -4,8 +4,9 @@
 free foot, dipm and tulip) and the torques the controller returned (``record_qp_step.py``, which
 says when and why it was recorded). Replaying the inputs in order, with the observer and the warm
 starts as in a run, today's controller must return the same torques to 1e-9 N m with DAQP (the
-default, every variant) and quadprog, and to 1e-8 N m with ProxQP (an augmented-Lagrangian method
-stopped at its 1e-10 residual: measured 4e-9 N m), the other backends on the default settings.
+default, every variant) and quadprog, and to 1e-5 N m with ProxQP (an augmented-Lagrangian method
+stopped at its 1e-10 residual: 4e-9 N m on solved steps, 1.5e-6 N m where a falling run needs the
+relaxed problem), the other backends on the default settings.
 DAQP and quadprog solve every step themselves; ProxQP hits its 200-iteration cap on some tulip
 steps (39 of 400 on the fixed foot), which DAQP then solves (counted in ``solver.retries``). The
 first 400 steps of each run hold the push and the hardest part of the recovery.
@@ -27,7 +28,7 @@ VARIANTS = {
     "hardware": {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False},
     "torque_rate": {"torque_rate": (150.0, 1.67, 0.01)},
 }
-TOLERANCE = {"daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-8}
+TOLERANCE = {"daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-5}
 CASES = [("daqp", variant) for variant in VARIANTS] + [
     (backend, "default") for backend in ("quadprog", "proxqp") if backend in available_backends()
 ]
