@@ -11,11 +11,12 @@
    be): the **grid-converged bound** Y is the finest grid's optimum;
 3. **certification**: the optimum on the simulator's own grid is replayed in
    :class:`tulip_qp.simulation.Simulator` under a time-varying LQR (:mod:`tulip_qp.optimal.certify`).
-   Where the bound's ideal physics differ from the simulator's (a stop joint, a locked hip) the
-   problem is first solved again in the simulator's physics (``physics="simulator"``: the stop's
-   spring, the hip held by its zero-order-hold torque within 1 mrad). If the simulator measures any
-   violated limit, the limits are tightened (:data:`BACKOFFS`), the impulse maximised again and
-   replayed; the first run that recovers with every constraint held gives **certified >= X**;
+   If the simulator measures any violated limit, the problem is solved again near that optimum (a
+   proximity term on the torques) with wider margins (:data:`BACKOFFS`), in the simulator's own
+   physics where the bound's ideal ones differ from them (a stop joint: the stop's spring; a
+   locked hip: held by its zero-order-hold torque within 1 mrad), and replayed; the first run that
+   recovers with every constraint held gives **certified >= X**. In the simulator's physics X can
+   exceed Y by a hair: the spring and the 1 mrad band are a little more freedom than a rigid lock;
 4. **onset sensitivity**: the bound with the torques freed 10 ms before and after the onset
    c - 3 sigma, on the finest grid of at least 2 ms.
 """
