@@ -4,7 +4,6 @@ Modules (one concept each):
 
 - :mod:`~tulip_qp.optimal.settings`: what a bound is computed for (robot, hip mode, push, limits);
 - :mod:`~tulip_qp.optimal.symbolic`: the chain's dynamics as CasADi expressions from the Pinocchio model;
-- :mod:`~tulip_qp.optimal.transcription`: one grid step, the simulator's RK4 and the limit rows;
 - :mod:`~tulip_qp.optimal.problem`: the optimal-control problem, direct multiple shooting on the
   simulator's RK4, solved by IPOPT;
 - :mod:`~tulip_qp.optimal.bound`: initial guesses, grid refinement, certification, onset sensitivity;

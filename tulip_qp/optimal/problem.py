@@ -4,18 +4,41 @@ Transcription (Bock & Plitt 1984; Betts 2010, *Practical Methods for Optimal Con
 the run [0, T] is cut into N intervals of length h (the grid step; h = 1 ms is the simulator's
 control period). On each interval the actuator torques u_k are held (zero-order hold, as the
 simulator holds a controller's command) and the state x = (q, qd) of the moving joints is
-advanced by one RK4 step of the fixed-foot physics (:mod:`tulip_qp.optimal.transcription`).
-Every node x_k is a decision variable (multiple shooting with a shooting node per step), joined
-by the defect constraints x_{k+1} = RK4(x_k, u_k). The push's impulse I is a decision variable
-too: the problem **maximises I** directly.
+advanced by one classical RK4 step, exactly as :func:`tulip_qp.plants.base.rk4_step` does, the push
+force evaluated at t_k, t_k + h/2 and t_k + h. Every node x_k is a decision variable (multiple
+shooting with a shooting node per step), joined by the defect constraints x_{k+1} = RK4(x_k, u_k).
+The push's impulse I is a decision variable too: the problem **maximises I** directly.
 
-Constraints besides the step's rows (:mod:`tulip_qp.optimal.transcription`): |tau| <= effort -
-m_tau, the joint ranges and |qd| <= URDF speed as variable bounds; no anticipation: u_k = g(q_0)
-(the static torques; a stop joint's actuator presses it onto its stop with the preload) for every
-t_k before the onset c - 3 sigma; start at rest in q_0, the sweep's posture (CoM above the desired
-ICP, :mod:`tulip_qp.posture`); end at t_N at rest (qd = 0) in a posture held within every limit,
-with the CoM within ``terminal_com`` of the desired ICP: the simulator's recovery test, since at
-rest the ICP is the CoM.
+Physics: the fixed-foot model of :mod:`tulip_qp.plants.fixed_foot` built symbolically
+(:mod:`tulip_qp.optimal.symbolic`): qdd = M^-1 (tau - h(q, qd) + J^T F(t)), F(t) = d I g(t), g the
+unit-impulse Gaussian exp(-(t - c)^2 / (2 sigma^2)) / (sigma sqrt(2 pi)). A stop joint (TULip's
+knee) rests on its stop, which may only push (lambda >= 0). Two physics:
+
+- ``physics="ideal"`` (the bound, every grid): a stop joint does not move, q, qd, qdd = 0, and its
+  row of RNEA gives the stop's torque lambda; with ``hip="locked"`` the hip is held the same way
+  by its actuator (a holding torque that follows the push within a step);
+- ``physics="simulator"`` (the certification, on the simulator's grid): exactly what the simulator
+  integrates. The stop is its spring, lambda = k depth - d qd with depth the penetration past the
+  range end (:mod:`tulip_qp.stops`), the joint moving and held pressed (depth >= 0, at most the
+  simulator's out-of-range tolerance; the stiffness makes RK4 unstable beyond h = 1.6 ms). A
+  locked hip is held by its zero-order-hold torque like the other joints, within
+  :data:`LOCK_BAND` of its initial angle.
+
+Constraints at every step start t_k (where the simulator checks them), with the ground wrench
+[F_x, F_z, M_y] from RNEA at the realised accelerations (:func:`tulip_qp.dynamics.ground_wrench`):
+
+- CoP in the foot with the true F_z: heel_x + m_cop <= (z_sole F_x - M_y) / F_z <= toe_x - m_cop,
+  written as two rows linear in the wrench; F_z >= F_min; |F_x| <= mu F_z;
+- CoM of the bodies above the foot between heel and toe (the simulator's fall test);
+- |tau| <= effort - m_tau (a locked hip's holding torque too); joint ranges; |qd| <= URDF speed;
+- no anticipation: u_k = g(q_0) (the static torques; a stop joint's actuator presses it onto its
+  stop with the preload) for every t_k before the onset c - 3 sigma;
+- start at rest in the posture q_0 (the sweep's: CoM above the desired ICP, :mod:`tulip_qp.posture`;
+  with the spring stop, a stop joint sunk by preload / k into it, 1e-4 rad, so that the simulator's
+  stop holds the preload from the start: its torque has a kink at the range end);
+  end at t_N at rest (qd = 0) in a posture held within every limit (static torques, static CoP),
+  with the CoM within ``terminal_com`` of the desired ICP: the simulator's recovery test, since at
+  rest the ICP is the CoM.
 
 The NLP is solved by IPOPT (Waechter & Biegler 2006) with CasADi's exact Hessian; the per-step
 function is mapped over the grid so derivatives are generated once.
@@ -28,22 +51,51 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from tulip_qp.model import Robot
 from tulip_qp.optimal.backend import require_casadi, require_ipopt
 from tulip_qp.optimal.settings import BoundSettings
+from tulip_qp.optimal.symbolic import SymbolicChain
 from tulip_qp.optimal.trajectory import Trajectory
-from tulip_qp.optimal.transcription import LOCK_BAND, SPRING_PRELOAD_SHARE, GridStep, Margins
+from tulip_qp.posture import nominal_posture, place_com
+from tulip_qp.push import GaussianPush, PushApplicator
 
 ca = require_casadi()
 
 #: Largest impulse the optimiser may try (N s).
 MAX_IMPULSE = 50.0
-#: Weight of the proximity term (1/s; :class:`BoundProblem`, ``reference``).
+PHYSICS = ("ideal", "simulator")
+#: How far a locked hip may move in the simulator physics (rad): a held torque cannot follow the push.
+LOCK_BAND = 1e-3
+#: Share of the preload a spring stop must keep once the torques are free: its torque follows its
+#: state, and the static torques press it by about the full preload by the onset.
+SPRING_PRELOAD_SHARE = 0.5
+#: Weight of the proximity term (1/s; module docstring of :class:`BoundProblem`, ``reference``).
 PROXIMITY_WEIGHT = 10.0
 #: Weight of the stop-load term (1/s): among equally large pushes, prefer the actuator to carry a
 #: stop joint's load, so the simulator's stop spring is pressed as little as the optimiser's rigid stop.
 STOP_LOAD_WEIGHT = 1e-2
+
+
+@dataclass(frozen=True)
+class Margins:
+    """How far inside each limit the optimal trajectory stays (SI units), so that a replay holds it.
+
+    ``cop`` and ``com`` (m) from the foot's edges, ``torque`` (N m) from the effort, ``joint`` (rad)
+    from the range ends, ``friction`` (-) from mu, ``terminal_com`` (m): the final CoM's largest
+    distance from the desired ICP, ``stop_preload`` (N m): how hard the static torques press a stop
+    joint onto its stop, and the least torque the stop carries once the torques are free (a spring
+    stop: :data:`SPRING_PRELOAD_SHARE` of it) and at the end.
+    """
+
+    cop: float = 1e-4
+    com: float = 1e-4
+    torque: float = 1e-3
+    joint: float = 1e-4
+    friction: float = 1e-4
+    terminal_com: float = 0.019
+    stop_preload: float = 1.0
 
 
 @dataclass
@@ -81,7 +133,7 @@ class BoundProblem:
         Time from which the torques are free (s); default the onset c - 3 sigma. Other values
         measure the bound's sensitivity to that instant.
     physics : str
-        ``"ideal"`` or ``"simulator"`` (:mod:`tulip_qp.optimal.transcription`).
+        ``"ideal"`` or ``"simulator"`` (module docstring).
     reference : Trajectory, optional
         Torques to stay near: the objective becomes -I + w h sum_k |(u_k - u_ref,k) / effort|^2
         (w = :data:`PROXIMITY_WEIGHT`), so that the simulator-physics optimum follows the ideal
@@ -104,25 +156,168 @@ class BoundProblem:
         if not (math.isfinite(horizon) and horizon > settings.end - settings.onset):
             duration = settings.end - settings.onset
             raise ValueError(f"horizon must be longer than the push ({duration:.3f} s), got {horizon}")
+        if physics not in PHYSICS:
+            raise ValueError(f"physics must be one of {', '.join(PHYSICS)}, got '{physics}'")
         require_ipopt()
         self.robot, self.settings, self.step, self.horizon = robot, settings, step, horizon
+        self.physics = physics
+        self.reference = reference
         self.margins = margins or Margins()
-        self.physics, self.reference = physics, reference
+        self.q0 = nominal_posture(robot)
         self.steps = int(round((settings.onset + horizon) / step))
         self.times = step * np.arange(self.steps + 1)
         self.free_time = settings.onset if free_time is None else free_time
         if not (math.isfinite(self.free_time) and 0.0 <= self.free_time < settings.end):
             raise ValueError(f"free_time must lie in [0, {settings.end:.3f}) s (before the push ends), got {free_time}")
         self.free_from = int(math.ceil(self.free_time / step - 1e-9))
-        grid = GridStep(robot, settings, step, self.margins, physics)
-        self.q0, self.static_full = grid.q0, grid.static_full
-        self.free, self.controls, self.stops, self.stop_side = grid.free, grid.controls, grid.stops, grid.stop_side
-        self.locked_hip, self.banded_hip = grid.locked_hip, grid.banded_hip
-        self.nx, self.nu = 2 * len(self.free), len(self.controls)
-        self.static = self.static_full[self.controls]
-        self.step_fn, self.post_fn, self.terminal_fn = grid.step_fn, grid.post_fn, grid.terminal_fn
-        self.path_kinds = grid.path_kinds
+        self._partition()
+        if physics == "simulator":  # at rest on the spring: pressed by the preload, the CoM placed again
+            for side, index in zip(self.stop_side, self.stops, strict=True):
+                self.q0[index] -= side * self.margins.stop_preload / settings.stop_stiffness
+            self.q0 = place_com(robot, self.q0, robot.foot_middle_x)
+        applicator = PushApplicator(robot, GaussianPush(0.0, frame=settings.push_frame))
+        frame = robot.model.frames[applicator.frame_id]
+        self.chain = SymbolicChain(robot, frame.parentJoint, frame.placement.act(applicator.point))
+        gravity = pin.computeGeneralizedGravity(robot.model, robot.data(), self.q0)
+        pressed = np.array(gravity)
+        for side, index in zip(self.stop_side, self.stops, strict=True):
+            pressed[index] -= side * self.margins.stop_preload
+        self.static_full = pressed
+        self.static = pressed[self.controls]
+        for index, torque in zip(self.controls, self.static, strict=True):
+            if abs(torque) > robot.effort_limit[index]:
+                raise ValueError(
+                    f"{robot.path}: standing in the initial posture needs {torque:.2f} N m at joint "
+                    f"'{robot.joint_names[index]}', beyond its effort {robot.effort_limit[index]:g} N m"
+                )
+        self._build()
+
+    def _partition(self) -> None:
+        """Moving joints, joints on a stop, a locked hip, and which torques are decision variables."""
+        robot, settings = self.robot, self.settings
+        self.stops = [i for i, name in enumerate(robot.joint_names) if name in settings.stop_joints]
+        self.stop_side = []
+        for index in self.stops:
+            at_lower = abs(self.q0[index] - robot.lower[index]) < 1e-9
+            if not at_lower and abs(self.q0[index] - robot.upper[index]) > 1e-9:
+                raise ValueError(
+                    f"stop joint '{robot.joint_names[index]}' starts at {self.q0[index]:.4f} rad, not on a range end"
+                )
+            self.stop_side.append(1.0 if at_lower else -1.0)
+        locked = [robot.hip] if settings.hip == "locked" else []
+        self.locked_hip = locked if self.physics == "ideal" else []
+        self.banded_hip = locked if self.physics == "simulator" else []
+        fixed = set(self.locked_hip) | (set(self.stops) if self.physics == "ideal" else set())
+        self.free = [i for i in range(robot.nq) if i not in fixed]
+        self.controls = [i for i in range(robot.nq) if i not in self.locked_hip]
+        self.nx = 2 * len(self.free)
+        self.nu = len(self.controls)
+
+    def _spring(self, q, v):
+        """The simulator's stop torques while pressed, side (k depth - side d qd) (N m; zero for rigid stops)."""
+        settings = self.settings
+        torque = ca.SX.zeros(self.robot.nq)
+        if self.physics == "simulator":
+            for side, index in zip(self.stop_side, self.stops, strict=True):
+                limit = self.robot.lower[index] if side > 0 else self.robot.upper[index]
+                depth = side * (limit - q[index])
+                torque[index] = side * (settings.stop_stiffness * depth - side * settings.stop_damping * v[index])
+        return torque
+
+    def _full(self, values, zeros: bool):
+        """Full joint vector from the moving joints' values; the others at q_0 (or 0 for rates)."""
+        full = ca.SX(self.q0 * 0.0 if zeros else self.q0)
+        for position, index in enumerate(self.free):
+            full[index] = values[position]
+        return full
+
+    def _build(self) -> None:
+        """The per-step function (RK4 step and path rows), the terminal rows and the NLP (module docstring)."""
+        robot, settings, chain, margins = self.robot, self.settings, self.chain, self.margins
+        n, h = len(self.free), self.step
+        x, u = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu)
+        impulse, t = ca.SX.sym("I"), ca.SX.sym("t")
+        scale = 1.0 / (settings.sigma * math.sqrt(2.0 * math.pi))
+        force = settings.direction * impulse * scale * ca.exp(-((t - settings.centre) ** 2) / (2 * settings.sigma**2))
+        push = ca.Function("push", [impulse, t], [force])
+        tau_free = ca.vertcat(*[u[self.controls.index(i)] for i in self.free])
+
+        def acceleration(state, force_x):
+            q, v = self._full(state[:n], False), self._full(state[n:], True)
+            mass = chain.mass_matrix(q)[self.free, self.free]
+            bias = chain.rnea(q, v, ca.DM.zeros(robot.nq), force_x)[0] - self._spring(q, v)
+            return ca.solve(mass, tau_free - bias[self.free])
+
+        accel = ca.Function("accel", [x, u, impulse, t], [acceleration(x, push(impulse, t))])
+
+        def derivative(state, time_):
+            return ca.vertcat(state[n:], accel(state, u, impulse, time_))
+
+        k1 = derivative(x, t)
+        k2 = derivative(x + 0.5 * h * k1, t + 0.5 * h)
+        k3 = derivative(x + 0.5 * h * k2, t + 0.5 * h)
+        k4 = derivative(x + h * k3, t + h)
+        x_next = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+        q, v = self._full(x[:n], False), self._full(x[n:], True)
+        a = self._full(accel(x, u, impulse, t), True)
+        tau_needed, wrench = chain.rnea(q, v, a, push(impulse, t))
+        tau = ca.SX(tau_needed)
+        for index in self.controls:
+            tau[index] = u[self.controls.index(index)]
+        stop = tau_needed - tau
+        weight = robot.mass * robot.gravity
+        path, kinds = self._limit_rows(wrench, chain.com(q)[0], tau, stop, weight, margins)
+        self.path_kinds = kinds
+        load = sum((stop[i] / robot.effort_limit[i]) ** 2 for i in self.stops) if self.stops else ca.SX(0.0)
+        self.step_fn = ca.Function("step", [x, u, impulse, t], [x_next, ca.vertcat(*path), load])
+        cop = (robot.sole_z * wrench[0] - wrench[2]) / wrench[1]
+        self.post_fn = ca.Function("post", [x, u, impulse, t], [q, v, tau, stop, wrench, chain.com(q)[0], cop])
+        zero = ca.DM.zeros(robot.nq)
+        static_tau, static_wrench = chain.rnea(q, zero, zero, 0.0)
+        static_stop = self._spring(q, zero)
+        terminal = [chain.com(q)[0]]
+        for index in range(robot.nq):
+            effort = robot.effort_limit[index] - margins.torque
+            side = self.stop_side[self.stops.index(index)] if index in self.stops else 0.0
+            if side and self.physics == "ideal":  # the actuator presses less than gravity; the stop the rest
+                terminal.append(side * static_tau[index] + effort - margins.stop_preload)
+                continue
+            actuator = static_tau[index] - static_stop[index]
+            terminal += [effort - actuator, effort + actuator]
+            if side:
+                terminal.append(side * static_stop[index] - margins.stop_preload)
+        terminal += self._wrench_rows(static_wrench, weight, margins)
+        self.terminal_fn = ca.Function("terminal", [x], [ca.vertcat(*terminal)])
         self._nlp()
+
+    def _wrench_rows(self, wrench, weight: float, margins: Margins) -> list:
+        """CoP, F_min and friction rows (>= 0), scaled by the weight m g."""
+        robot, settings = self.robot, self.settings
+        moment = robot.sole_z * wrench[0] - wrench[2]  # x_CoP F_z
+        return [
+            ((robot.toe_x - margins.cop) * wrench[1] - moment) / weight,
+            (moment - (robot.heel_x + margins.cop) * wrench[1]) / weight,
+            (wrench[1] - settings.min_normal_force) / weight,
+            ((settings.friction - margins.friction) * wrench[1] - wrench[0]) / weight,
+            ((settings.friction - margins.friction) * wrench[1] + wrench[0]) / weight,
+        ]
+
+    def _limit_rows(self, wrench, com_x, tau, stop, weight: float, margins: Margins) -> tuple[list, list]:
+        """Every path row (>= 0) at a step start and a name for each (for residuals)."""
+        robot = self.robot
+        rows = self._wrench_rows(wrench, weight, margins)
+        kinds = ["cop_toe", "cop_heel", "normal_force", "friction_forward", "friction_backward"]
+        rows += [com_x - robot.heel_x - margins.com, robot.toe_x - margins.com - com_x]
+        kinds += ["com_heel", "com_toe"]
+        for index in self.locked_hip:
+            effort = robot.effort_limit[index] - margins.torque
+            rows += [(effort - tau[index]) / effort, (effort + tau[index]) / effort]
+            kinds += ["hip_torque_upper", "hip_torque_lower"]
+        for side, index in zip(self.stop_side, self.stops, strict=True):  # >= the preload (_nlp)
+            rows.append(side * stop[index] / robot.effort_limit[index])
+            kinds.append(f"stop_{robot.joint_names[index]}")
+        return rows, kinds
 
     def _nlp(self) -> None:
         robot, margins, N = self.robot, self.margins, self.steps
@@ -236,8 +431,8 @@ class BoundProblem:
             "bound_violation_max": float(max(0.0, np.max(np.maximum(self.lbx - values, values - self.ubx)))),
         }
 
-    def solve(self, guess: Trajectory, options: dict | None = None) -> Solution:
-        """Maximise the impulse from ``guess``.
+    def solve(self, guess: Trajectory, impulse: float | None = None, options: dict | None = None) -> Solution:
+        """Maximise the impulse from ``guess`` (or, with ``impulse`` given, find a feasible history for it).
 
         ``options`` go to IPOPT (e.g. ``{"max_iter": 200}``). A solve that fails does not raise: its
         status says so (``success`` False).
@@ -249,8 +444,11 @@ class BoundProblem:
             # not expanded to SX: on 3000 steps expanding costs more than it saves, and GBs of memory
             self._solver = ca.nlpsol("bound", "ipopt", self._nlp_dict, {"ipopt": settings, "print_time": False})
             self._solver_key = key
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        if impulse is not None:
+            lbx[0] = ubx[0] = impulse
         start = time.perf_counter()
-        result = self._solver(x0=self.pack(guess), lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        result = self._solver(x0=np.clip(self.pack(guess), lbx, ubx), lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
         wall = time.perf_counter() - start
         stats = self._solver.stats()
         values = np.array(result["x"]).ravel()
