@@ -14,8 +14,6 @@ from tulip_qp.optimal.certify import certify  # noqa: E402
 from tulip_qp.optimal.problem import BoundProblem  # noqa: E402
 from tulip_qp.optimal.settings import BoundSettings  # noqa: E402
 from tulip_qp.push import GaussianPush  # noqa: E402
-from tulip_qp.simulation import make_plant  # noqa: E402
-from tulip_qp.stops import MechanicalStops  # noqa: E402
 
 
 def test_tiny_horizon_optimum_holds_every_limit_when_resimulated(dipm):
@@ -35,33 +33,11 @@ def test_tiny_horizon_optimum_holds_every_limit_when_resimulated(dipm):
     assert np.all(np.abs(trajectory.wrench[:, 0]) <= settings.friction * trajectory.wrench[:, 1] + 1e-9)
     assert np.abs(trajectory.v[-1]).max() < 1e-9
     push = GaussianPush.from_impulse(trajectory.impulse, sigma=settings.sigma, frame=settings.push_frame)
-    checks = certify(dipm, trajectory, push, settings)
+    checks = certify(dipm, trajectory, push, settings.min_normal_force)
     assert checks["certified"], checks
     assert checks["ankle_saturated_steps"] == 0 and checks["torque_saturated_steps"] == 0
     assert checks["slipping_steps"] == 0 and checks["min_normal_force_N"] >= settings.min_normal_force
     assert checks["tracking_error_max_rad"] < 1e-6
-
-
-@pytest.mark.parametrize("name, physics", [("dipm", "ideal"), ("tulip", "simulator")])
-def test_one_step_is_the_simulators_step(name, physics, request):
-    """The transcription's RK4 step (with the stop spring in the simulator physics) is the plant's step."""
-    robot = request.getfixturevalue(name)
-    settings = BoundSettings(model=name, hip="free")
-    problem = BoundProblem(robot, settings, 0.001, 0.3, physics=physics)
-    plant = make_plant(robot, settings.simulation_config())
-    stops = MechanicalStops(robot, settings.stop_joints, settings.stop_stiffness, settings.stop_damping)
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        q = problem.q0 + rng.uniform(-0.05, 0.05, robot.nq)
-        v = rng.uniform(-1.0, 1.0, robot.nq)
-        if robot.knee is not None:  # 3 mrad into the knee's stop (30 N m), still: it stays pressed over the step
-            q[robot.knee], v[robot.knee] = robot.lower[robot.knee] - 3e-3, 0.0
-        hold = pin.computeGeneralizedGravity(robot.model, robot.data(), q) - stops.torque(q, 0 * v)
-        tau, impulse, t = hold + rng.uniform(-1.0, 1.0, robot.nq), 5.0, 0.09
-        plant.reset(q, v, GaussianPush.from_impulse(impulse, sigma=settings.sigma, frame=settings.push_frame))
-        applied = plant.step(tau, t).tau_applied  # the plant may saturate the ankle (CoP)
-        x_next, _, _ = problem.step_fn(np.concatenate([q, v]), applied, impulse, t)
-        assert np.abs(np.array(x_next).ravel() - np.concatenate(plant.joint_state())).max() < 1e-12
 
 
 def _variant(tmp_path, name, pattern, replacement):

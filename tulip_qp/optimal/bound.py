@@ -11,12 +11,9 @@
    be): the **grid-converged bound** Y is the finest grid's optimum;
 3. **certification**: the optimum on the simulator's own grid is replayed in
    :class:`tulip_qp.simulation.Simulator` under a time-varying LQR (:mod:`tulip_qp.optimal.certify`).
-   If the simulator measures any violated limit, the problem is solved again near that optimum (a
-   proximity term on the torques) with wider margins (:data:`BACKOFFS`), in the simulator's own
-   physics where the bound's ideal ones differ from them (a stop joint: the stop's spring; a
-   locked hip: held by its zero-order-hold torque within 1 mrad), and replayed; the first run that
-   recovers with every constraint held gives **certified >= X**. In the simulator's physics X can
-   exceed Y by a hair: the spring and the 1 mrad band are a little more freedom than a rigid lock;
+   If the simulator measures any violated limit, the limits are tightened (torque and CoP
+   back-offs, :data:`BACKOFFS`), the impulse maximised again and replayed; the first run that
+   recovers with every constraint held gives **certified >= X**;
 4. **onset sensitivity**: the bound with the torques freed 10 ms before and after the onset
    c - 3 sigma, on the finest grid of at least 2 ms.
 """
@@ -28,14 +25,13 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 
-import numpy as np
-
 from tulip_qp.model import load_robot
 from tulip_qp.optimal.certify import certify
 from tulip_qp.optimal.problem import BoundProblem, Margins, Solution
 from tulip_qp.optimal.settings import BoundSettings
 from tulip_qp.optimal.trajectory import Trajectory
 from tulip_qp.push import GaussianPush
+from tulip_qp.simulation import SimulationConfig
 
 #: Grid steps tried by default (s), coarse to fine; the last is the simulator's control period.
 DEFAULT_STEPS = (0.01, 0.005, 0.002, 0.001)
@@ -43,13 +39,13 @@ DEFAULT_STEPS = (0.01, 0.005, 0.002, 0.001)
 CONVERGENCE = 0.005
 #: No grid finer than this (s).
 FINEST_STEP = 2.5e-4
-#: Margins of the re-solves tried in turn, after the optimum itself, until a replay holds every
-#: constraint: torque, CoP, CoM and friction back-offs (N m, m, m, -). The first only widens the CoP
-#: and friction margins, which a stiff stop spring makes sensitive to tracking errors of 1e-6 rad.
+#: Margins tried in turn until a replay holds every constraint: the bound's own, then larger torque,
+#: CoP and CoM back-offs (N m, m).
 BACKOFFS = (
-    Margins(cop=2e-4, com=2e-4, friction=1e-3),
-    Margins(torque=0.05, cop=5e-4, com=5e-4, friction=2e-3),
-    Margins(torque=0.2, cop=1e-3, com=1e-3, friction=5e-3),
+    Margins(),
+    Margins(torque=0.05, cop=5e-4, com=5e-4),
+    Margins(torque=0.2, cop=1e-3, com=1e-3),
+    Margins(torque=0.5, cop=2e-3, com=2e-3),
 )
 #: Shift of the instant the torques are freed, for the onset sensitivity (s).
 ONSET_SHIFT = 0.01
@@ -158,37 +154,21 @@ def _refine(robot, settings, steps, horizon, report, grids, guesses_log) -> dict
     return solved
 
 
-def _pressed(trajectory: Trajectory, problem: BoundProblem) -> Trajectory:
-    """An ideal-physics trajectory with each stop joint pressed lambda / k into its spring (a guess)."""
-    q = trajectory.q.copy()
-    load = np.vstack([trajectory.stop, trajectory.stop[-1:]])
-    for side, index in zip(problem.stop_side, problem.stops, strict=True):
-        limit = problem.robot.lower[index] if side > 0 else problem.robot.upper[index]
-        q[:, index] = limit - load[:, index] / problem.settings.stop_stiffness
-    return replace(trajectory, q=q)
-
-
-def _certify(robot, settings, horizon, optimum: tuple[BoundProblem, Solution], report) -> tuple[float | None, dict]:
+def _certify(robot, settings, horizon, optimum: Solution, report) -> tuple[float | None, dict]:
     """The largest impulse whose optimum replays with every limit held (module docstring, step 3).
 
-    ``optimum`` is the bound's problem and solution on the simulator's grid. Replayed first as it
-    is; then the optimum near it with the margins of :data:`BACKOFFS` in turn, in the simulator's
-    physics where the ideal ones differ from them.
+    ``optimum`` is the bound's solution on the simulator's grid, replayed first.
     """
-    problem, ideal = optimum
-    dt = settings.simulation_config().dt
-    physics = "simulator" if problem.stops or problem.locked_hip else "ideal"
-    candidates = [("ideal", problem.margins, ideal)] + [(physics, margins, None) for margins in BACKOFFS]
-    guess = _pressed(ideal.trajectory, problem) if problem.stops else ideal.trajectory
+    dt = SimulationConfig().dt
     attempts = []
-    for physics, margins, solution in candidates:
-        if solution is None:
-            problem = BoundProblem(robot, settings, dt, horizon, margins, physics=physics, reference=ideal.trajectory)
-            solution = problem.solve(guess, options={"mu_init": 1e-3})
+    solution = optimum
+    for margins in BACKOFFS:
+        if margins != Margins():
+            problem = BoundProblem(robot, settings, dt, horizon, margins)
+            solution = problem.solve(solution.trajectory, options={"mu_init": 1e-3})
             if not solution.success:
-                attempts.append({"margins": asdict(margins), "physics": physics, "status": solution.status})
+                attempts.append({"margins": asdict(margins), "status": solution.status})
                 continue
-            guess = solution.trajectory
         trajectory = solution.trajectory
         push = GaussianPush.from_impulse(
             trajectory.impulse,
@@ -197,11 +177,10 @@ def _certify(robot, settings, horizon, optimum: tuple[BoundProblem, Solution], r
             direction=settings.direction,
             frame=settings.push_frame,
         )
-        checks = certify(robot, trajectory, push, settings)
-        attempts.append({"margins": asdict(margins), "physics": physics, "impulse_Ns": trajectory.impulse, **checks})
+        checks = certify(robot, trajectory, push, settings.min_normal_force)
+        attempts.append({"margins": asdict(margins), "impulse_Ns": trajectory.impulse, **checks})
         report(
-            f"  replay at {trajectory.impulse:.4f} N s ({physics} physics, margins {margins.torque:g} N m, "
-            f"{margins.cop * 1e3:g} mm): "
+            f"  replay at {trajectory.impulse:.4f} N s (margins {margins.torque:g} N m, {margins.cop * 1e3:g} mm): "
             + ("certified" if checks["certified"] else f"not certified - {checks['reason']}")
         )
         if checks["certified"]:
@@ -257,7 +236,7 @@ def compute_bound(
     """
     start = time.perf_counter()
     robot = load_robot(settings.model)
-    config = settings.simulation_config()
+    config = SimulationConfig()
     horizon = settings.end + config.settle_time - settings.onset if horizon is None else horizon
     if not steps or any(not 0.0 < step for step in steps):
         raise ValueError(f"grid steps must be positive, got {steps}")
@@ -270,7 +249,7 @@ def compute_bound(
         on_simulator_grid = [step for step in solved if abs(step - config.dt) < 1e-12]
         if not on_simulator_grid:
             raise ValueError(f"certification needs the simulator's {config.dt} s grid among the grid steps {steps}")
-        certified, certification = _certify(robot, settings, horizon, solved[on_simulator_grid[0]], report)
+        certified, certification = _certify(robot, settings, horizon, solved[on_simulator_grid[0]][1], report)
     onset = _sensitivity(robot, settings, horizon, solved, report) if sensitivity else {}
     converged = len(grids) > 1 and grids[-1].get("change", 1.0) < CONVERGENCE
     result = BoundResult(

@@ -17,9 +17,9 @@ The Riccati recursion P_k = Q + A^T P_{k+1} (A - B K_k), K_k = (R + B^T P_{k+1} 
 runs backwards from the infinite-horizon solution at the final rest state, which also holds the
 robot after the reference ends.
 
-The reference must follow the simulator's physics: where they differ from the bound's ideal ones
-(a stop joint, a locked hip), the optimum of the ``physics="simulator"`` problem
-(:mod:`tulip_qp.optimal.problem`), with the simulator's stop spring and zero-order-hold torques.
+On a joint resting on its stop the simulator's stop is a stiff spring (:mod:`tulip_qp.stops`), the
+optimiser's a rigid one: the reference puts such a joint at its range end less tau_stop / k, where
+the spring carries the optimiser's stop torque.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ import pinocchio as pin
 from scipy.linalg import expm, solve_discrete_are
 
 from tulip_qp.model import Robot
-from tulip_qp.optimal.settings import BoundSettings
 from tulip_qp.optimal.trajectory import Trajectory
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.simulation import SimulationConfig, Simulator
@@ -58,11 +57,34 @@ class TrackingController:
     def __init__(self, robot: Robot, reference: Trajectory, push: GaussianPush, config: SimulationConfig) -> None:
         self.robot, self.config = robot, config
         self.simulator = Simulator(robot, config)
-        self.reference = reference
+        self.reference = self._with_stop_compression(reference)
         self.applicator = PushApplicator(robot, push)
         self.gains = self._gains()
         self.final_torque = self._hold_torque(self.reference.q[-1])
         self.k = 0
+
+    def _with_stop_compression(self, reference: Trajectory) -> Trajectory:
+        """The reference with each stop joint pressed into its spring so that the spring carries the stop torque.
+
+        The simulator's stop torque is k depth + d d(depth)/dt while pressed (depth past the range
+        end, :mod:`tulip_qp.stops`); the depth that makes it the optimiser's lambda(t) follows the
+        first-order lag d(depth)/dt = (lambda - k depth) / d, integrated exactly over each held step.
+        """
+        q, v = reference.q.copy(), reference.v.copy()
+        stiffness, damping, dt = self.config.stop_stiffness, self.config.stop_damping, self.config.dt
+        decay = np.exp(-stiffness * dt / damping)
+        for index in self.simulator.stop_indices:
+            at_lower = reference.q[0, index] <= self.robot.lower[index]
+            limit, side = (self.robot.lower[index], 1.0) if at_lower else (self.robot.upper[index], -1.0)
+            load = side * reference.stop[:, index]
+            depth = np.zeros(reference.steps + 1)
+            depth[0] = load[0] / stiffness
+            for k in range(reference.steps):
+                depth[k + 1] = load[k] / stiffness + (depth[k] - load[k] / stiffness) * decay
+            q[:, index] = limit - side * depth
+            v[:-1, index] = -side * np.diff(depth) / dt
+            v[-1, index] = 0.0
+        return Trajectory(reference.t, q, v, reference.tau, reference.impulse, stop=reference.stop)
 
     def _hold_torque(self, q: np.ndarray) -> np.ndarray:
         """Torques that hold q at rest: gravity less what the stops carry."""
@@ -124,20 +146,20 @@ class TrackingController:
         return np.clip(command, -self.robot.effort_limit, self.robot.effort_limit)
 
 
-def certify(robot: Robot, reference: Trajectory, push: GaussianPush, settings: BoundSettings) -> dict:
+def certify(robot: Robot, reference: Trajectory, push: GaussianPush, min_normal_force: float) -> dict:
     """Replay ``reference`` under TVLQR in the simulator (module docstring); the measured checks.
 
-    ``reference`` must be sampled at the simulator's control period; the simulator gets the limits
-    of ``settings``. Returns ``certified`` (the run recovered and held every constraint), the
-    simulator's outcome and counts, the smallest F_z, the largest tracking error and feedback torque.
+    ``reference`` must be sampled at the simulator's control period. Returns ``certified`` (the run
+    recovered and held every constraint), the simulator's outcome and counts, the smallest F_z, the
+    largest tracking error and feedback torque.
     """
-    config = settings.simulation_config()
+    config = SimulationConfig()
     if abs(reference.t[1] - reference.t[0] - config.dt) > 1e-12:
         raise ValueError(f"certification needs a reference on the simulator's {config.dt} s grid")
     controller = TrackingController(robot, reference, push, config)
     log = Simulator(robot, config).run(controller, push, reference.q[0])
     steps = min(len(log.t), reference.steps)
-    reference_q = reference.q[:steps]
+    reference_q = controller.reference.q[:steps]
     feedback = np.abs(log.tau_command[:steps] - reference.tau[:steps])
     checks = {
         "recovered": bool(log.outcome.recovered),
@@ -157,6 +179,6 @@ def certify(robot: Robot, reference: Trajectory, push: GaussianPush, settings: B
         and checks["ankle_saturated_steps"] == 0
         and checks["torque_saturated_steps"] == 0
         and checks["slipping_steps"] == 0
-        and checks["min_normal_force_N"] >= settings.min_normal_force
+        and checks["min_normal_force_N"] >= min_normal_force
     )
     return checks

@@ -12,17 +12,8 @@ The push's impulse I is a decision variable too: the problem **maximises I** dir
 Physics: the fixed-foot model of :mod:`tulip_qp.plants.fixed_foot` built symbolically
 (:mod:`tulip_qp.optimal.symbolic`): qdd = M^-1 (tau - h(q, qd) + J^T F(t)), F(t) = d I g(t), g the
 unit-impulse Gaussian exp(-(t - c)^2 / (2 sigma^2)) / (sigma sqrt(2 pi)). A stop joint (TULip's
-knee) rests on its stop, which may only push (lambda >= 0). Two physics:
-
-- ``physics="ideal"`` (the bound, every grid): a stop joint does not move, q, qd, qdd = 0, and its
-  row of RNEA gives the stop's torque lambda; with ``hip="locked"`` the hip is held the same way
-  by its actuator (a holding torque that follows the push within a step);
-- ``physics="simulator"`` (the certification, on the simulator's grid): exactly what the simulator
-  integrates. The stop is its spring, lambda = k depth - d qd with depth the penetration past the
-  range end (:mod:`tulip_qp.stops`), the joint moving and held pressed (depth >= 0, at most the
-  simulator's out-of-range tolerance; the stiffness makes RK4 unstable beyond h = 1.6 ms). A
-  locked hip is held by its zero-order-hold torque like the other joints, within
-  :data:`LOCK_BAND` of its initial angle.
+knee) rests on its stop: q, qd, qdd = 0 there, and its row of RNEA gives the stop's torque, which
+may only push (lambda >= 0). With ``hip="locked"`` the hip is held the same way by its actuator.
 
 Constraints at every step start t_k (where the simulator checks them), with the ground wrench
 [F_x, F_z, M_y] from RNEA at the realised accelerations (:func:`tulip_qp.dynamics.ground_wrench`):
@@ -31,11 +22,8 @@ Constraints at every step start t_k (where the simulator checks them), with the 
   written as two rows linear in the wrench; F_z >= F_min; |F_x| <= mu F_z;
 - CoM of the bodies above the foot between heel and toe (the simulator's fall test);
 - |tau| <= effort - m_tau (a locked hip's holding torque too); joint ranges; |qd| <= URDF speed;
-- no anticipation: u_k = g(q_0) (the static torques; a stop joint's actuator presses it onto its
-  stop with the preload) for every t_k before the onset c - 3 sigma;
-- start at rest in the posture q_0 (the sweep's: CoM above the desired ICP, :mod:`tulip_qp.posture`;
-  with the spring stop, a stop joint sunk by preload / k into it, 1e-4 rad, so that the simulator's
-  stop holds the preload from the start: its torque has a kink at the range end);
+- no anticipation: u_k = g(q_0) (the static torques) for every t_k before the onset c - 3 sigma;
+- start at rest in the posture q_0 (the sweep's: CoM above the desired ICP, :mod:`tulip_qp.posture`);
   end at t_N at rest (qd = 0) in a posture held within every limit (static torques, static CoP),
   with the CoM within ``terminal_com`` of the desired ICP: the simulator's recovery test, since at
   rest the ICP is the CoM.
@@ -58,21 +46,13 @@ from tulip_qp.optimal.backend import require_casadi, require_ipopt
 from tulip_qp.optimal.settings import BoundSettings
 from tulip_qp.optimal.symbolic import SymbolicChain
 from tulip_qp.optimal.trajectory import Trajectory
-from tulip_qp.posture import nominal_posture, place_com
+from tulip_qp.posture import nominal_posture
 from tulip_qp.push import GaussianPush, PushApplicator
 
 ca = require_casadi()
 
 #: Largest impulse the optimiser may try (N s).
 MAX_IMPULSE = 50.0
-PHYSICS = ("ideal", "simulator")
-#: How far a locked hip may move in the simulator physics (rad): a held torque cannot follow the push.
-LOCK_BAND = 1e-3
-#: Share of the preload a spring stop must keep once the torques are free: its torque follows its
-#: state, and the static torques press it by about the full preload by the onset.
-SPRING_PRELOAD_SHARE = 0.5
-#: Weight of the proximity term (1/s; module docstring of :class:`BoundProblem`, ``reference``).
-PROXIMITY_WEIGHT = 10.0
 #: Weight of the stop-load term (1/s): among equally large pushes, prefer the actuator to carry a
 #: stop joint's load, so the simulator's stop spring is pressed as little as the optimiser's rigid stop.
 STOP_LOAD_WEIGHT = 1e-2
@@ -83,17 +63,14 @@ class Margins:
     """How far inside each limit the optimal trajectory stays (SI units), so that a replay holds it.
 
     ``cop`` and ``com`` (m) from the foot's edges, ``torque`` (N m) from the effort, ``joint`` (rad)
-    from the range ends, ``friction`` (-) from mu, ``terminal_com`` (m): the final CoM's largest
-    distance from the desired ICP, ``stop_preload`` (N m): how hard the static torques press a stop
-    joint onto its stop, and the least torque the stop carries once the torques are free (a spring
-    stop: :data:`SPRING_PRELOAD_SHARE` of it) and at the end.
+    from the range ends, ``terminal_com`` (m): the final CoM's distance from the desired ICP,
+    ``stop_preload`` (N m): the least torque a stop carries once the torques are free.
     """
 
     cop: float = 1e-4
     com: float = 1e-4
     torque: float = 1e-3
     joint: float = 1e-4
-    friction: float = 1e-4
     terminal_com: float = 0.019
     stop_preload: float = 1.0
 
@@ -132,12 +109,6 @@ class BoundProblem:
     free_time : float, optional
         Time from which the torques are free (s); default the onset c - 3 sigma. Other values
         measure the bound's sensitivity to that instant.
-    physics : str
-        ``"ideal"`` or ``"simulator"`` (module docstring).
-    reference : Trajectory, optional
-        Torques to stay near: the objective becomes -I + w h sum_k |(u_k - u_ref,k) / effort|^2
-        (w = :data:`PROXIMITY_WEIGHT`), so that the simulator-physics optimum follows the ideal
-        one instead of exploiting the stop spring or the hip's band with violent motions.
     """
 
     def __init__(
@@ -148,20 +119,14 @@ class BoundProblem:
         horizon: float,
         margins: Margins | None = None,
         free_time: float | None = None,
-        physics: str = "ideal",
-        reference: Trajectory | None = None,
     ) -> None:
         if not (math.isfinite(step) and 0.0 < step <= 0.05):
             raise ValueError(f"grid step must lie in (0, 0.05] s, got {step}")
         if not (math.isfinite(horizon) and horizon > settings.end - settings.onset):
             duration = settings.end - settings.onset
             raise ValueError(f"horizon must be longer than the push ({duration:.3f} s), got {horizon}")
-        if physics not in PHYSICS:
-            raise ValueError(f"physics must be one of {', '.join(PHYSICS)}, got '{physics}'")
         require_ipopt()
         self.robot, self.settings, self.step, self.horizon = robot, settings, step, horizon
-        self.physics = physics
-        self.reference = reference
         self.margins = margins or Margins()
         self.q0 = nominal_posture(robot)
         self.steps = int(round((settings.onset + horizon) / step))
@@ -171,19 +136,11 @@ class BoundProblem:
             raise ValueError(f"free_time must lie in [0, {settings.end:.3f}) s (before the push ends), got {free_time}")
         self.free_from = int(math.ceil(self.free_time / step - 1e-9))
         self._partition()
-        if physics == "simulator":  # at rest on the spring: pressed by the preload, the CoM placed again
-            for side, index in zip(self.stop_side, self.stops, strict=True):
-                self.q0[index] -= side * self.margins.stop_preload / settings.stop_stiffness
-            self.q0 = place_com(robot, self.q0, robot.foot_middle_x)
         applicator = PushApplicator(robot, GaussianPush(0.0, frame=settings.push_frame))
         frame = robot.model.frames[applicator.frame_id]
         self.chain = SymbolicChain(robot, frame.parentJoint, frame.placement.act(applicator.point))
         gravity = pin.computeGeneralizedGravity(robot.model, robot.data(), self.q0)
-        pressed = np.array(gravity)
-        for side, index in zip(self.stop_side, self.stops, strict=True):
-            pressed[index] -= side * self.margins.stop_preload
-        self.static_full = pressed
-        self.static = pressed[self.controls]
+        self.static = np.array(gravity)[self.controls]
         for index, torque in zip(self.controls, self.static, strict=True):
             if abs(torque) > robot.effort_limit[index]:
                 raise ValueError(
@@ -204,25 +161,12 @@ class BoundProblem:
                     f"stop joint '{robot.joint_names[index]}' starts at {self.q0[index]:.4f} rad, not on a range end"
                 )
             self.stop_side.append(1.0 if at_lower else -1.0)
-        locked = [robot.hip] if settings.hip == "locked" else []
-        self.locked_hip = locked if self.physics == "ideal" else []
-        self.banded_hip = locked if self.physics == "simulator" else []
-        fixed = set(self.locked_hip) | (set(self.stops) if self.physics == "ideal" else set())
+        self.locked_hip = [robot.hip] if settings.hip == "locked" else []
+        fixed = set(self.stops) | set(self.locked_hip)
         self.free = [i for i in range(robot.nq) if i not in fixed]
         self.controls = [i for i in range(robot.nq) if i not in self.locked_hip]
         self.nx = 2 * len(self.free)
         self.nu = len(self.controls)
-
-    def _spring(self, q, v):
-        """The simulator's stop torques while pressed, side (k depth - side d qd) (N m; zero for rigid stops)."""
-        settings = self.settings
-        torque = ca.SX.zeros(self.robot.nq)
-        if self.physics == "simulator":
-            for side, index in zip(self.stop_side, self.stops, strict=True):
-                limit = self.robot.lower[index] if side > 0 else self.robot.upper[index]
-                depth = side * (limit - q[index])
-                torque[index] = side * (settings.stop_stiffness * depth - side * settings.stop_damping * v[index])
-        return torque
 
     def _full(self, values, zeros: bool):
         """Full joint vector from the moving joints' values; the others at q_0 (or 0 for rates)."""
@@ -232,7 +176,6 @@ class BoundProblem:
         return full
 
     def _build(self) -> None:
-        """The per-step function (RK4 step and path rows), the terminal rows and the NLP (module docstring)."""
         robot, settings, chain, margins = self.robot, self.settings, self.chain, self.margins
         n, h = len(self.free), self.step
         x, u = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu)
@@ -245,8 +188,8 @@ class BoundProblem:
         def acceleration(state, force_x):
             q, v = self._full(state[:n], False), self._full(state[n:], True)
             mass = chain.mass_matrix(q)[self.free, self.free]
-            bias = chain.rnea(q, v, ca.DM.zeros(robot.nq), force_x)[0] - self._spring(q, v)
-            return ca.solve(mass, tau_free - bias[self.free])
+            bias = chain.rnea(q, v, ca.DM.zeros(robot.nq), force_x)[0][self.free]
+            return ca.solve(mass, tau_free - bias)
 
         accel = ca.Function("accel", [x, u, impulse, t], [acceleration(x, push(impulse, t))])
 
@@ -273,20 +216,15 @@ class BoundProblem:
         self.step_fn = ca.Function("step", [x, u, impulse, t], [x_next, ca.vertcat(*path), load])
         cop = (robot.sole_z * wrench[0] - wrench[2]) / wrench[1]
         self.post_fn = ca.Function("post", [x, u, impulse, t], [q, v, tau, stop, wrench, chain.com(q)[0], cop])
-        zero = ca.DM.zeros(robot.nq)
-        static_tau, static_wrench = chain.rnea(q, zero, zero, 0.0)
-        static_stop = self._spring(q, zero)
+        static_tau, static_wrench = chain.rnea(q, ca.DM.zeros(robot.nq), ca.DM.zeros(robot.nq), 0.0)
         terminal = [chain.com(q)[0]]
         for index in range(robot.nq):
             effort = robot.effort_limit[index] - margins.torque
-            side = self.stop_side[self.stops.index(index)] if index in self.stops else 0.0
-            if side and self.physics == "ideal":  # the actuator presses less than gravity; the stop the rest
+            if index in self.stops:  # the actuator may press less than gravity; the stop carries the rest
+                side = self.stop_side[self.stops.index(index)]
                 terminal.append(side * static_tau[index] + effort - margins.stop_preload)
-                continue
-            actuator = static_tau[index] - static_stop[index]
-            terminal += [effort - actuator, effort + actuator]
-            if side:
-                terminal.append(side * static_stop[index] - margins.stop_preload)
+            else:
+                terminal += [effort - static_tau[index], effort + static_tau[index]]
         terminal += self._wrench_rows(static_wrench, weight, margins)
         self.terminal_fn = ca.Function("terminal", [x], [ca.vertcat(*terminal)])
         self._nlp()
@@ -299,8 +237,8 @@ class BoundProblem:
             ((robot.toe_x - margins.cop) * wrench[1] - moment) / weight,
             (moment - (robot.heel_x + margins.cop) * wrench[1]) / weight,
             (wrench[1] - settings.min_normal_force) / weight,
-            ((settings.friction - margins.friction) * wrench[1] - wrench[0]) / weight,
-            ((settings.friction - margins.friction) * wrench[1] + wrench[0]) / weight,
+            (settings.friction * wrench[1] - wrench[0]) / weight,
+            (settings.friction * wrench[1] + wrench[0]) / weight,
         ]
 
     def _limit_rows(self, wrench, com_x, tau, stop, weight: float, margins: Margins) -> tuple[list, list]:
@@ -314,8 +252,8 @@ class BoundProblem:
             effort = robot.effort_limit[index] - margins.torque
             rows += [(effort - tau[index]) / effort, (effort + tau[index]) / effort]
             kinds += ["hip_torque_upper", "hip_torque_lower"]
-        for side, index in zip(self.stop_side, self.stops, strict=True):  # >= the preload (_nlp)
-            rows.append(side * stop[index] / robot.effort_limit[index])
+        for side, index in zip(self.stop_side, self.stops, strict=True):
+            rows.append((side * stop[index] - margins.stop_preload) / robot.effort_limit[index])
             kinds.append(f"stop_{robot.joint_names[index]}")
         return rows, kinds
 
@@ -333,13 +271,8 @@ class BoundProblem:
         variables = ca.vertcat(impulse, ca.vec(X), ca.vec(U))
         self._constraint_fn = ca.Function("g", [variables], [constraints])
         objective = -impulse
-        if self.stops and self.physics == "ideal":
+        if self.stops:
             objective = objective + STOP_LOAD_WEIGHT * self.step * ca.sum2(load[:, self.free_from :])
-        if self.reference is not None:
-            target = self.reference.resample(self.times).tau[:, self.controls].T
-            scale = robot.effort_limit[self.controls][:, None]
-            deviation = (U[:, self.free_from :] - target[:, self.free_from :]) / scale
-            objective = objective + PROXIMITY_WEIGHT * self.step * ca.sumsqr(deviation)
         nlp = {"x": variables, "f": objective, "g": constraints}
         self._nlp_dict = nlp
         n, rows = len(self.free), len(self.path_kinds)
@@ -350,16 +283,6 @@ class BoundProblem:
         x_low = np.tile(np.concatenate([lower_q, -speed]), (N + 1, 1))
         x_high = np.tile(np.concatenate([upper_q, speed]), (N + 1, 1))
         x_start = np.concatenate([self.q0[self.free], np.zeros(n)])
-        if self.physics == "simulator":  # pressed into the stop, at most the simulator's tolerance deep
-            for side, index in zip(self.stop_side, self.stops, strict=True):
-                column = self.free.index(index)
-                limit = robot.lower[index] if side > 0 else robot.upper[index]
-                deepest = limit - side * (self.settings.stop_tolerance - margins.joint)
-                x_low[:, column], x_high[:, column] = min(limit, deepest), max(limit, deepest)
-            for index in self.banded_hip:
-                column = self.free.index(index)
-                x_low[:, column] = max(x_low[0, column], self.q0[index] - LOCK_BAND)
-                x_high[:, column] = min(x_high[0, column], self.q0[index] + LOCK_BAND)
         x_low[0] = x_high[0] = x_start
         x_low[-1, n:] = x_high[-1, n:] = 0.0
         effort = robot.effort_limit[self.controls] - margins.torque
@@ -369,10 +292,7 @@ class BoundProblem:
         self.ubx = np.concatenate([[MAX_IMPULSE], x_high.ravel(), u_high.ravel()])
         path_low = np.zeros((N, rows))
         stop_rows = [k for k, kind in enumerate(self.path_kinds) if kind.startswith("stop_")]
-        # a stop only pushes; once the torques are free it keeps (a share of) the preload
-        share = 1.0 if self.physics == "ideal" else SPRING_PRELOAD_SHARE
-        for row, index in zip(stop_rows, self.stops, strict=True):
-            path_low[self.free_from :, row] = share * margins.stop_preload / robot.effort_limit[index]
+        path_low[: self.free_from, stop_rows] = -np.inf  # the fixed static torques are given, not chosen
         terminal_count = self.terminal_fn.size1_out(0)
         desired = robot.foot_middle_x
         terminal_low = np.zeros(terminal_count)
@@ -383,11 +303,13 @@ class BoundProblem:
 
     def rest_guess(self, impulse: float) -> Trajectory:
         """Standing still in q_0 with the static torques: the plainest initial guess."""
+        nq = self.robot.nq
+        gravity = np.array(pin.computeGeneralizedGravity(self.robot.model, self.robot.data(), self.q0))
         return Trajectory(
             self.times,
             np.tile(self.q0, (self.steps + 1, 1)),
-            np.zeros((self.steps + 1, self.robot.nq)),
-            np.tile(self.static_full, (self.steps, 1)),
+            np.zeros((self.steps + 1, nq)),
+            np.tile(gravity, (self.steps, 1)),
             impulse,
         )
 
@@ -469,7 +391,6 @@ class BoundProblem:
             "horizon_s": self.horizon,
             "end_s": float(self.times[-1]),
             "free_from_s": float(self.times[self.free_from]),
-            "physics": self.physics,
             "variables": int(self.lbx.size),
             "constraints": int(self.lbg.size),
         }

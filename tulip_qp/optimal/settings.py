@@ -42,9 +42,6 @@ class BoundSettings:
         The simulator's recovery test: the ICP within this distance of the desired ICP (m).
     stop_joints : tuple of str
         Joints resting on a mechanical stop (TULip's knee): held on it, the stop pushing only.
-    stop_stiffness, stop_damping, stop_tolerance : float
-        The simulator's stop (N m/rad, N m s/rad, :mod:`tulip_qp.stops`) and how far a stop joint
-        may press past its range end before the simulator calls it out of range (rad).
     """
 
     model: str = "dipm"
@@ -57,16 +54,13 @@ class BoundSettings:
     min_normal_force: float = 1.0
     icp_tolerance: float = _DEFAULTS.icp_tolerance
     stop_joints: tuple[str, ...] = _DEFAULTS.stop_joints
-    stop_stiffness: float = _DEFAULTS.stop_stiffness
-    stop_damping: float = _DEFAULTS.stop_damping
-    stop_tolerance: float = _DEFAULTS.stop_tolerance
 
     def __post_init__(self) -> None:
         if self.hip not in HIP_MODES:
             raise ValueError(f"hip must be one of {', '.join(HIP_MODES)}, got '{self.hip}'")
         if self.direction not in (1, -1):
             raise ValueError(f"direction must be +1 or -1, got {self.direction}")
-        for name in ("sigma", "friction", "icp_tolerance", "stop_stiffness", "stop_damping", "stop_tolerance"):
+        for name in ("sigma", "friction", "icp_tolerance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
@@ -86,17 +80,6 @@ class BoundSettings:
     def end(self) -> float:
         """The push's end c + 3 sigma (s)."""
         return self.centre + 3.0 * self.sigma
-
-    def simulation_config(self) -> SimulationConfig:
-        """The simulator's settings with these limits (the fixed foot, Pinocchio, 1 kHz)."""
-        return SimulationConfig(
-            friction=self.friction,
-            icp_tolerance=self.icp_tolerance,
-            stop_joints=self.stop_joints,
-            stop_stiffness=self.stop_stiffness,
-            stop_damping=self.stop_damping,
-            stop_tolerance=self.stop_tolerance,
-        )
 
     def push_key(self) -> dict:
         """The push and limit settings that change a bound (the cache key without the URDF)."""

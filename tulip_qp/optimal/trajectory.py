@@ -55,11 +55,10 @@ class Trajectory:
         return Trajectory(times, q, v, self.tau[index], self.impulse)
 
     def summary(self) -> dict:
-        """Extremes of the history for reports (rad, rad/s, N m, N, m)."""
+        """Extremes of the history for reports (rad, N m, N, m)."""
         out = {
             "q_min_rad": self.q.min(axis=0).tolist(),
             "q_max_rad": self.q.max(axis=0).tolist(),
-            "v_abs_max_rad_s": np.abs(self.v).max(axis=0).tolist(),
             "tau_abs_max_Nm": np.abs(self.tau).max(axis=0).tolist(),
         }
         if self.wrench is not None:
