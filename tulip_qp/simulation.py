@@ -287,7 +287,7 @@ class Simulator:
             try:
                 raw = controller(q_seen, v_seen, **options)
                 command = np.asarray(raw, dtype=float)
-                if command.shape != (robot.nq,) or not np.all(np.isfinite(command)):
+                if command.shape != (robot.nq,) or not math.isfinite(float(command.sum())):
                     raise ValueError("controller returned a non-finite torque")
             except Exception:  # noqa: BLE001 - a controller bug must not stop the run; it is logged
                 command = np.zeros(robot.nq)
@@ -326,7 +326,7 @@ class Simulator:
             if outcome is not None:
                 break
             q_next, v_next = plant.joint_state()
-            if not (np.all(np.isfinite(q_next)) and np.all(np.isfinite(v_next))):
+            if not math.isfinite(float(q_next.sum() + v_next.sum())):
                 outcome = Outcome(False, "state became non-finite", t, True)
                 break
         count = k + 1

@@ -94,12 +94,14 @@ def rk4_step(
     tau: np.ndarray,
     t: float,
     h: float,
+    first: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """One classical Runge-Kutta step of length h of ``qdot = v, vdot = acceleration(q, v, tau, t)``.
 
-    ``tau`` is held over the step (zero-order hold); q must be Euclidean (true of every planar chain here).
+    ``tau`` is held over the step (zero-order hold); q must be Euclidean (true of every planar chain
+    here). ``first``: ``acceleration(q, v, tau, t)`` if the caller has it already.
     """
-    k1q, k1v = v, acceleration(q, v, tau, t)
+    k1q, k1v = v, acceleration(q, v, tau, t) if first is None else first
     k2q = v + 0.5 * h * k1v
     k2v = acceleration(q + 0.5 * h * k1q, k2q, tau, t + 0.5 * h)
     k3q = v + 0.5 * h * k2v

@@ -40,6 +40,8 @@ class PinocchioFixedFoot:
         self.q = np.zeros(robot.nq)
         self.v = np.zeros(robot.nq)
         self.applicator: PushApplicator | None = None
+        self._start_torque: np.ndarray | None = None  # the torques of the last wrench, and their ABA
+        self._start_acceleration = np.zeros(robot.nq)
 
     def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
         """Start at joint state (q, v) with ``push`` to come."""
@@ -58,7 +60,9 @@ class PinocchioFixedFoot:
         """``substeps`` RK4 steps with the CoP-limited torques of each step's start (module docstring)."""
 
         def advance(applied: np.ndarray, time: float, h: float) -> None:
-            self.q, self.v = rk4_step(self.acceleration, self.q, self.v, applied, time, h)
+            # the wrench's ABA at the step's start is RK4's first stage when the torques were not limited
+            first = self._start_acceleration if applied is self._start_torque else None
+            self.q, self.v = rk4_step(self.acceleration, self.q, self.v, applied, time, h, first)
 
         return fixed_foot_step(
             self.robot, self.config, t, lambda time: self.contact(self.q, self.v, tau, time), advance
@@ -67,9 +71,9 @@ class PinocchioFixedFoot:
     def _inputs(self, q: np.ndarray, force_x: float):
         """Extra generalised torque, ABA external forces, RNEA external forces, ankle correction."""
         robot, data, applicator = self.robot, self.data, self.applicator
-        pin.forwardKinematics(robot.model, data, q)
-        if force_x == 0.0:
+        if force_x == 0.0:  # ABA and RNEA need no placements; ground_wrench runs its own kinematics
             return None, None, None, 0.0
+        pin.forwardKinematics(robot.model, data, q)
         physical = applicator.external_forces(data, force_x)
         if applicator.push.model == "force":
             return None, physical, physical, 0.0
@@ -94,6 +98,7 @@ class PinocchioFixedFoot:
         total = tau + self.stops.torque(q, v) if self.stops else tau
         total = total if extra is None else total + extra
         a = pin.aba(model, data, q, v, total) if fext is None else pin.aba(model, data, q, v, total, fext)
+        self._start_torque, self._start_acceleration = tau, a.copy()
         return ground_wrench(robot, data, q, v, a, fext_rnea, correction)
 
     def contact(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, bool]:
