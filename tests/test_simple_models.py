@@ -19,8 +19,8 @@ from tulip_qp.simple_models import (
     locked_joint_impulse,
     simulate,
     simulate_batch,
-    write_figures,
 )
+from tulip_qp.viz.simple_model_plots import write_figures
 
 THESIS = SimpleModelParams.thesis()
 

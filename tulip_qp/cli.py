@@ -36,7 +36,7 @@ from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, writ
 ROD_MAXIMUM = {"rod": 10.0}
 #: Modules that add their own subcommands through ``register(subparsers)``.
 PLUGINS = (
-    "tulip_qp.simple_models",
+    "tulip_qp.simple_models_cli",
     "tulip_qp.viz.cli",
     "tulip_qp.experiment",
     "tulip_qp.optimal.cli",
