@@ -93,7 +93,28 @@ def _rebind(block) -> None:
         bind()
 
 
-class QpProblem:
+class _RowViews:
+    """The equality and inequality rows of a problem with ``C``, ``lower``, ``upper`` and ``equality_rows``."""
+
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    equality_rows: int
+
+    @property
+    def equalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_eq, b_eq)``: the equality rows (views)."""
+        rows = self.equality_rows
+        return self.C[:rows], self.lower[:rows]
+
+    @property
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(C, l, u)``: the other rows (views; a row may have ``l = u`` this step)."""
+        rows = self.equality_rows
+        return self.C[rows:], self.lower[rows:], self.upper[rows:]
+
+
+class QpProblem(_RowViews):
     """The stacked QP of one controller: tasks' rows, constraints' rows and variable bounds (module docstring).
 
     Blocks whose class sets ``constant = True`` are computed once, when the problem is built. A
@@ -186,18 +207,6 @@ class QpProblem:
         np.multiply(self.b, self._minus_double_weights, out=self._weighted_targets)
         np.dot(self.A.T, self._weighted_targets, out=self.g)
 
-    @property
-    def equalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(A_eq, b_eq)``: the equality rows (views)."""
-        rows = self.equality_rows
-        return self.C[:rows], self.lower[:rows]
-
-    @property
-    def inequalities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(C, l, u)``: the other rows (views; a row may have ``l = u`` this step)."""
-        rows = self.equality_rows
-        return self.C[rows:], self.lower[rows:], self.upper[rows:]
-
     def relaxed(self, relaxable: np.ndarray, slack_weight: float) -> RelaxedProblem:
         """The problem with a slack ``s_i >= 0`` on the bounds of the ``relaxable`` variables.
 
@@ -208,7 +217,7 @@ class QpProblem:
         return RelaxedProblem(self, np.asarray(relaxable, dtype=int), slack_weight)
 
 
-class RelaxedProblem:
+class RelaxedProblem(_RowViews):
     """Plain arrays of a relaxed :class:`QpProblem` over ``[x, s]`` (see :meth:`QpProblem.relaxed`)."""
 
     def __init__(self, problem: QpProblem, relaxable: np.ndarray, slack_weight: float) -> None:
@@ -235,15 +244,3 @@ class RelaxedProblem:
         self.x_lower[relaxable], self.x_upper[relaxable] = -np.inf, np.inf
         self.lower_all = np.concatenate([self.x_lower, self.lower])
         self.upper_all = np.concatenate([self.x_upper, self.upper])
-
-    @property
-    def equalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(A_eq, b_eq)``."""
-        rows = self.equality_rows
-        return self.C[:rows], self.lower[:rows]
-
-    @property
-    def inequalities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(C, l, u)`` of the other rows."""
-        rows = self.equality_rows
-        return self.C[rows:], self.lower[rows:], self.upper[rows:]
