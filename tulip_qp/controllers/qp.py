@@ -53,6 +53,7 @@ otherwise, ``"fallback"`` on a failed solve.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -97,6 +98,10 @@ class QpController:
         Control period (s), for the joint-limit bounds and the observer.
     strict
         Let exceptions inside the solver propagate (for debugging) instead of falling back.
+    extra_tasks
+        A function of the QP layout returning further tasks (:class:`tulip_qp.tasks.Task`) after the
+        QP's own, e.g. the plan tracking of
+        :class:`tulip_qp.controllers.mpc.MpcController`; None: none.
     """
 
     def __init__(
@@ -107,6 +112,7 @@ class QpController:
         solver: str = "daqp",
         dt: float = 1e-3,
         strict: bool = False,
+        extra_tasks: Callable[[QpLayout], list] | None = None,
     ) -> None:
         gains = QpGains() if gains is None else gains
         self.robot = robot
@@ -185,6 +191,8 @@ class QpController:
                     stops,
                 )
             )
+        if extra_tasks is not None:
+            tasks.extend(extra_tasks(layout))
         self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)

@@ -2,8 +2,9 @@
 
 from tulip_qp.tasks.base import Task
 from tulip_qp.tasks.linear_momentum import IcpMomentumTask
+from tulip_qp.tasks.plan_tracking import PlanTrackingTask
 from tulip_qp.tasks.posture import PostureTask
 from tulip_qp.tasks.regularization import RegularizationTask
 from tulip_qp.tasks.trunk_orientation import TrunkOrientationTask
 
-__all__ = ["IcpMomentumTask", "PostureTask", "RegularizationTask", "Task", "TrunkOrientationTask"]
+__all__ = ["IcpMomentumTask", "PlanTrackingTask", "PostureTask", "RegularizationTask", "Task", "TrunkOrientationTask"]

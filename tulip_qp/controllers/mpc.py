@@ -1,0 +1,202 @@
+"""Receding-horizon balance control on top of the 1 kHz QP: ``mpc`` (hip free) and ``mpc-ankle`` (hip locked).
+
+Why this design
+---------------
+A one-step QP cannot plan when to spin the trunk up and when to brake it before its range and its
+effort run out (issue 12). The physical limit's optimal trajectories (``tulip-qp bound``) swing the
+hip by about 1 rad and end at rest with the CoM over the toe, so a reduced model linearised about
+upright (the LIPFM of thesis chapter 5) misjudges exactly the torques and CoP that decide the
+limit. The plan therefore uses the **full planar model** with the joint accelerations as its inputs
+(:mod:`tulip_qp.mpc.planner`): the dynamics of the plan are then an exact double integrator, all
+the nonlinearity sits in the constraint rows (torque, CoP, friction, F_z from the RNEA), and those
+are linearised with Pinocchio's analytic RNEA derivatives, no CasADi needed. One real-time
+iteration (RTI) of SQP per plan gives a dense condensed QP of ``N n`` variables, which DAQP, the
+1 kHz QP's own solver, solves exactly and deterministically in a few milliseconds.
+
+Timing (deterministic, no wall clock in the loop)
+-------------------------------------------------
+A plan is computed every ``period = h`` (the plan's grid step, default 20 ms) from the state the
+QP estimated at that step, and is **used one period later**: the plan computed at ``t`` starts at
+``t + h`` from the state predicted there (the measured state carried on with the acceleration the
+QP is tracking over ``[t, t + h]``), as a plan computed on the robot would be. A plan whose QP has
+no solution is a failed plan, counted in :attr:`MpcController.plan_failures`; the QP then tracks
+the last plan on (after its horizon: its final rest posture), or, before any plan, runs on its own
+ICP task. Nothing raises inside the loop; ``status.solver_failed`` is the 1 kHz QP's, as for ``qp``.
+
+The push
+--------
+Causal: the plan sees the push only through the state and the momentum observer of the QP
+(``controller.observer.estimate``), assumed to decay over the horizon (``PlanSettings.push_decay``).
+
+The 1 kHz layer
+---------------
+:class:`tulip_qp.controllers.qp.QpController` with one more task, :class:`PlanTrackingTask`
+(plan's acceleration plus a PD on its error), weighted above the ICP task, so the QP's hard
+per-step rows (CoP, friction, torque, joint range and viability) stay in charge. ``mpc-ankle`` is
+``qp-ankle`` (the dominant hip lock) with a plan of the ankle alone, the hip held.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.controllers.qp import QpController
+from tulip_qp.controllers.qp_gains import QpGains
+from tulip_qp.model import Robot
+from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
+from tulip_qp.posture import nominal_posture
+from tulip_qp.tasks import PlanTrackingTask
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """The plan's settings and the 1 kHz tracking of it.
+
+    Attributes
+    ----------
+    plan : PlanSettings
+        Grid (its step is the re-planning period), weights and margins of the plan.
+    tracking_weight : float
+        Weight of the plan-tracking rows (per (rad/s^2)^2); the ICP task's is 1 per (m/s^2)^2.
+    tracking_stiffness, tracking_damping : float
+        K_p (1/s^2) and K_d (1/s) on the plan's error.
+    cold_iterations : int
+        SQP iterations of a plan without a warm start (the first one of a run); later plans take one.
+    """
+
+    plan: PlanSettings = field(default_factory=PlanSettings)
+    tracking_weight: float = 10.0
+    tracking_stiffness: float = 100.0
+    tracking_damping: float = 20.0
+    cold_iterations: int = 3
+
+
+class MpcController:
+    """Plan every ``settings.plan.step`` seconds, track the plan with the QP (module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    hip_locked
+        True for ``mpc-ankle``, False for ``mpc``.
+    gains
+        The 1 kHz QP's settings (:class:`QpGains`).
+    settings
+        :class:`MpcSettings`.
+    solver
+        The 1 kHz QP's backend.
+    dt
+        Control period (s); the plan's step must be a whole number of them.
+    strict
+        Let exceptions of the QP's solver propagate (debugging).
+    record
+        Keep every plan with its start step in :attr:`plans` (plots, benchmarks).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        hip_locked: bool,
+        gains: QpGains | None = None,
+        settings: MpcSettings | None = None,
+        solver: str = "daqp",
+        dt: float = 1e-3,
+        strict: bool = False,
+        record: bool = False,
+    ) -> None:
+        self.settings = settings = MpcSettings() if settings is None else settings
+        self.robot = robot
+        self.name = "mpc-ankle" if hip_locked else "mpc"
+        self.dt = dt
+        self.period_steps = round(settings.plan.step / dt)
+        if self.period_steps < 1 or abs(self.period_steps * dt - settings.plan.step) > 1e-9:
+            raise ValueError(f"the plan's step {settings.plan.step} s must be a whole number of control periods {dt} s")
+        gains = QpGains() if gains is None else gains
+        stops = [robot.joint_names.index(name) for name in gains.stop_joints if name in robot.joint_names]
+        torque_joints = [j for j in range(robot.nq) if j not in stops]
+        planned = [robot.ankle] if hip_locked else torque_joints
+        self.tracking = None
+
+        def tracking_task(layout) -> list:
+            self.tracking = PlanTrackingTask(
+                layout, planned, settings.tracking_weight, settings.tracking_stiffness, settings.tracking_damping
+            )
+            return [self.tracking]
+
+        self.qp = QpController(robot, hip_locked, gains, solver, dt, strict, extra_tasks=tracking_task)
+        self.icp_desired = self.qp.icp_desired
+        nominal = nominal_posture(robot, self.icp_desired)
+        self.planner = BalancePlanner(robot, planned, torque_joints, nominal, settings.plan)
+        self.record = record
+        self.reset()
+
+    @property
+    def observer(self):
+        """The QP's momentum observer (the plan's only knowledge of the push)."""
+        return self.qp.observer
+
+    def reset(self) -> None:
+        """Forget plans, counters and the QP's state."""
+        self.qp.reset()
+        self.planner.reset()
+        self.tracking.clear()
+        self.status = ControllerStatus()
+        self.step = 0
+        self.plan: Plan | None = None
+        self.plan_start = 0
+        self.pending: tuple[Plan, int] | None = None
+        self.plan_failures = 0
+        self.plan_count = 0
+        self.plans: list[tuple[int, Plan]] = []
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        foot: tuple[np.ndarray, np.ndarray] | None = None,
+        torque: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Joint torques (N m), as :meth:`QpController.__call__`; plans on every period's step."""
+        step = self.step
+        if self.pending is not None and self.pending[1] <= step:
+            self.plan, self.plan_start = self.pending
+            self.pending = None
+        if self.plan is None:
+            self.tracking.clear()
+        else:
+            self.tracking.set_reference(*self.plan.reference((step - self.plan_start) * self.dt))
+        tau = self.qp(q, v, foot, torque)
+        self.status = self.qp.status
+        if step % self.period_steps == 0:
+            self._replan(step)
+        self.step = step + 1
+        return tau
+
+    def _replan(self, step: int) -> None:
+        """Plan from this step's estimated state, to start one period later (module docstring)."""
+        state, h = self.qp.state, self.settings.plan.step
+        q, v = state.q.copy(), state.v.copy()
+        if self.plan is None:
+            acceleration = self.qp.planned_acceleration
+        else:
+            acceleration = self.plan.reference((step - self.plan_start) * self.dt)[2]
+        q += h * v + 0.5 * h * h * acceleration
+        v += h * acceleration
+        observer = self.qp.observer
+        external = np.zeros(self.robot.floating_model.nv) if observer is None else observer.estimate
+        iterations = self.settings.cold_iterations if self.planner.guess is None else 1
+        self.plan_count += 1
+        plan = None
+        if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
+            plan = self.planner.solve(q, v, external, iterations)
+        if plan is None:
+            self.plan_failures += 1
+            return
+        start = step + self.period_steps
+        self.pending = (plan, start)
+        if self.record:
+            self.plans.append((start, plan))

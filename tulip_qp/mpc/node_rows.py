@@ -1,0 +1,137 @@
+"""The plan's constraint rows at one node, and their Jacobians, from Pinocchio's RNEA derivatives.
+
+With joint accelerations as the plan's inputs, the dynamics of the plan are a double integrator
+(exact); every nonlinearity of the robot sits in what the accelerations cost: the generalised force
+of the free-foot model (:attr:`tulip_qp.model.Robot.floating_model`, the foot held still at the
+origin) that realises ``(q, v, a)`` under the observed push ``tau_ext``,
+
+    F(q, v, a) = RNEA(q, v, a) - tau_ext = [F_x, F_z, M_y, tau_1 .. tau_n]
+
+(the foot rows are the ground wrench about the foot's origin, as the QP's foot rows
+``M_fj a + h_f - tau_ext,f = B f``; the joint rows the joint torques). With both sole edges at the
+sole height ``z_s``, the normal forces at heel and toe follow from the wrench:
+
+    f_z,heel = (M_y - z_s F_x + x_toe F_z) / (x_toe - x_heel)
+    f_z,toe  = F_z - f_z,heel
+
+The rows of one node, in this order, with their bounds (:meth:`NodeRows.bounds`):
+
+    tau_j            in [-effort_j, effort_j]   for each joint without a mechanical stop
+    f_z,heel, f_z,toe  >= f_min                 (the CoP inside the foot: thesis eq. 7-2 with the true F_z)
+    F_x - mu' F_z    <= 0,  -F_x - mu' F_z <= 0 (friction; heel and toe share F_x as their F_z)
+    F_z              >= F_min
+
+A joint resting on a mechanical stop (the TULip knee) is held still by the plan: its torque is
+whatever the chain needs less the stop's share, so it has no torque row. The Jacobians with
+respect to the planned joints' ``(q, v, a)`` come from ``pinocchio.computeRNEADerivatives``
+(Carpentier & Mansard 2018; Pinocchio fills the whole mass matrix ``dF/da``), analytic, one pass per node.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from tulip_qp.model import Robot
+from tulip_qp.step_state import FOOT
+
+#: Ground-wrench rows of the generalised force: F_x, F_z, M_y.
+FX, FZ, MY = 0, 1, 2
+
+
+class NodeRows:
+    """Values and Jacobians of one node's constraint rows (module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    planned
+        Indices in q of the joints the plan moves; the others are held at their position.
+    torque_joints
+        Indices in q of the joints with a torque row (those without a mechanical stop).
+    contact_force_minimum, min_normal_force
+        ``f_min`` at heel and toe and ``F_min`` for F_z (N).
+    friction
+        ``mu'``, the friction coefficient the plan may use (-).
+    nodes
+        Most nodes one :meth:`evaluate` call takes (its buffers are allocated here).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        planned: list[int],
+        torque_joints: list[int],
+        contact_force_minimum: float,
+        min_normal_force: float,
+        friction: float,
+        nodes: int,
+    ) -> None:
+        self.model = robot.floating_model
+        self.data = self.model.createData()
+        model = self.model
+        heel, toe = (model.frames[model.getFrameId(name)].placement.translation for name in ("heel", "toe"))
+        if abs(heel[2] - toe[2]) > 1e-9:
+            raise ValueError("the plan's CoP rows need heel and toe at the same height")
+        length = toe[0] - heel[0]
+        # f_z,heel = c . [F_x, F_z, M_y], f_z,toe = F_z - f_z,heel
+        heel_row = np.array([-heel[2], toe[0], 1.0]) / length
+        self.planned = [FOOT + j for j in planned]
+        torques = [FOOT + j for j in torque_joints]
+        wrench_map = np.zeros((5 + len(torques), model.nv))  # rows of the node from F
+        for row, column in enumerate(torques):
+            wrench_map[row, column] = 1.0
+        n = len(torques)
+        wrench_map[n, :FOOT] = heel_row
+        wrench_map[n + 1, :FOOT] = np.array([0.0, 1.0, 0.0]) - heel_row
+        wrench_map[n + 2, [FX, FZ]] = 1.0, -friction
+        wrench_map[n + 3, [FX, FZ]] = -1.0, -friction
+        wrench_map[n + 4, FZ] = 1.0
+        self.wrench_map = wrench_map
+        self.rows = len(wrench_map)
+        effort = robot.effort_limit[torque_joints]
+        inf = np.inf
+        self.lower = np.concatenate(
+            [-effort, [contact_force_minimum, contact_force_minimum, -inf, -inf, min_normal_force]]
+        )
+        self.upper = np.concatenate([effort, [inf, inf, 0.0, 0.0, inf]])
+        self._values = (np.zeros(model.nv), np.zeros(model.nv), np.zeros(model.nv))
+        self._configuration = np.zeros((nodes, model.nv))
+        self._velocity = np.zeros((nodes, model.nv))
+        self._acceleration = np.zeros((nodes, model.nv))
+        self._force = np.zeros((nodes, model.nv))
+        self._dq = np.zeros((nodes, model.nv, len(planned)))
+        self._dv = np.zeros_like(self._dq)
+        self._da = np.zeros_like(self._dq)
+
+    def evaluate(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, external: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Row values ``g`` (K, rows) and Jacobians ``dg/dq, dg/dv, dg/da`` (K, rows, planned) at K nodes.
+
+        ``q, v, a`` (K, nq) are joint states (rad, rad/s, rad/s^2), ``external`` (K, nv) the push's
+        generalised force on the free-foot model's coordinates (N, N m).
+        """
+        nodes = len(q)
+        self._configuration[:nodes, FOOT:], self._velocity[:nodes, FOOT:], self._acceleration[:nodes, FOOT:] = q, v, a
+        model, data, planned = self.model, self.data, self.planned
+        force, dq, dv, da = self._force[:nodes], self._dq[:nodes], self._dv[:nodes], self._da[:nodes]
+        for k in range(nodes):
+            derivatives = pin.computeRNEADerivatives(
+                model, data, self._configuration[k], self._velocity[k], self._acceleration[k]
+            )
+            force[k] = data.tau
+            dq[k], dv[k], da[k] = (derivative[:, planned] for derivative in derivatives)
+        rows = self.wrench_map
+        return (force - external) @ rows.T, rows @ dq, rows @ dv, rows @ da
+
+    def values(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, external: np.ndarray) -> np.ndarray:
+        """Row values only (one RNEA pass), for checks."""
+        configuration, velocity, acceleration = self._values
+        configuration[FOOT:], velocity[FOOT:], acceleration[FOOT:] = q, v, a
+        return self.wrench_map @ (pin.rnea(self.model, self.data, configuration, velocity, acceleration) - external)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` of the rows."""
+        return self.lower, self.upper

@@ -1,0 +1,69 @@
+"""Tracking of a receding-horizon plan: desired joint accelerations from the plan's reference.
+
+The plan (:mod:`tulip_qp.mpc.planner`) gives, at the current time, a reference ``(q_r, v_r, a_r)``
+for the joints it moves. The task asks each of them for
+
+    qddot_des = a_r + K_p (q_r - q) + K_d (v_r - v),
+
+the feedforward acceleration of the plan and a PD on the plan's error (computed-torque tracking).
+Weighted above the QP's ICP task, it sets the motion while a plan is active; the QP's hard rows
+(CoP, friction, torque, joint range) still decide what is done. Without a plan its rows are zero
+(:meth:`PlanTrackingTask.clear`) and the QP's own tasks act alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tulip_qp.qp_problem import QpLayout
+from tulip_qp.step_state import StepState
+
+
+class PlanTrackingTask:
+    """PD-plus-feedforward rows ``a_i = a_r,i + K_p (q_r,i - q_i) + K_d (v_r,i - v_i)`` on ``joints``.
+
+    Parameters
+    ----------
+    layout
+        The QP's variables.
+    joints
+        Indices in q of the planned joints.
+    weight
+        Task weight (per (rad/s^2)^2).
+    stiffness, damping
+        K_p (1/s^2) and K_d (1/s).
+    """
+
+    name = "plan_tracking"
+
+    def __init__(self, layout: QpLayout, joints: list[int], weight: float, stiffness: float, damping: float) -> None:
+        self.joints = list(joints)
+        self.stiffness = stiffness
+        self.damping = damping
+        self.A = np.zeros((len(self.joints), layout.nx))
+        self.b = np.zeros(len(self.joints))
+        self.weights = np.full(len(self.joints), weight)
+        self.reference: tuple[list[float], list[float], list[float]] | None = None
+
+    def set_reference(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+        """The plan's ``(q_r, v_r, a_r)`` of this step (rad, rad/s, rad/s^2; all joints)."""
+        self.reference = (q.tolist(), v.tolist(), a.tolist())
+
+    def clear(self) -> None:
+        """No plan: the rows become zero."""
+        self.reference = None
+
+    def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
+        """``b_i`` from the reference and the state; zero rows without a reference."""
+        if self.reference is None:
+            self.A[:] = 0.0
+            self.b[:] = 0.0
+            return self.A, self.b
+        q_ref, v_ref, a_ref = self.reference
+        q, v = state.q_values, state.v_values
+        for row, joint in enumerate(self.joints):
+            self.A[row, joint] = 1.0
+            self.b[row] = (
+                a_ref[joint] + self.stiffness * (q_ref[joint] - q[joint]) + self.damping * (v_ref[joint] - v[joint])
+            )
+        return self.A, self.b
