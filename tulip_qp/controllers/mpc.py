@@ -63,8 +63,8 @@ class MpcSettings:
         Weight of the plan-tracking rows (per (rad/s^2)^2); the ICP task's is 1 per (m/s^2)^2.
     tracking_stiffness, tracking_damping : float
         K_p (1/s^2) and K_d (1/s) on the plan's error.
-    cold_iterations : int
-        SQP iterations of a plan without a warm start (the first one of a run); later plans take one.
+    cold_iterations, warm_iterations : int
+        SQP iterations of a plan without a warm start (the first one of a run) and of later plans.
     """
 
     plan: PlanSettings = field(default_factory=PlanSettings)
@@ -72,6 +72,7 @@ class MpcSettings:
     tracking_stiffness: float = 100.0
     tracking_damping: float = 20.0
     cold_iterations: int = 3
+    warm_iterations: int = 1
 
 
 class MpcController:
@@ -188,7 +189,8 @@ class MpcController:
         v += h * acceleration
         observer = self.qp.observer
         external = np.zeros(self.robot.floating_model.nv) if observer is None else observer.estimate
-        iterations = self.settings.cold_iterations if self.planner.guess is None else 1
+        settings = self.settings
+        iterations = settings.cold_iterations if self.planner.guess is None else settings.warm_iterations
         self.plan_count += 1
         plan = None
         if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):

@@ -215,8 +215,9 @@ class BalancePlanner:
         self._points = np.arange(2 * N)
         self._point_C = self.C[self._point_state]
         self._point_D = self.D[self._point_state]
-        # the push is held over each interval, as its acceleration is
-        self._decay = np.exp(-self._point_acceleration * h / s.push_decay)
+        # the push is held over each interval, as its acceleration is; the plan starts one step after
+        # the push was observed
+        self._decay = np.exp(-(self._point_acceleration + 1) * h / s.push_decay)
         self.guess: np.ndarray | None = None  # accelerations (N, n) of the linearisation point
         self.last_status = 0
         self.last_slack = (0.0, 0.0)
@@ -237,7 +238,8 @@ class BalancePlanner:
 
     def solve(self, q0: np.ndarray, v0: np.ndarray, external: np.ndarray, iterations: int = 1) -> Plan | None:
         """A plan from joint state ``(q0, v0)`` (rad, rad/s) under the push ``external`` (free-foot
-        coordinates), with ``iterations`` SQP iterations; None if the QP has no solution.
+        coordinates), with up to ``iterations`` SQP iterations (the last whose QP was solved); None if
+        the first QP has no solution.
 
         The held joints keep ``q0`` with zero rate. The linearisation point is the previous plan
         shifted by one interval (:meth:`shift`), or rest."""
@@ -248,10 +250,10 @@ class BalancePlanner:
         guess = np.zeros((self.N, self.n)) if self.guess is None else self.guess
         plan = None
         for _ in range(iterations):
-            plan = self._iterate(q0, v0, external, guess)
-            if plan is None:
+            step = self._iterate(q0, v0, external, guess)
+            if step is None:  # the last iteration's plan stands
                 break
-            guess = plan.a[:, self.planned]
+            plan, guess = step, step.a[:, self.planned]
         self.guess = np.vstack([guess[1:], np.zeros((1, self.n))])  # the next plan starts one interval later
         return plan
 

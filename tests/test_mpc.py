@@ -1,0 +1,167 @@
+"""The receding-horizon controller (issue 12): the plan meets its own rows, rest, failed plans, random states."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import tulip_qp.mpc.planner as planner_module
+from tulip_qp.controllers.mpc import MpcController, MpcSettings
+from tulip_qp.controllers.qp import QpController
+from tulip_qp.model import load_robot
+from tulip_qp.mpc.planner import BalancePlanner, PlanSettings
+from tulip_qp.posture import equilibrium_posture, nominal_posture
+from tulip_qp.push import GaussianPush
+from tulip_qp.simulation import Simulator
+
+ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
+#: Rows of a plan after a few SQP iterations hold to this fraction of their scale (24 N m for torques, 100 N
+#: for forces: 0.024 N m, 0.1 N); a wrong Jacobian breaks them by percent (measured 0.1 on unconverged plans).
+ROW_TOLERANCE = 1e-3
+#: The planner's DAQP, reporting infeasibility (exit flag -1) on every plan; the 1 kHz QP keeps the real one.
+FAILING_DAQP = SimpleNamespace(solve=lambda H, f, *rows: (np.zeros(len(f)), 0.0, -1, {}))
+
+
+def _planner(robot, hip_locked: bool = False, plan: PlanSettings | None = None) -> BalancePlanner:
+    free = [j for j in range(robot.nq) if robot.joint_names[j] != "knee_pitch"]
+    planned = [robot.ankle] if hip_locked else free
+    return BalancePlanner(robot, planned, free, nominal_posture(robot), plan or PlanSettings())
+
+
+def _worst_violation(planner: BalancePlanner, plan, external: np.ndarray) -> float:
+    """Largest violation of the nonlinear node rows at both ends of every interval, relative to its scale."""
+    lower, upper = planner.node.bounds()
+    scale = np.concatenate([np.ones(planner.node.rows - 5) * 24.0, np.full(5, 100.0)])
+    worst = 0.0
+    for k in range(planner.N):
+        for q, v in ((plan.q[k], plan.v[k]), (plan.q[k + 1], plan.v[k + 1])):
+            values = planner.node.values(q, v, plan.a[k], planner._decay[k] * external)
+            worst = max(worst, float((np.maximum(lower - values, values - upper) / scale).max()))
+    return worst
+
+
+def _check_plan(robot, planner: BalancePlanner, plan, q0: np.ndarray, v0: np.ndarray, external: np.ndarray) -> None:
+    """Double integrator, ranges, speeds, terminal rest and ICP, node rows: everything the plan promises."""
+    h, planned = planner.settings.step, planner.planned
+    assert plan.q[0] == pytest.approx(q0, abs=1e-12)
+    np.testing.assert_allclose(plan.q[1:], plan.q[:-1] + h * plan.v[:-1] + 0.5 * h * h * plan.a, atol=1e-12)
+    np.testing.assert_allclose(plan.v[1:], plan.v[:-1] + h * plan.a, atol=1e-12)
+    margin = planner.settings.position_margin
+    assert np.all(plan.q[1:, planned] >= robot.lower[planned] + margin - 1e-9)
+    assert np.all(plan.q[1:, planned] <= robot.upper[planned] - margin + 1e-9)
+    above_ankle = [j for j in planned if j != robot.ankle]
+    # the terminal rows are an exact penalty: met to the solver's tolerance
+    assert plan.v[-1, above_ankle] == pytest.approx(0.0, abs=1e-5)
+    icp = planner.terminal.evaluate(plan.q[-1], plan.v[-1])[0]
+    assert planner.terminal.lower - 1e-5 <= icp <= planner.terminal.upper + 1e-5
+    assert planner.last_slack == pytest.approx((0.0, 0.0), abs=1e-5)
+    assert _worst_violation(planner, plan, external) <= ROW_TOLERANCE
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_plan_of_a_pushed_state_meets_its_constraints(name):
+    """A forward fall the ankle alone cannot stop (its ICP beyond the ankle's reach): the plan bends the
+    hip, and along it every torque, CoP, friction and F_z row holds at both ends of every interval."""
+    robot = ROBOTS[name]
+    planner = _planner(robot)
+    q0, v0 = nominal_posture(robot), np.zeros(robot.nq)
+    v0[robot.ankle] = -0.55 * robot.pitch_sign(robot.ankle)
+    assert planner.terminal.evaluate(q0, v0)[0] > planner.terminal.upper  # not capturable with the ankle
+    external = np.zeros(robot.floating_model.nv)
+    plan = planner.solve(q0, v0, external, iterations=4)
+    assert plan is not None
+    _check_plan(robot, planner, plan, q0, v0, external)
+    assert np.abs(plan.q[:, robot.hip] - q0[robot.hip]).max() > 0.1  # the hip strategy
+    # with the hip locked the same state has no capturing plan: the terminal slack says so
+    locked = _planner(robot, hip_locked=True)
+    assert locked.solve(q0, v0, external, iterations=4) is not None
+    assert locked.last_slack[0] > 1e-3
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    name=st.sampled_from(["dipm", "tulip"]),
+    ankle=st.floats(-0.08, 0.08),
+    hip=st.floats(-0.4, 0.4),
+    rates=st.lists(st.floats(-0.15, 0.15), min_size=2, max_size=2),
+    push=st.floats(-20.0, 20.0),
+)
+def test_plans_of_random_standing_states_meet_their_constraints(name, ankle, hip, rates, push):
+    """Random slowly moving standing states (CoM over the foot) under a small observed push: capturable,
+    and the converged plan keeps every row (the QP's hypothesis test, for the plan)."""
+    robot = ROBOTS[name]
+    q0 = nominal_posture(robot)
+    q0[robot.ankle] += ankle
+    q0[robot.hip] += hip
+    v0 = np.zeros(robot.nq)
+    v0[[robot.ankle, robot.hip]] = rates
+    com = pin.centerOfMass(robot.model, robot.data(), q0)
+    assume(robot.heel_x + 0.03 <= com[0] <= robot.toe_x - 0.06)
+    model = robot.floating_model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, robot.floating_configuration(q0))
+    pin.updateFramePlacements(model, data)
+    jacobian = pin.getFrameJacobian(model, data, model.getFrameId("push"), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    external = push * jacobian[0]
+    planner = _planner(robot)
+    plan = planner.solve(q0, v0, external, iterations=4)
+    assert plan is not None
+    _check_plan(robot, planner, plan, q0, v0, external)
+
+
+@pytest.mark.parametrize("hip_locked", [False, True])
+def test_holds_still_at_rest(hip_locked):
+    """At its equilibrium posture the controller sends gravity compensation and does not drift over 1 s."""
+    robot = ROBOTS["dipm"]
+    controller = MpcController(robot, hip_locked)
+    simulator = Simulator(robot)
+    q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
+    controller.reset()
+    tau = controller(q0, np.zeros(robot.nq))
+    gravity = pin.computeGeneralizedGravity(robot.model, robot.data(), q0)
+    assert tau == pytest.approx(gravity, abs=1e-6)
+    log = simulator.run(controller, GaussianPush.from_impulse(1e-9), q0, duration=1.0)
+    assert np.abs(log.q - q0).max() < 1e-6
+    assert np.abs(log.v).max() < 1e-5
+    assert controller.plan_failures == 0
+    assert controller.plan_count == (len(log.t) - 1) // controller.period_steps + 1  # one at every period's step
+
+
+def test_failed_plans_fall_back_without_raising(monkeypatch):
+    """With every plan failing, nothing raises, every plan is counted as failed, the QP runs on its own ICP
+    task (the same torques as ``qp``) and ``status.solver_failed`` stays the 1 kHz QP's."""
+    robot = ROBOTS["dipm"]
+    controller = MpcController(robot, hip_locked=False)
+    reference = QpController(robot, hip_locked=False)
+    simulator = Simulator(robot)
+    q0 = equilibrium_posture(robot, reference, reference.icp_desired, simulator.stop_torque)
+
+    monkeypatch.setattr(planner_module, "daqp", FAILING_DAQP)
+    push = GaussianPush.from_impulse(4.0)
+    log = simulator.run(controller, push, q0, duration=0.3)
+    assert controller.plan_count == (len(log.t) - 1) // controller.period_steps + 1
+    assert controller.plan_failures == controller.plan_count
+    assert controller.plan is None and not log.solver_failed.any()
+    assert np.allclose(log.tau_command, simulator.run(reference, push, q0, duration=0.3).tau_command, atol=1e-9)
+
+
+def test_a_failed_plan_keeps_the_last_one(monkeypatch):
+    """Plans fail after the first: the QP goes on tracking the first plan, whose end is its rest posture."""
+    robot = ROBOTS["dipm"]
+    controller = MpcController(robot, hip_locked=False, settings=MpcSettings())
+    q0 = equilibrium_posture(robot, controller, controller.icp_desired, Simulator(robot).stop_torque)
+    controller.reset()
+    v = np.zeros(robot.nq)
+    controller(q0, v)  # step 0 plans
+    assert controller.pending is not None and controller.plan_failures == 0
+    monkeypatch.setattr(planner_module, "daqp", FAILING_DAQP)
+    for _ in range(3 * controller.period_steps):
+        tau = controller(q0, v)
+        assert np.all(np.isfinite(tau))
+    assert controller.plan is not None and controller.tracking.reference is not None
+    assert controller.plan_failures == 3
