@@ -6,7 +6,7 @@ from tulip_qp.controllers.base import MODES, Controller, ControllerStatus
 from tulip_qp.controllers.vmc import VmcController
 from tulip_qp.model import Robot
 
-CONTROLLERS = ("vmc-ankle", "vmc-hip-ankle", "qp-ankle", "qp")
+CONTROLLERS = ("vmc-ankle", "vmc-hip-ankle", "qp-ankle", "qp", "mpc-ankle", "mpc")
 
 
 def make_controller(name: str, robot: Robot, **options) -> Controller:
@@ -15,7 +15,8 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
     VMC options: ``gains`` (preset name or :class:`VmcGains`), ``dt``,
     ``icp_desired``, ``body_point``. QP options: ``gains`` (a :class:`QpGains`), ``solver``,
     ``dt``, ``strict`` and any field of :class:`QpGains` (e.g. ``icp_gain=10.0``), which
-    overrides ``gains``.
+    overrides ``gains``. MPC options: those of the QP, and ``settings`` (a
+    :class:`tulip_qp.controllers.mpc.MpcSettings`) and ``record``.
     """
     if name in ("vmc-ankle", "vmc-hip-ankle"):
         return VmcController(robot, lunging=(name == "vmc-hip-ankle"), **options)
@@ -26,6 +27,14 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
         arguments = {key: options.pop(key) for key in ("solver", "dt", "strict") if key in options}
         gains = options.pop("gains", None) or QpGains()
         return QpController(robot, hip_locked=(name == "qp-ankle"), gains=gains.with_(**options), **arguments)
+    if name in ("mpc", "mpc-ankle"):
+        from tulip_qp.controllers.mpc import MpcController
+        from tulip_qp.controllers.qp_gains import QpGains
+
+        keys = ("solver", "dt", "strict", "settings", "record")
+        arguments = {key: options.pop(key) for key in keys if key in options}
+        gains = options.pop("gains", None) or QpGains()
+        return MpcController(robot, hip_locked=(name == "mpc-ankle"), gains=gains.with_(**options), **arguments)
     raise ValueError(f"unknown controller '{name}' (known: {', '.join(CONTROLLERS)})")
 
 
