@@ -148,7 +148,8 @@ def test_the_experiment_lists_each_search_once_and_prints_three_tables():
     rows = experiment_jobs("tulip", ("pinocchio", "mujoco"))
     searches = {search for _, _, search in rows}
     # vmc-hip-ankle with every effect in Pinocchio belongs to tables 1 and 3: one search
-    assert len(rows) == 2 + 10 + 6 + 4 and len(searches) == len(rows) - 2
+    assert len(rows) == 2 + 10 + 10 + 4 and len(searches) == len(rows) - 2
+    assert {search.controller for table, _, search in rows if table == "qp"} >= {"mpc", "mpc-ankle"}
     fake = []
     for table, effects, search in rows:
         fake.append(
@@ -168,3 +169,8 @@ def test_the_experiment_lists_each_search_once_and_prints_three_tables():
         )
     text = format_tables(fake)
     assert text.count("Table ") >= 4 and "| ideal |" in text and "| sea |" in text and "mujoco" in text
+    # --tables qp: only the QP table's searches, and only its table printed
+    only_qp = experiment_jobs("tulip", ("pinocchio",), tables=("qp",))
+    assert {table for table, _, _ in only_qp} == {"qp"} and len(only_qp) == 5
+    text = format_tables([row for row in fake if row["table"] == "qp"])
+    assert "Table 3" in text and "Table 1" not in text and "Table 4" not in text

@@ -122,6 +122,7 @@ CASES = {
     # experiment
     "experiment --model": (["experiment", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
     "experiment --engines": (["experiment", "--engines", "bullet"], ["--engines", "'bullet'"]),
+    "experiment --tables": (["experiment", "--tables", "table-9"], ["--tables", "'table-9'"]),
     "experiment --sensing-seed": (["experiment", "--sensing-seed", "-1"], ["sensing_seed", "-1"]),
     "experiment --workers": (["experiment", "--workers", "0"], ["workers", "0"]),
     "experiment --json": (["experiment", "--json", "DIR"], ["--json", "DIR"]),

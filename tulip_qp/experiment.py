@@ -17,8 +17,8 @@ gains (Tables 9-1 and 9-2) on ``tulip.urdf``:
 1. ``all-effects``: every effect on, ``vmc-ankle`` and ``vmc-hip-ankle`` beside Table 9-3;
 2. ``one-at-a-time``: the ideal simulation (fixed foot, torque sources, the true state, the
    Gaussian push) and each effect alone, to see which explains the drop;
-3. ``qp``: ``qp-ankle`` and ``qp`` with every effect on, in both engines, with the constraint
-   counts, beside ``vmc-hip-ankle`` in the same simulation;
+3. ``qp``: ``qp-ankle``, ``qp``, ``mpc-ankle`` and ``mpc`` with every effect on, in both engines,
+   with the constraint counts, beside ``vmc-hip-ankle`` in the same simulation;
 4. ``qp-settings``: ``qp`` with its default settings and with :data:`QP_HARDWARE`, in the ideal
    and in the experiment-grade simulation: what the hardware settings buy and cost.
 """
@@ -42,6 +42,10 @@ THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
 EFFECTS = ("foot", "sea", "sensing", "rod")
 #: The experiment's gain presets (Tables 9-1 and 9-2).
 EXPERIMENT_GAINS = {"vmc-ankle": "table-9-1", "vmc-hip-ankle": "table-9-2"}
+#: The tables (module docstring), in the order they are printed.
+TABLES = ("all-effects", "one-at-a-time", "qp", "qp-settings")
+#: Controllers of the ``qp`` table.
+QP_TABLE_CONTROLLERS = ("vmc-hip-ankle", "qp-ankle", "qp", "mpc-ankle", "mpc")
 
 
 @dataclass(frozen=True)
@@ -108,8 +112,13 @@ def job(
     )
 
 
-def experiment_jobs(model: str = "tulip", engines: tuple[str, ...] = ("pinocchio", "mujoco"), seed: int = 0):
-    """The three tables' jobs as ``(table, effects, job)``, each search listed once."""
+def experiment_jobs(
+    model: str = "tulip",
+    engines: tuple[str, ...] = ("pinocchio", "mujoco"),
+    seed: int = 0,
+    tables: tuple[str, ...] = TABLES,
+):
+    """The ``tables``' jobs as ``(table, effects, job)``."""
     rows = []
     for controller in EXPERIMENT_GAINS:
         rows.append(("all-effects", Effects.all(), job(model, controller, Effects.all(), seed=seed)))
@@ -118,12 +127,12 @@ def experiment_jobs(model: str = "tulip", engines: tuple[str, ...] = ("pinocchio
         for controller in EXPERIMENT_GAINS:
             rows.append(("one-at-a-time", effects, job(model, controller, effects, seed=seed)))
     for engine in engines:
-        for controller in ("vmc-hip-ankle", "qp-ankle", "qp"):
+        for controller in QP_TABLE_CONTROLLERS:
             rows.append(("qp", Effects.all(), job(model, controller, Effects.all(), engine, seed)))
     for effects in (Effects(), Effects.all()):
         for hardware in (False, True):
             rows.append(("qp-settings", effects, job(model, "qp", effects, seed=seed, hardware=hardware)))
-    return rows
+    return [row for row in rows if row[0] in tables]
 
 
 def run_experiment(
@@ -132,9 +141,10 @@ def run_experiment(
     seed: int = 0,
     workers: int | None = None,
     show_progress: bool = True,
+    tables: tuple[str, ...] = TABLES,
 ) -> list[dict]:
-    """Run every search once (a job shared by two tables runs once); one row per table entry."""
-    rows = experiment_jobs(model, engines, seed)
+    """Run every search of ``tables`` once (a job shared by two tables runs once); one row per table entry."""
+    rows = experiment_jobs(model, engines, seed, tables)
     unique = list(dict.fromkeys(job for _, _, job in rows))
     results = dict(zip(unique, run_sweep(unique, workers=workers, show_progress=show_progress), strict=True))
     return [_row(table, effects, results[job]) for table, effects, job in rows]
@@ -147,34 +157,50 @@ def _row(table: str, effects: Effects, result: SweepResult) -> dict:
 
 
 def format_tables(rows: list[dict]) -> str:
-    """The three tables as markdown."""
-    lines = []
-    by_table = {name: [row for row in rows if row["table"] == name] for name in ("all-effects", "one-at-a-time", "qp")}
-    lines += [
+    """The tables that have rows, as markdown."""
+    writers = {
+        "all-effects": _all_effects_table,
+        "one-at-a-time": _one_at_a_time_table,
+        "qp": _qp_table,
+        "qp-settings": _qp_settings_table,
+    }
+    parts = []
+    for name in TABLES:
+        chosen = [row for row in rows if row["table"] == name]
+        if chosen:
+            parts.append("\n".join(writers[name](chosen)))
+    return "\n\n".join(parts)
+
+
+def _all_effects_table(rows: list[dict]) -> list[str]:
+    lines = [
         "Table 1: every effect on (free foot, SEA, thesis sensing, disturbance rod), Tables 9-1/9-2 gains",
         "",
         "| controller | largest impulse [N s] | rod d_2 [m] | Table 9-3 [N s] | difference | first fall |",
         "|---|---|---|---|---|---|",
     ]
-    for row in by_table["all-effects"]:
+    for row in rows:
         thesis = row["thesis_Ns"]
         lines.append(
             f"| {row['controller']} | {row['max_impulse_Ns']:.2f} | {_distance(row)} | {thesis:.1f} | "
             f"{100 * (row['max_impulse_Ns'] / thesis - 1):+.0f} % | {row['fall_reason']} |"
         )
-    table = {row["controller"]: row["max_impulse_Ns"] for row in by_table["all-effects"]}
-    if table.get("vmc-ankle"):
+    table = {row["controller"]: row["max_impulse_Ns"] for row in rows}
+    if table.get("vmc-ankle") and "vmc-hip-ankle" in table:
         gain = 100 * (table["vmc-hip-ankle"] / table["vmc-ankle"] - 1)
         lines.append(f"\nhip-ankle over ankle: {gain:+.1f} % (thesis +18 %)")
-    lines += [
-        "",
+    return lines
+
+
+def _one_at_a_time_table(rows: list[dict]) -> list[str]:
+    lines = [
         "Table 2: one effect at a time (the rest ideal: fixed foot, torque sources, true state, Gaussian push)",
         "",
         "| effects | vmc-ankle [N s] | vmc-hip-ankle [N s] | change from ideal (ankle, hip-ankle) |",
         "|---|---|---|---|",
     ]
     singles: dict[str, dict] = {}
-    for row in by_table["one-at-a-time"]:
+    for row in rows:
         singles.setdefault(row["label"], {})[row["controller"]] = row["max_impulse_Ns"]
     ideal = singles.get("ideal", {})
     for label, values in singles.items():
@@ -185,8 +211,11 @@ def format_tables(rows: list[dict]) -> str:
             else "-"
         )
         lines.append(f"| {label} | {ankle:.2f} | {hip:.2f} | {change} |")
-    lines += [
-        "",
+    return lines
+
+
+def _qp_table(rows: list[dict]) -> list[str]:
+    lines = [
         "Table 3: the QP in the experiment-grade simulation (every effect on); counts over the search's runs "
         "(recovered runs in brackets)",
         "",
@@ -194,7 +223,7 @@ def format_tables(rows: list[dict]) -> str:
         "| joint range exits | tipped recovered runs | foot pitch, recovered [mrad] | first fall |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for row in by_table["qp"]:
+    for row in rows:
         checks = row["checks"]
         lines.append(
             f"| {row['engine']} | {row['controller']} | {row['max_impulse_Ns']:.2f} | "
@@ -204,14 +233,17 @@ def format_tables(rows: list[dict]) -> str:
             f"{checks.get('recovered_runs', 0)} | {1e3 * checks.get('max_foot_pitch_recovered_rad', 0.0):.1f} | "
             f"{row['fall_reason']} |"
         )
-    lines += [
-        "",
+    return lines
+
+
+def _qp_settings_table(rows: list[dict]) -> list[str]:
+    lines = [
         "Table 4: what the QP's hardware settings cost and buy (Pinocchio)",
         "",
         "| simulation | QP settings | largest impulse [N s] | tipped recovered runs | fallbacks | first fall |",
         "|---|---|---|---|---|---|",
     ]
-    for row in [row for row in rows if row["table"] == "qp-settings"]:
+    for row in rows:
         settings = "hardware" if row["options"] else "default"
         checks = row["checks"]
         lines.append(
@@ -219,7 +251,7 @@ def format_tables(rows: list[dict]) -> str:
             f"{checks.get('tipped_recovered_runs', '-')} | {checks.get('solver_failed_steps', 0)} | "
             f"{row['fall_reason']} |"
         )
-    return "\n".join(lines)
+    return lines
 
 
 def _distance(row: dict) -> str:
@@ -276,7 +308,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     engines = tuple(args.engines)
     if "mujoco" in engines:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
-    rows = run_experiment(args.model, engines, args.sensing_seed, args.workers, not args.quiet)
+    rows = run_experiment(args.model, engines, args.sensing_seed, args.workers, not args.quiet, tuple(args.tables))
     print(format_tables(rows))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -302,6 +334,9 @@ def register(subparsers) -> argparse.ArgumentParser:
         default=["pinocchio", "mujoco"],
         choices=("pinocchio", "mujoco"),
         help="engines of the QP table (default both)",
+    )
+    parser.add_argument(
+        "--tables", nargs="+", default=list(TABLES), choices=TABLES, help="tables to run (default all four)"
     )
     parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

@@ -23,7 +23,7 @@ from tulip_qp.push import DEFAULT_SIGMA
 #: Where ``tulip-qp bound`` stores bounds: ``results/bounds`` of the repository.
 BOUNDS_DIR = Path(__file__).resolve().parents[2] / "results" / "bounds"
 #: Controllers that hold the hip still (the ankle strategy): compared with the hip-locked bound.
-HIP_LOCKED_CONTROLLERS = ("vmc-ankle", "qp-ankle")
+HIP_LOCKED_CONTROLLERS = ("vmc-ankle", "qp-ankle", "mpc-ankle")
 
 
 class BoundNotCachedError(LookupError):

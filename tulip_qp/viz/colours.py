@@ -8,11 +8,13 @@ CONTROLLER_COLOURS: dict[str, str] = {
     "vmc-hip-ankle": "#ff7f0e",
     "qp-ankle": "#2ca02c",
     "qp": "#d62728",
+    "mpc-ankle": "#17becf",
+    "mpc": "#9467bd",
     "thesis": "#7f7f7f",
 }
 
 #: Colours for controllers not listed above, taken in order of first appearance.
-FALLBACK_COLOURS = ("#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
+FALLBACK_COLOURS = ("#8c564b", "#e377c2", "#bcbd22", "#393b79", "#637939")
 
 #: Trunk colour of each controller mode (:data:`tulip_qp.controllers.base.MODES`); None keeps the URDF colour.
 MODE_COLOURS: dict[str, str | None] = {
