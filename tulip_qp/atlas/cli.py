@@ -119,7 +119,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--models", nargs="+", default=["dipm"], help="dipm, tulip or URDF paths (default: dipm)")
     parser.add_argument(
-        "--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS, help="(default: all four)"
+        "--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS, help="(default: all)"
     )
     parser.add_argument(
         "--push-heights",
