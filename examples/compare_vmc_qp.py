@@ -3,7 +3,7 @@
 With no arguments, on ``dipm.urdf`` and ``tulip.urdf``:
 
 1. finds the largest allowable impulse of ``vmc-ankle``, ``vmc-hip-ankle``,
-   ``qp-ankle`` and ``qp`` (push at the URDF's ``push`` frame: the trunk CoM
+   ``qp-ankle``, ``qp``, ``mpc-ankle`` and ``mpc`` (push at the URDF's ``push`` frame: the trunk CoM
    of the DIPM, 0.365 m above the hip on TULip; Gaussian, sigma = 0.08/6 s)
    on the fixed foot and on a free foot (``contact="foot"``), each in
    Pinocchio and, where ``mujoco`` is installed (``pip install -e '.[mujoco]'``),
@@ -17,7 +17,9 @@ With no arguments, on ``dipm.urdf`` and ``tulip.urdf``:
 4. re-runs, on the first model with the free foot, one push that the best
    VMC fails (its foot tips over) and the QP survives, for every controller,
    and writes into the output folder the run logs, the thesis-style plots, a
-   self-contained meshcat HTML playback and a filmstrip of its key frames.
+   self-contained meshcat HTML playback and a filmstrip of its key frames;
+5. plays ``qp`` and ``mpc`` side by side (``playback_qp_mpc.html``) on a push between their limits,
+   one that only ``mpc`` survives, where there is one.
 
 Run ``python examples/compare_vmc_qp.py --help`` for the options.
 """
@@ -148,7 +150,31 @@ def limit_table(results, bounds: dict) -> str:
 
 
 def controller_options(name: str, solver: str) -> tuple:
-    return (("solver", solver),) if name.startswith("qp") else ()
+    return (("solver", solver),) if name.startswith(("qp", "mpc")) else ()
+
+
+def play_qp_against_mpc(results, args, contact: str, out: Path) -> None:
+    """``qp`` and ``mpc`` on one push between their limits (only ``mpc`` survives it), as a meshcat HTML."""
+    from tulip_qp.viz.meshcat_export import write_html
+
+    model = args.models[0]
+    limits = {r.controller: r.max_impulse_Ns for r in results if r.model == model and r.contact == contact}
+    limits = limits if limits else {r.controller: r.max_impulse_Ns for r in results if r.model == model}
+    if not {"qp", "mpc"} <= set(limits) or limits["mpc"] <= limits["qp"] + 0.02:
+        print("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
+        return
+    impulse = round(0.5 * (limits["qp"] + limits["mpc"]), 2)
+    robot = load_robot(model)
+    logs = []
+    for controller in ("qp", "mpc"):
+        push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
+        controller_object = make_controller(controller, robot, **dict(controller_options(controller, args.solver)))
+        log = simulate(robot, controller_object, push, SimulationConfig(contact=contact))
+        logs.append(log)
+        print(f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}")
+    html = out / "playback_qp_mpc.html"
+    write_html(logs, html)
+    print(f"wrote {html}: qp and mpc side by side at {impulse:.2f} N s")
 
 
 def playback_impulse(results, model: str) -> tuple[float, str]:
@@ -252,6 +278,7 @@ def main() -> None:
             print(f"wrote {strip['filmstrip']} ({strip['panels'][0]} runs x {strip['panels'][1]} key frames)")
         except ChromiumError as error:
             print(f"no filmstrip ({error})")
+        play_qp_against_mpc(results, args, contact, out)
     print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
 
 
