@@ -65,6 +65,9 @@ class MpcSettings:
         K_p (1/s^2) and K_d (1/s) on the plan's error.
     cold_iterations, warm_iterations : int
         SQP iterations of a plan without a warm start (the first one of a run) and of later plans.
+    acceleration_blend : float
+        ``T_b`` (s): at a plan switch the reference's acceleration moves linearly from the one
+        tracked until then to the new plan's over ``T_b`` (:meth:`MpcController.reference`); 0 for a step.
     """
 
     plan: PlanSettings = field(default_factory=PlanSettings)
@@ -73,6 +76,7 @@ class MpcSettings:
     tracking_damping: float = 20.0
     cold_iterations: int = 3
     warm_iterations: int = 1
+    acceleration_blend: float = 0.005
 
 
 class MpcController:
@@ -149,6 +153,8 @@ class MpcController:
         self.step = 0
         self.plan: Plan | None = None
         self.plan_start = 0
+        self.blend: np.ndarray | None = None
+        self.last_acceleration: np.ndarray | None = None
         self.pending: tuple[Plan, int] | None = None
         self.plan_failures = 0
         self.plan_count = 0
@@ -164,18 +170,52 @@ class MpcController:
         """Joint torques (N m), as :meth:`QpController.__call__`; plans on every period's step."""
         step = self.step
         if self.pending is not None and self.pending[1] <= step:
+            if self.last_acceleration is not None:
+                new_plan, new_start = self.pending
+                self.blend = self.last_acceleration - new_plan.reference((step - new_start) * self.dt)[2]
             self.plan, self.plan_start = self.pending
             self.pending = None
         if self.plan is None:
             self.tracking.clear()
         else:
-            self.tracking.set_reference(*self.plan.reference((step - self.plan_start) * self.dt))
+            reference = self.reference(step)
+            self.last_acceleration = reference[2]
+            self.tracking.set_reference(*reference)
         tau = self.qp(q, v, foot, torque)
         self.status = self.qp.status
         if step % self.period_steps == 0:
             self._replan(step)
         self.step = step + 1
         return tau
+
+    def reference(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q_r, v_r, a_r)`` of the current plan at ``step``, with the switch blended in.
+
+        Each plan's accelerations are piecewise constant and a new plan starts from a new state, so
+        at a switch the feedforward acceleration steps by ``Delta = a_old - a_new`` (tens of rad/s^2
+        at a push), and with it the joint torques in one control period. A torque step is what
+        the 1 kHz QP's model is worst at: it holds a joint on its mechanical stop as rigid
+        (:mod:`tulip_qp.constraints.knee_stop`), while the stop is a stiff spring-damper that must
+        move to change its torque, so the wrench of a torque step differs from the QP's (the CoP
+        by 2 mm on TULip at 5.5 N s, beyond the 1 mm the contact-force minimum leaves, and the
+        plant clipped the ankle). The reference therefore adds the decaying difference
+        ``Delta (1 - s / T_b)`` for ``s < T_b`` after the switch, integrated into ``v_r`` and ``q_r``
+        so the reference stays a motion (``v_r += Delta (s - s^2 / (2 T_b))``,
+        ``q_r += Delta (s^2 / 2 - s^3 / (6 T_b))``, held at their ``s = T_b`` values afterwards,
+        which the PD then removes).
+        """
+        elapsed = (step - self.plan_start) * self.dt
+        q, v, a = self.plan.reference(elapsed)
+        blend_time = self.settings.acceleration_blend
+        if self.blend is None or blend_time <= 0.0:
+            return q, v, a
+        s = min(elapsed, blend_time)
+        delta = self.blend
+        q = q + delta * (0.5 * s * s - s**3 / (6.0 * blend_time))
+        v = v + delta * (s - 0.5 * s * s / blend_time)
+        if elapsed < blend_time:
+            a = a + delta * (1.0 - elapsed / blend_time)
+        return q, v, a
 
     def _replan(self, step: int) -> None:
         """Plan from this step's estimated state, to start one period later (module docstring)."""
@@ -184,7 +224,7 @@ class MpcController:
         if self.plan is None:
             acceleration = self.qp.planned_acceleration
         else:
-            acceleration = self.plan.reference((step - self.plan_start) * self.dt)[2]
+            acceleration = self.reference(step)[2]
         q += h * v + 0.5 * h * h * acceleration
         v += h * acceleration
         observer = self.qp.observer
