@@ -1,11 +1,9 @@
 """Time per plan of ``mpc`` / ``mpc-ankle`` and per 1 kHz step, over the plans of a real push run.
 
 A push run with the controller in the loop (default 6 N s at the ``push`` frame, 1.5 s) records
-the inputs of every plan (the predicted state, the observed push, the SQP iteration limit and
-tolerance, and the warm start); each plan is
+the inputs of every plan (the predicted state, the observed push and the warm start); each plan is
 then solved again ``--repeat`` times with the same inputs and timed. Prints the median and the 99th
-percentile per plan (ms) against the re-planning period, the SQP iterations per plan (mean and
-most), the plan failures of the run, and the
+percentile per plan (ms) against the re-planning period, the plan failures of the run, and the
 median / p99 of a 1 kHz step without its plan (the QP with the tracking task, us)::
 
     python benchmarks/bench_mpc.py [--models dipm tulip] [--impulse 6.0] [--repeat 3] [--json PATH]
@@ -34,10 +32,10 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
     inputs: list[tuple] = []
     solve = planner.solve
 
-    def recording(q, v, external, iterations, tolerance=0.0):
+    def recording(q, v, external, iterations):
         guess = None if planner.guess is None else planner.guess.copy()
-        inputs.append((q.copy(), v.copy(), external.copy(), iterations, tolerance, guess))
-        return solve(q, v, external, iterations, tolerance)
+        inputs.append((q.copy(), v.copy(), external.copy(), iterations, guess))
+        return solve(q, v, external, iterations)
 
     planner.solve = recording
     simulator = Simulator(robot)
@@ -56,14 +54,13 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
     log = simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=duration)
     failures, count = controller.plan_failures, controller.plan_count
     planner.solve = solve
-    plan_times, plan_iterations = [], []
-    for q, v, external, iterations, tolerance, guess in inputs:
+    plan_times = []
+    for q, v, external, iterations, guess in inputs:
         for _ in range(repeat):
             planner.guess = None if guess is None else guess.copy()
             start = time.perf_counter()
-            planner.solve(q, v, external, iterations, tolerance)
+            planner.solve(q, v, external, iterations)
             plan_times.append(time.perf_counter() - start)
-        plan_iterations.append(planner.last_iterations)
     plans = np.array(plan_times) * 1e3
     steps = np.array(step_times) * 1e6
     return {
@@ -78,8 +75,6 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
         "plan_median_ms": float(np.median(plans)),
         "plan_p99_ms": float(np.percentile(plans, 99)),
         "plan_max_ms": float(plans.max()),
-        "sqp_iterations_mean": float(np.mean(plan_iterations)),
-        "sqp_iterations_max": int(np.max(plan_iterations)),
         "step_median_us": float(np.median(steps)),
         "step_p99_us": float(np.percentile(steps, 99)),
     }
@@ -114,7 +109,6 @@ def main() -> None:
             print(
                 f"{model:6} {row['controller']:9} period {row['period_ms']:.0f} ms: plan median "
                 f"{row['plan_median_ms']:.2f} ms, p99 {row['plan_p99_ms']:.2f} ms, max {row['plan_max_ms']:.2f} ms; "
-                f"SQP iterations mean {row['sqp_iterations_mean']:.2f}, max {row['sqp_iterations_max']}; "
                 f"failed {row['plan_failures']}/{row['plans']}; 1 kHz step median {row['step_median_us']:.0f} us, "
                 f"p99 {row['step_p99_us']:.0f} us"
             )

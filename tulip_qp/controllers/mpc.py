@@ -64,15 +64,7 @@ class MpcSettings:
     tracking_stiffness, tracking_damping : float
         K_p (1/s^2) and K_d (1/s) on the plan's error.
     cold_iterations, warm_iterations : int
-        Most SQP iterations of a plan without a warm start (the first one of a run) and of later
-        plans; both stop once a step is below ``step_tolerance`` (:meth:`BalancePlanner.solve`).
-    step_tolerance : float
-        SQP convergence test (rad/s^2): no acceleration moved by more. 1 rad/s^2 held over one
-        20 ms interval moves a joint's rate by 0.02 rad/s and its angle by 0.2 mrad, below the
-        tracking errors the PD corrects every period. Warm plans stay one RTI iteration: iterating
-        them to this tolerance (``warm_iterations = 4``) lowered the largest push (dipm 6.57 -> 6.38,
-        tulip 5.69 -> 5.56 N s): the converged plan of this plan's problem is worse than the RTI's,
-        so what limits the plan is its problem (terminal rows, margins), not its linearisation.
+        SQP iterations of a plan without a warm start (the first one of a run) and of later plans.
     acceleration_blend : float
         ``T_b`` (s): at a plan switch the reference's acceleration moves linearly from the one
         tracked until then to the new plan's over ``T_b`` (:meth:`MpcController.reference`); 0 for a step.
@@ -82,9 +74,8 @@ class MpcSettings:
     tracking_weight: float = 10.0
     tracking_stiffness: float = 100.0
     tracking_damping: float = 20.0
-    cold_iterations: int = 4
+    cold_iterations: int = 3
     warm_iterations: int = 1
-    step_tolerance: float = 1.0
     acceleration_blend: float = 0.005
 
 
@@ -167,7 +158,6 @@ class MpcController:
         self.pending: tuple[Plan, int] | None = None
         self.plan_failures = 0
         self.plan_count = 0
-        self.iteration_count = 0
         self.plans: list[tuple[int, Plan]] = []
 
     def __call__(
@@ -244,8 +234,7 @@ class MpcController:
         self.plan_count += 1
         plan = None
         if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
-            plan = self.planner.solve(q, v, external, iterations, settings.step_tolerance)
-            self.iteration_count += self.planner.last_iterations
+            plan = self.planner.solve(q, v, external, iterations)
         if plan is None:
             self.plan_failures += 1
             return

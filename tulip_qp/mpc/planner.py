@@ -70,15 +70,11 @@ class PlanSettings:
     push_decay : float
         ``T_push`` (s) of the observed push's assumed decay.
     position_margin : float
-        Inset of the URDF joint range (rad): the 1 kHz QP's own (``QpGains.position_margin``), whose
-        hard range rows guarantee the range; a wider inset only took from the plan range the robot
-        has (the hip-free bound parks dipm's hip at -1.02 rad, 0.03 rad from its end).
+        Inset of the URDF joint range (rad).
     velocity_fraction : float
         Fraction of the URDF speed limit the plan may use (-).
     icp_margin : float
-        Inset of the terminal ICP's range (m, :mod:`tulip_qp.mpc.terminal`): about the CoP inset the
-        QP's contact-force minimum leaves (1 N over the foot's length at the robot's weight,
-        ~1 mm); the bound parks dipm's CoM 3 mm from the toe.
+        Inset of the terminal ICP's range (m, :mod:`tulip_qp.mpc.terminal`).
     acceleration_limit : float
         Box on every ``a_k`` (rad/s^2), far from binding, so the QP is bounded.
     slack_penalty, slack_weight : float
@@ -97,9 +93,9 @@ class PlanSettings:
     velocity_weight: float = 0.1
     acceleration_weight: float = 1e-4
     push_decay: float = 0.02
-    position_margin: float = 0.02
+    position_margin: float = 0.03
     velocity_fraction: float = 0.9
-    icp_margin: float = 0.001
+    icp_margin: float = 0.005
     acceleration_limit: float = 500.0
     slack_penalty: float = 1e4
     slack_weight: float = 1e4
@@ -225,7 +221,6 @@ class BalancePlanner:
         self.guess: np.ndarray | None = None  # accelerations (N, n) of the linearisation point
         self.last_status = 0
         self.last_slack = (0.0, 0.0)
-        self.last_iterations = 0
 
     def reset(self) -> None:
         """Forget the warm start."""
@@ -241,39 +236,24 @@ class BalancePlanner:
         v[:, self.planned] += self.D @ accelerations
         return q, v
 
-    def solve(
-        self, q0: np.ndarray, v0: np.ndarray, external: np.ndarray, iterations: int = 1, tolerance: float = 0.0
-    ) -> Plan | None:
+    def solve(self, q0: np.ndarray, v0: np.ndarray, external: np.ndarray, iterations: int = 1) -> Plan | None:
         """A plan from joint state ``(q0, v0)`` (rad, rad/s) under the push ``external`` (free-foot
         coordinates), with up to ``iterations`` SQP iterations (the last whose QP was solved); None if
         the first QP has no solution.
 
-        The iterations stop early once an SQP step moves no acceleration by more than ``tolerance``
-        (rad/s^2): the linearisation point then is the solution to within what the step changes.
-        One iteration (RTI) is enough while the state follows the last plan, whose shifted solution
-        is then nearly this plan's; a push the observer has just seen, or a state off the last
-        prediction, moves the solution far from that point, and a plan linearised there (about rest
-        for the first plan of a push) asks for torques and CoPs the robot does not have: then the
-        further iterations relinearise at the new solution. :attr:`last_iterations` counts them.
-
         The held joints keep ``q0`` with zero rate. The linearisation point is the previous plan
-        shifted by one interval, or rest."""
+        shifted by one interval (:meth:`shift`), or rest."""
         q0 = np.array(q0, dtype=float)
         v0 = np.array(v0, dtype=float)
         held = np.setdiff1d(np.arange(len(q0)), self.planned)
         v0[held] = 0.0
         guess = np.zeros((self.N, self.n)) if self.guess is None else self.guess
         plan = None
-        self.last_iterations = 0
         for _ in range(iterations):
             step = self._iterate(q0, v0, external, guess)
             if step is None:  # the last iteration's plan stands
                 break
-            self.last_iterations += 1
-            change = float(np.abs(step.a[:, self.planned] - guess).max())
             plan, guess = step, step.a[:, self.planned]
-            if change <= tolerance:
-                break
         self.guess = np.vstack([guess[1:], np.zeros((1, self.n))])  # the next plan starts one interval later
         return plan
 
