@@ -69,7 +69,7 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
         "impulse_Ns": impulse,
         "recovered": bool(log.outcome.recovered),
         "period_ms": 1e3 * controller.settings.plan.step,
-        "horizon_s": controller.settings.plan.step * controller.settings.plan.intervals,
+        "horizon_s": float(controller.planner.times[-1]),
         "plans": count,
         "plan_failures": failures,
         "plan_median_ms": float(np.median(plans)),

@@ -16,7 +16,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from tulip_qp.controllers.mpc import MpcController  # noqa: E402
 from tulip_qp.model import load_robot  # noqa: E402
@@ -55,7 +54,7 @@ def main() -> None:
         if start not in starts:
             continue
         plan = starts[start]
-        times = start * dt + plan.step * np.arange(len(plan.q))
+        times = start * dt + plan.times
         icp = [terminal.evaluate(q, v)[0] for q, v in zip(plan.q, plan.v, strict=True)]
         for axis, values in zip(axes, (plan.q[:, robot.ankle], plan.q[:, robot.hip], icp), strict=True):
             axis.plot(times, values, linewidth=1.0, label=f"plan used from {shown:.2f} s")

@@ -24,6 +24,11 @@ ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
 #: for forces: 0.024 N m, 0.1 N); a wrong Jacobian breaks them by percent (measured 0.1 on unconverged plans).
 ROW_TOLERANCE = 1e-3
 #: The planner's DAQP, reporting infeasibility (exit flag -1) on every plan; the 1 kHz QP keeps the real one.
+#: How far beyond the ankle's reach the pushed state's ICP lies (m). The plan (4 iterations, default grid) captures
+#: this state up to 1.5 mm (dipm) and 2.5 mm (tulip) beyond; on the former uniform 20 ms grid up to 0.5 mm (dipm, its
+#: rows then off by 0.2 %) and 1 mm (tulip). A state with the hip at rest has little hip authority: the push
+#: states of the bound move the hip at 2-5 rad/s.
+BEYOND_REACH = 1e-3
 FAILING_DAQP = SimpleNamespace(solve=lambda H, f, *rows: (np.zeros(len(f)), 0.0, -1, {}))
 
 
@@ -47,7 +52,7 @@ def _worst_violation(planner: BalancePlanner, plan, external: np.ndarray) -> flo
 
 def _check_plan(robot, planner: BalancePlanner, plan, q0: np.ndarray, v0: np.ndarray, external: np.ndarray) -> None:
     """Double integrator, ranges, speeds, terminal rest and ICP, node rows: everything the plan promises."""
-    h, planned = planner.settings.step, planner.planned
+    h, planned = np.diff(plan.times)[:, None], planner.planned
     assert plan.q[0] == pytest.approx(q0, abs=1e-12)
     np.testing.assert_allclose(plan.q[1:], plan.q[:-1] + h * plan.v[:-1] + 0.5 * h * h * plan.a, atol=1e-12)
     np.testing.assert_allclose(plan.v[1:], plan.v[:-1] + h * plan.a, atol=1e-12)
@@ -65,13 +70,20 @@ def _check_plan(robot, planner: BalancePlanner, plan, q0: np.ndarray, v0: np.nda
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
 def test_plan_of_a_pushed_state_meets_its_constraints(name):
-    """A forward fall the ankle alone cannot stop (its ICP beyond the ankle's reach): the plan bends the
-    hip, and along it every torque, CoP, friction and F_z row holds at both ends of every interval."""
+    """A forward fall whose ICP lies BEYOND_REACH past the ankle's reach ``x_ankle + tau_max / (m g)``
+    (past the terminal set by that plus its inset): the ankle alone cannot stop it, the hip-locked plan
+    has no capturing plan, the hip-free plan bends the hip and captures it, and along it every torque,
+    CoP, friction and F_z row holds at both ends of every interval."""
     robot = ROBOTS[name]
     planner = _planner(robot)
-    q0, v0 = nominal_posture(robot), np.zeros(robot.nq)
-    v0[robot.ankle] = -0.55 * robot.pitch_sign(robot.ankle)
-    assert planner.terminal.evaluate(q0, v0)[0] > planner.terminal.upper  # not capturable with the ankle
+    q0 = nominal_posture(robot)
+    reach = planner.terminal.upper + planner.settings.icp_margin  # the ankle's reach (inside the toe)
+    v0 = np.zeros(robot.nq)
+    at_rest = planner.terminal.evaluate(q0, v0)[0]
+    v0[robot.ankle] = 1.0
+    per_rate = planner.terminal.evaluate(q0, v0)[0] - at_rest  # the ICP is affine in the rates
+    v0[robot.ankle] = (reach + BEYOND_REACH - at_rest) / per_rate
+    assert planner.terminal.evaluate(q0, v0)[0] == pytest.approx(reach + BEYOND_REACH, abs=1e-9)
     external = np.zeros(robot.floating_model.nv)
     plan = planner.solve(q0, v0, external, iterations=4)
     assert plan is not None

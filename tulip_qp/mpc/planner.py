@@ -3,17 +3,31 @@
 Model and transcription
 -----------------------
 The plan moves the planned joints (the ankle and the hip; the ankle only with the hip locked) on a
-uniform grid of ``N`` intervals of ``h`` seconds with piecewise-constant accelerations ``a_k``, the
-other joints held still. Their motion is a double integrator, exact:
+grid of ``N`` intervals of ``h_k`` seconds, node times ``t_k``, with piecewise-constant
+accelerations ``a_k``, the other joints held still. Their motion is a double integrator, exact:
 
-    q_{k+1} = q_k + h v_k + h^2 / 2 a_k,    v_{k+1} = v_k + h a_k,
+    q_{k+1} = q_k + h_k v_k + h_k^2 / 2 a_k,    v_{k+1} = v_k + h_k a_k,
 
-so every node's state is affine in ``u = [a_0 .. a_{N-1}]``, ``q_k = q_0 + k h v_0 + C_k u`` and
-``v_k = v_0 + D_k u`` (condensing, ``C_kj = h^2 (k - j - 1/2)``, ``D_kj = h`` for ``j < k``). The
+so every node's state is affine in ``u = [a_0 .. a_{N-1}]``, ``q_k = q_0 + t_k v_0 + C_k u`` and
+``v_k = v_0 + D_k u`` (condensing, ``C_kj = h_j (t_k - t_j - h_j / 2)``, ``D_kj = h_j`` for ``j < k``).
+
+The grid is fine first (``fine_intervals`` of ``fine_step``, 20 x 10 ms), coarse after (30 ms): a
+CoP or torque the plan gives away at time ``t`` (the rows at both ends of an interval of constant
+acceleration cannot follow a saturated torque whose acceleration drifts; the loss grows with
+``h``) moves the terminal ICP by that loss times ``exp(omega (T - t))`` (the ICP diverges from the
+CoP at ``omega``, about 4 /s), so the early intervals decide what the plan can capture and the
+fine part spans about ``1 / omega``. Measured (tests/test_mpc.py's pushed state, the ankle at rest
+above the foot): the uniform 20 ms grid captured ICPs up to 0 (dipm) / 1 mm (tulip) beyond the
+ankle's reach, this grid 1.5 / 2.5 mm, with as many variables. Longer horizons capture less, not
+more: every margin of the plan (the CoP inset of the contact-force minimum, the range and ICP
+insets) is a CoP loss the ICP amplifies by ``exp(omega T)``; from the bound's own state after the push
+(``results/bounds``, 0.16 s) with the QP's margins the terminal ICP's slack was 21 mm on a uniform
+0.8 s grid and 244 mm on a uniform 1.5 s one (the first plan of a long uniform horizon from rest
+is often infeasible outright: its rows are linearised about a rollout that falls for 1.5 s). The
 robot's dynamics enter through the constraint rows of :mod:`tulip_qp.mpc.node_rows` (torque, CoP,
 friction, F_z as functions of ``(q_k, v_k, a_k)`` and the push), linearised at the previous plan
-shifted by one interval, the real-time iteration of Diehl, Bock & Schloeder (2005): one QP per
-plan, the previous solution as its linearisation point.
+shifted by one period (:meth:`BalancePlanner.shift`), the real-time iteration of Diehl, Bock &
+Schloeder (2005): one QP per plan, the previous solution as its linearisation point.
 
 Constraints (hard): the node rows at both ends of every interval, ``(q_k, v_k, a_k)`` and
 ``(q_k+1, v_k+1, a_k)`` (with the acceleration held over an interval while gravity's torque grows,
@@ -21,7 +35,10 @@ the rows at its start alone let the plan ask for more than the effort during it:
 ankle's effort that the robot then could not follow), the joint ranges (URDF, less a margin) and
 speed limits on ``q_k, v_k`` (``k = 1 .. N``). Terminal capturability: the joints above the ankle
 at rest (``v_N = 0``: the trunk's rate zero) and the ICP of the final state inside the range over
-which the ankle can hold the CoM (:mod:`tulip_qp.mpc.terminal`).
+which the ankle can hold the CoM (:mod:`tulip_qp.mpc.terminal`). The trunk's rest at ``T`` is
+what narrows the plan's capture of push states most: without it (no substitute, not capturable as
+such) the slack from the bound's 0.16 s state falls from 30 to 9 mm and from its 0.3 s state to 0;
+the bound's hip comes to rest only at 1.7 s, braking with its effort while it holds the bent trunk.
 
 The terminal rows are an exact penalty (Fletcher's l1, with a small quadratic part for DAQP):
 ``row - sigma <= upper``, ``row + sigma >= lower`` with ``sigma >= 0`` at the cost
@@ -30,7 +47,8 @@ where it cannot (a push beyond what the plan's model can capture in its horizon)
 one that comes closest, instead of no plan at all. :attr:`BalancePlanner.last_slack` says how far.
 
 Cost: ``sum_k w_q |q_k - q_nom|^2 + w_v |v_k|^2`` over ``k = 1 .. N`` and ``w_a |a_k|^2``, the
-nominal standing posture ``q_nom``. Its Hessian is constant (the grid is), only its gradient moves.
+nominal standing posture ``q_nom``, each node's and interval's term weighted by ``h_k / h`` (a time
+integral on any grid). Its Hessian is constant (the grid is), only its gradient moves.
 
 The push: the observer's current generalised force, assumed to decay as ``exp(-t / T_push)`` over
 the horizon (``T_push`` a setting; the plan never reads the push profile).
@@ -62,9 +80,12 @@ class PlanSettings:
     Attributes
     ----------
     step : float
-        Interval ``h`` of the grid (s), also the re-planning period.
+        The re-planning period ``h`` (s), and the intervals' length where ``coarse_step`` is None.
     intervals : int
-        ``N``: the horizon is ``N h``.
+        ``N``, the number of intervals.
+    fine_step, fine_intervals, coarse_step : float, int, float | None
+        The first ``fine_intervals`` intervals are ``fine_step`` long, the others ``coarse_step``
+        (``step`` if None): the horizon is ``N_f h_f + (N - N_f) h_c`` (:meth:`steps`, module docstring).
     posture_weight, velocity_weight, acceleration_weight : float
         ``w_q`` (per rad^2), ``w_v`` (per (rad/s)^2), ``w_a`` (per (rad/s^2)^2).
     push_decay : float
@@ -89,6 +110,9 @@ class PlanSettings:
 
     step: float = 0.02
     intervals: int = 40
+    fine_step: float = 0.01
+    fine_intervals: int = 20
+    coarse_step: float | None = 0.03
     posture_weight: float = 1.0
     velocity_weight: float = 0.1
     acceleration_weight: float = 1e-4
@@ -104,26 +128,33 @@ class PlanSettings:
     min_normal_force: float = 20.0
     friction: float = 0.6
 
+    def steps(self) -> np.ndarray:
+        """Interval lengths ``h_0 .. h_N-1`` (s)."""
+        fine = min(self.fine_intervals, self.intervals)
+        coarse = self.step if self.coarse_step is None else self.coarse_step
+        return np.concatenate([np.full(fine, self.fine_step), np.full(self.intervals - fine, coarse)])
+
 
 @dataclass
 class Plan:
     """One plan: joint trajectories on the grid, from the state it starts from.
 
-    ``q`` and ``v`` (N + 1, nq) at the nodes, ``a`` (N, nq) over the intervals, ``step`` = h (s).
+    ``q`` and ``v`` (N + 1, nq) at the nodes, ``a`` (N, nq) over the intervals, ``times`` (N + 1,)
+    the nodes' times from the plan's start (s).
     """
 
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
-    step: float
+    times: np.ndarray
 
     def reference(self, elapsed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, v, a)`` of the plan ``elapsed`` seconds after its start; at rest at its end after the horizon."""
         intervals = len(self.a)
-        k = min(int(elapsed / self.step), intervals)
+        k = int(np.searchsorted(self.times, elapsed + 1e-12, side="right")) - 1
         if k >= intervals:
             return self.q[-1], self.v[-1], np.zeros_like(self.q[-1])
-        tau = elapsed - k * self.step
+        tau = elapsed - self.times[k]
         a = self.a[k]
         return self.q[k] + tau * self.v[k] + 0.5 * tau * tau * a, self.v[k] + tau * a, a
 
@@ -157,16 +188,21 @@ class BalancePlanner:
         self.planned = list(planned)
         self.nominal = np.asarray(nominal, dtype=float)
         s = settings
-        n, N, h = len(self.planned), s.intervals, s.step
+        n, N = len(self.planned), s.intervals
         self.n, self.N = n, N
+        h = s.steps()
+        self.h = h
+        self.times = np.concatenate([[0.0], np.cumsum(h)])
         self.node = NodeRows(
             robot, self.planned, torque_joints, s.contact_force_minimum, s.min_normal_force, s.friction, 2 * N
         )
         m = self.node.rows
-        # condensing coefficients: q_k = q_0 + k h v_0 + sum_j C[k, j] a_j, v_k = v_0 + sum_j D[k, j] a_j
+        # condensing coefficients: q_k = q_0 + t_k v_0 + sum_j C[k, j] a_j, v_k = v_0 + sum_j D[k, j] a_j,
+        # C_kj = h_j (t_k - t_j - h_j / 2) and D_kj = h_j for j < k
         k, j = np.meshgrid(np.arange(N + 1), np.arange(N), indexing="ij")
-        self.C = np.where(j < k, h * h * (k - j - 0.5), 0.0)
-        self.D = np.where(j < k, h, 0.0)
+        t_k, t_j, h_j = self.times[k], self.times[j], h[j]
+        self.C = np.where(j < k, h_j * (t_k - t_j - 0.5 * h_j), 0.0)
+        self.D = np.where(j < k, h_j, 0.0)
         eye = np.eye(n)
         Cq, Dv = np.kron(self.C, eye), np.kron(self.D, eye)  # ((N + 1) n, N n)
         self._Cq, self._Dv = Cq, Dv
@@ -174,10 +210,15 @@ class BalancePlanner:
         # x = [du (N n), sigma_icp (m), sigma_rest (rad/s)]: the terminal slacks (module docstring)
         self.nx = nx = N * n + SLACKS
         self.H = np.zeros((nx, nx))
+        # each node's and interval's residual weighted by its interval's share of a step h, so the cost
+        # is the same time integral on any grid (the uniform grid's weights are unchanged)
+        self._node_weight = np.repeat(h / s.step, n)
+        self._interval_weight = np.repeat(h / s.step, n)
+        W = self._node_weight[:, None]
         self.H[: N * n, : N * n] = 2.0 * (
-            s.posture_weight * Cq[later].T @ Cq[later]
-            + s.velocity_weight * Dv[later].T @ Dv[later]
-            + s.acceleration_weight * np.eye(N * n)
+            s.posture_weight * Cq[later].T @ (W * Cq[later])
+            + s.velocity_weight * Dv[later].T @ (W * Dv[later])
+            + s.acceleration_weight * np.diag(self._interval_weight)
         )
         self.H[N * n :, N * n :] = 2.0 * s.slack_weight * np.diag([1.0, s.rest_scale**2])
         self.gradient = np.zeros(nx)
@@ -217,7 +258,7 @@ class BalancePlanner:
         self._point_D = self.D[self._point_state]
         # the push is held over each interval, as its acceleration is; the plan starts one step after
         # the push was observed
-        self._decay = np.exp(-(self._point_acceleration + 1) * h / s.push_decay)
+        self._decay = np.exp(-(self.times[self._point_acceleration] + s.step) / s.push_decay)
         self.guess: np.ndarray | None = None  # accelerations (N, n) of the linearisation point
         self.last_status = 0
         self.last_slack = (0.0, 0.0)
@@ -228,11 +269,9 @@ class BalancePlanner:
 
     def rollout(self, q0: np.ndarray, v0: np.ndarray, accelerations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Node positions and velocities (N + 1, nq) of the planned joints' accelerations (N, n)."""
-        h = self.settings.step
         q = np.tile(q0, (self.N + 1, 1))
         v = np.tile(v0, (self.N + 1, 1))
-        ks = np.arange(self.N + 1)[:, None] * h
-        q[:, self.planned] += ks * v0[self.planned] + self.C @ accelerations
+        q[:, self.planned] += self.times[:, None] * v0[self.planned] + self.C @ accelerations
         v[:, self.planned] += self.D @ accelerations
         return q, v
 
@@ -254,8 +293,18 @@ class BalancePlanner:
             if step is None:  # the last iteration's plan stands
                 break
             plan, guess = step, step.a[:, self.planned]
-        self.guess = np.vstack([guess[1:], np.zeros((1, self.n))])  # the next plan starts one interval later
+        self.guess = self.shift(guess)
         return plan
+
+    def shift(self, accelerations: np.ndarray) -> np.ndarray:
+        """The accelerations (N, n) of a plan starting one period ``step`` later: each interval takes the
+        acceleration this plan holds at its midpoint, zero (rest) past this plan's horizon."""
+        midpoints = self.times[:-1] + 0.5 * self.h + self.settings.step
+        index = np.searchsorted(self.times, midpoints, side="right") - 1
+        shifted = np.zeros_like(accelerations)
+        inside = index < self.N
+        shifted[inside] = accelerations[index[inside]]
+        return shifted
 
     def _iterate(self, q0: np.ndarray, v0: np.ndarray, external: np.ndarray, guess: np.ndarray) -> Plan | None:
         s, n, N = self.settings, self.n, self.N
@@ -299,10 +348,11 @@ class BalancePlanner:
         later = slice(n, None)
         posture_error = (q_bar[1:, self.planned] - self.nominal[self.planned]).ravel()
         gradient = self.gradient
+        W = self._node_weight
         gradient[: N * n] = 2.0 * (
-            s.posture_weight * self._Cq[later].T @ posture_error
-            + s.velocity_weight * self._Dv[later].T @ v_bar[1:, self.planned].ravel()
-            + s.acceleration_weight * u_bar
+            s.posture_weight * self._Cq[later].T @ (W * posture_error)
+            + s.velocity_weight * self._Dv[later].T @ (W * v_bar[1:, self.planned].ravel())
+            + s.acceleration_weight * self._interval_weight * u_bar
         )
         self.sense[:] = 0
         x, _, status, _ = daqp.solve(self.H, gradient, A, upper, lower, self.sense)
@@ -314,4 +364,4 @@ class BalancePlanner:
         q, v = self.rollout(q0, v0, accelerations)
         a = np.zeros((N, len(q0)))
         a[:, self.planned] = accelerations
-        return Plan(q=q, v=v, a=a, step=s.step)
+        return Plan(q=q, v=v, a=a, times=self.times)
