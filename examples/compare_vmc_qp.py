@@ -158,8 +158,8 @@ def play_qp_against_mpc(results, args, contact: str, out: Path) -> None:
     from tulip_qp.viz.meshcat_export import write_html
 
     model = args.models[0]
-    limits = {r.controller: r.max_impulse_Ns for r in results if r.model == model and r.contact == contact}
-    limits = limits if limits else {r.controller: r.max_impulse_Ns for r in results if r.model == model}
+    played = [r for r in results if r.model == model and r.contact == contact and r.engine == "pinocchio"]
+    limits = {r.controller: r.max_impulse_Ns for r in played or [r for r in results if r.model == model]}
     if not {"qp", "mpc"} <= set(limits) or limits["mpc"] <= limits["qp"] + 0.02:
         print("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
         return
