@@ -118,6 +118,20 @@ def checks_table(results) -> str:
     return "\n".join(lines)
 
 
+def plans_table(results) -> str:
+    """Failed plans of the planning controllers (``mpc``, ``mpc-ankle``): in recovered runs, all runs, of all."""
+    header = f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'failed':>7} {'(all runs)':>10}"
+    lines = [header + f" {'plans':>7}"]
+    for r in results:
+        c = r.checks
+        if "plans" in c:
+            lines.append(
+                f"{r.model:<8} {r.controller:<15} {r.contact:<7} {r.engine:<9}"
+                f" {c['plan_failures_recovered']:>7} {c['plan_failures']:>10} {c['plans']:>7}"
+            )
+    return "\n".join(lines) if len(lines) > 1 else ""
+
+
 def stored_bounds(models, push_frame: str, sigma: float) -> dict:
     """Each model's cached hip-free and hip-locked bounds (``tulip-qp bound``); a model without is left out."""
     from tulip_qp.optimal.cache import BoundNotCachedError, limit_bounds
@@ -223,6 +237,11 @@ def main() -> None:
     print(summary)
     print("\nConstraint checks by the simulator over every step of the recovered runs of each search")
     print(checks)
+    plans = plans_table(results)
+    if plans:
+        print("\nFailed plans (the QP ran on with the last plan), in recovered runs and in all runs")
+        print(plans)
+        checks += "\n\n" + plans
     bounds = stored_bounds(args.models, args.push_frame, args.sigma)
     limits = limit_table(results, bounds)
     print("\nFixed-foot limits against the physical limit of any controller (tulip-qp bound, results/bounds)")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -177,3 +178,14 @@ def test_a_failed_plan_keeps_the_last_one(monkeypatch):
         assert np.all(np.isfinite(tau))
     assert controller.plan is not None and controller.tracking.reference is not None
     assert controller.plan_failures == 3
+
+
+def test_the_sweep_counts_the_plans_of_a_planning_controller_only():
+    from tulip_qp.sweep import SweepJob, _Evaluator
+
+    ok, _, checks = _Evaluator(SweepJob(model="dipm", controller="mpc"))(1.0)
+    # a 1 N s push recovers; a plan every 20 ms over the run's 3.1 s, none of them failed
+    assert ok and checks["plans"] == math.ceil(checks["steps"] / 20)
+    assert checks["plan_failures"] == checks["plan_failures_recovered"] == 0
+    _, _, qp_checks = _Evaluator(SweepJob(model="dipm", controller="qp"))(1.0)
+    assert "plans" not in qp_checks and "plan_failures" not in qp_checks

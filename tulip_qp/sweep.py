@@ -184,11 +184,16 @@ class _Evaluator:
             "joint_range_exits": int("left its range" in log.outcome.reason),
         }
         recovered = log.outcome.recovered
+        if hasattr(self.controller, "plan_failures"):  # a planning controller: plans that failed, and all
+            checks["plan_failures"] = int(self.controller.plan_failures)
+            checks["plans"] = int(self.controller.plan_count)
         # the same counts over recovered runs only: a falling robot's last steps say nothing about a
         # controller's guarantees, a recovered run's do
         checks["recovered_runs"] = int(recovered)
         for name in ("ankle_saturated_steps", "torque_saturated_steps", "slipping_steps", "solver_failed_steps"):
             checks[f"{name}_recovered"] = checks[name] if recovered else 0
+        if "plan_failures" in checks:
+            checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0
         checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf
         if self.simulator.plant.free_foot:
             lift = float(max(0.0, log.sole_height.max()))
