@@ -189,3 +189,23 @@ def test_the_sweep_counts_the_plans_of_a_planning_controller_only():
     assert checks["plan_failures"] == checks["plan_failures_recovered"] == 0
     _, _, qp_checks = _Evaluator(SweepJob(model="dipm", controller="qp"))(1.0)
     assert "plans" not in qp_checks and "plan_failures" not in qp_checks
+
+
+@pytest.mark.parametrize(
+    ("settings", "change", "named"),
+    [
+        (PlanSettings, {"step": 0.0}, "step"),
+        (PlanSettings, {"intervals": 0}, "intervals"),
+        (PlanSettings, {"fine_step": math.nan}, "fine_step"),
+        (PlanSettings, {"fine_intervals": 41}, "fine_intervals"),
+        (PlanSettings, {"friction": -0.1}, "friction"),
+        (PlanSettings, {"velocity_fraction": 1.5}, "velocity_fraction"),
+        (PlanSettings, {"intervals": 2.5}, "intervals"),
+        (MpcSettings, {"tracking_weight": math.inf}, "tracking_weight"),
+        (MpcSettings, {"warm_iterations": 0}, "warm_iterations"),
+        (MpcSettings, {"plan": "fast"}, "plan"),
+    ],
+)
+def test_bad_plan_settings_are_refused_with_their_name(settings, change, named):
+    with pytest.raises(ValueError, match=named):
+        settings(**change)

@@ -38,6 +38,7 @@ per-step rows (CoP, friction, torque, joint range and viability) stay in charge.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -77,6 +78,18 @@ class MpcSettings:
     cold_iterations: int = 3
     warm_iterations: int = 1
     acceleration_blend: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in ("tracking_weight", "tracking_stiffness", "tracking_damping", "acceleration_blend"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"MPC setting {name} must be a finite number >= 0, got {value!r}")
+        for name in ("cold_iterations", "warm_iterations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"MPC setting {name} must be an integer >= 1, got {value!r}")
+        if not isinstance(self.plan, PlanSettings):
+            raise ValueError(f"MPC setting plan must be a PlanSettings, got {self.plan!r}")
 
 
 class MpcController:

@@ -60,7 +60,8 @@ and ``N (n + 7)`` rows.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 
 import daqp
 import numpy as np
@@ -127,6 +128,25 @@ class PlanSettings:
     contact_force_minimum: float = 2.0
     min_normal_force: float = 20.0
     friction: float = 0.6
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if item.name in ("intervals", "fine_intervals"):
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(f"plan setting {item.name} must be an integer >= 0, got {value!r}")
+            elif not (value is None and item.name == "coarse_step") and not (
+                isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
+            ):
+                raise ValueError(f"plan setting {item.name} must be a finite number >= 0, got {value!r}")
+        for name in ("step", "fine_step", "coarse_step", "friction", "intervals"):
+            if getattr(self, name) == 0:
+                raise ValueError(f"plan setting {name} must be > 0, got 0")
+        if self.fine_intervals > self.intervals or self.velocity_fraction > 1.0:
+            raise ValueError(
+                f"plan settings need fine_intervals <= intervals and velocity_fraction <= 1, got "
+                f"{self.fine_intervals}, {self.intervals} and {self.velocity_fraction}"
+            )
 
     def steps(self) -> np.ndarray:
         """Interval lengths ``h_0 .. h_N-1`` (s)."""
