@@ -203,3 +203,52 @@ def test_a_controller_that_fails_is_logged_not_raised(dipm):
     log = Simulator(dipm).run(Broken([0.0, 0.0]), GaussianPush(0.0), nominal_posture(dipm), duration=0.05)
     assert log.solver_failed.all()
     assert np.all(log.tau_applied == 0.0)
+
+
+@pytest.mark.parametrize(
+    "contact, engine, controller, impulse",
+    [
+        ("fixed", "pinocchio", "qp", 3.0),
+        ("fixed", "mujoco", "vmc-hip-ankle", 3.5),
+        ("foot", "pinocchio", "vmc-ankle", 3.5),
+        ("foot", "mujoco", "qp-ankle", 3.5),
+    ],
+)
+def test_a_decisive_run_stops_settled_and_the_full_run_agrees(dipm, contact, engine, controller, impulse):
+    """An early verdict of every contact mode and engine, checked by running the push to full length: the
+    robot recovers there too, and from the decision on it stays within twice the settled bounds (a 1.5 s
+    settling time keeps the full runs short; the main job's limits are checked at full length by
+    ``examples/compare_vmc_qp.py --full-length``)."""
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+    config = SimulationConfig(contact=contact, engine=engine, settle_time=1.5)
+    simulator = Simulator(dipm, config)
+    policy = make_controller(controller, dipm)
+    q0 = equilibrium_posture(dipm, policy, getattr(policy, "icp_desired", None), simulator.stop_torque)
+    push = GaussianPush.from_impulse(impulse)
+    early = simulator.run(policy, push, q0, decisive=True)
+    full = simulator.run(policy, push, q0)
+    assert early.outcome.recovered and "settled" in early.outcome.reason, early.outcome.reason
+    assert early.t[-1] < full.t[-1] - 0.3  # it decided early
+    assert full.outcome.recovered, full.outcome.reason
+    np.testing.assert_allclose(early.q, full.q[: len(early.t)], atol=1e-12)  # the same run, cut short
+    after = slice(len(early.t), None)
+    target = early.meta["icp_desired"]
+    assert np.abs(full.icp[after] - target).max() <= 2 * config.settled_icp
+    assert np.abs(full.v[after]).max() <= 2 * config.settled_speed
+
+
+def test_a_run_near_its_limit_is_not_decided_early_while_the_hip_returns(dipm):
+    """Close to qp's limit the ICP is on target at 2 s while the hip still swings back at 1 rad/s: not at
+    rest, so the decisive run goes on (here to the end)."""
+    simulator = Simulator(dipm)
+    policy = make_controller("qp", dipm)
+    q0 = equilibrium_posture(dipm, policy, policy.icp_desired, simulator.stop_torque)
+    log = simulator.run(policy, GaussianPush.from_impulse(6.45), q0, decisive=True)
+    assert log.outcome.recovered and log.t[-1] > 2.5, log.outcome.reason
+
+
+def test_settled_rule_settings_are_checked_where_they_enter():
+    for name in ("settled_icp", "settled_speed", "settled_hold"):
+        with pytest.raises(ValueError, match=name):
+            SimulationConfig(**{name: 0.0})

@@ -1,4 +1,4 @@
-"""The largest-push search: scan then bisection, and its outputs."""
+"""The largest-push search: a start bracket verified at both ends, widened, bisected; and its outputs."""
 
 import json
 import math
@@ -7,8 +7,12 @@ from concurrent.futures import Future
 from dataclasses import asdict
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tulip_qp import sweep
+from tulip_qp.limit_cache import stored_bracket
+from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, largest_impulse, write_csv, write_json
 
@@ -17,24 +21,80 @@ class Threshold:
     """Stands in for the simulator: recovers below a known impulse."""
 
     calls: list = []
+    limit = 6.237
 
-    def __init__(self, job):
-        self.limit = 6.237
+    def __init__(self, job, full_length=False):
+        self.limit = Threshold.limit
 
     def __call__(self, impulse):
         Threshold.calls.append(impulse)
         return impulse <= self.limit, "fell" if impulse > self.limit else "ok", {"steps": 1}
 
 
-def test_scan_then_bisection_finds_the_edge(monkeypatch):
+def outcomes_below(limit):
+    return lambda impulse: impulse <= limit
+
+
+def run_search(search, recovers):
+    while points := search.next_points(1):
+        search.record(points[0], recovers(points[0]), "", {})
+    return search
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    limit=st.floats(0.05, 19.0),
+    a=st.floats(0.1, 19.0),
+    width=st.sampled_from([0.01, 0.02, 0.16, 0.5]),
+)
+def test_bracket_search_finds_the_edge_from_any_start(limit, a, width):
+    """Whatever the start, a monotonic outcome ends in a recovered low and a fallen high within the tolerance,
+    in about 2 log2(distance / width) + log2(width / tolerance) runs."""
+    search = run_search(BracketSearch((a, a + width), 0.01, 20.0), outcomes_below(limit))
+    path, (low, high, _), _ = search.walk()
+    assert low <= limit < high and high - low <= 0.01 * (1 + 1e-9)
+    assert low == 0.0 or search.outcomes[low][0]
+    assert not search.outcomes[high][0]
+    doublings = math.log2(abs(limit - a) / width + 2.0)
+    assert len(path) <= 3 + 2 * math.ceil(doublings) + math.ceil(math.log2(width / 0.01))
+
+
+def test_a_stored_bracket_that_holds_costs_two_runs_and_one_that_moved_a_few_more():
+    assert len(run_search(BracketSearch((6.23, 6.24), 0.01, 20.0), outcomes_below(6.237)).walk()[0]) == 2
+    moved = run_search(BracketSearch((6.23, 6.24), 0.01, 20.0), outcomes_below(6.19))
+    path, (low, high, _), _ = moved.walk()
+    assert low <= 6.19 < high and len(path) <= 8
+
+
+def test_search_from_the_estimate_finds_the_edge(monkeypatch):
     monkeypatch.setattr(sweep, "_Evaluator", Threshold)
     Threshold.calls = []
-    result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=0.5, tolerance=0.01))
+    job = SweepJob("dipm", "vmc-ankle", tolerance=0.01)
+    result = largest_impulse(job)
     assert result.max_impulse_Ns <= 6.237 < result.first_fall_Ns
     assert result.first_fall_Ns - result.max_impulse_Ns <= 0.01
-    assert Threshold.calls[:13] == pytest.approx([0.5 * k for k in range(1, 14)])  # coarse scan up to 6.5
+    assert Threshold.calls[:2] == list(sweep.estimated_start(job))  # both ends of the start first
+    assert result.start_from == "linear-pendulum estimate" and result.runs <= 7
     assert result.thesis_Ns == 7.82
     assert result.runs == len(Threshold.calls) == result.checks["steps"]
+
+
+def test_a_stored_result_is_verified_at_both_ends(monkeypatch, tmp_path):
+    """The second search of the same settings runs just the two ends of the first one's bracket; a moved
+    limit is found again from there."""
+    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    job = SweepJob("dipm", "vmc-ankle")
+    first = largest_impulse(job, cache=tmp_path)
+    assert stored_bracket(job, tmp_path) is not None
+    Threshold.calls = []
+    second = largest_impulse(job, cache=tmp_path)
+    assert len(Threshold.calls) == second.runs == 2 and second.start_from == "stored result"
+    assert second.max_impulse_Ns == first.max_impulse_Ns
+    monkeypatch.setattr(Threshold, "limit", 5.9)
+    moved = largest_impulse(job, cache=tmp_path)
+    assert moved.max_impulse_Ns <= 5.9 < moved.first_fall_Ns <= 5.91
+    other = SweepJob("dipm", "vmc-ankle", sigma=0.02)  # other settings, another key
+    assert stored_bracket(other, tmp_path) is None
 
 
 def test_never_falling_reports_infinity(monkeypatch):
@@ -43,20 +103,21 @@ def test_never_falling_reports_infinity(monkeypatch):
             return True, "ok", {}
 
     monkeypatch.setattr(sweep, "_Evaluator", Never)
-    result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=1.0, maximum=3.0))
-    assert result.max_impulse_Ns == 3.0 and result.first_fall_Ns == float("inf")
+    result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=1.0, maximum=8.0))
+    assert result.max_impulse_Ns == 8.0 and result.first_fall_Ns == float("inf")
+    assert "never fell" in result.fall_reason
 
 
 def test_real_sweep_and_files(tmp_path):
     """A coarse real search on dipm: a bracket around the fall, written to JSON and CSV."""
-    result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.5))
-    assert 4.0 <= result.max_impulse_Ns < result.first_fall_Ns <= 8.0
+    result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=0.5, tolerance=0.5))
+    assert 5.0 <= result.max_impulse_Ns < result.first_fall_Ns <= 6.5  # README: 5.66
     assert result.first_fall_Ns - result.max_impulse_Ns <= 0.5
     assert result.checks["ankle_saturated_steps"] > 0  # vmc-ankle pushes the CoP to the toe and beyond
     assert result.checks["joint_range_exits"] == 0 and result.checks["min_normal_force_N"] > 0
     write_json([result], tmp_path / "r.json")
     rows = json.loads((tmp_path / "r.json").read_text())
-    assert {"model", "controller", "push_frame", "push_model", "max_impulse_Ns"} <= set(rows[0])
+    assert {"model", "controller", "push_frame", "push_model", "max_impulse_Ns", "start_from"} <= set(rows[0])
     write_csv([result], tmp_path / "r.csv")
     assert "max_impulse_Ns" in (tmp_path / "r.csv").read_text().splitlines()[0]
 
@@ -82,6 +143,9 @@ class RandomOrderPool:
         future.task = (fn, args)
         return future
 
+    def shutdown(self, wait=True, cancel_futures=False):
+        pass
+
     def wait(self, futures, return_when):
         assert 0 < len(futures) <= self.max_workers  # never more pushes in flight than processes
         future = self.random.choice(futures)
@@ -95,11 +159,17 @@ def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, 
     """The searched points, the run count and the checks do not depend on workers or completion order."""
     monkeypatch.setattr(sweep, "_Evaluator", Threshold)
     monkeypatch.setattr(sweep, "_EVALUATORS", {})
-    jobs = [SweepJob("dipm", "vmc-ankle", step=0.5), SweepJob("dipm", "qp", step=0.7, maximum=5.0)]
+    free_foot = SimulationConfig(contact="foot")
+    jobs = [
+        SweepJob("dipm", "vmc-ankle", step=0.5),
+        SweepJob("dipm", "qp", step=0.7, maximum=5.0),
+        SweepJob("dipm", "vmc-ankle", step=0.5, config=free_foot),  # starts from the first job's result
+    ]
     Threshold.calls = []
-    sequential = [asdict(largest_impulse(job)) for job in jobs]
+    sequential = [asdict(result) for result in sweep.run_sweep(jobs, workers=1, show_progress=False)]
     assert sequential[0]["runs"] == sequential[0]["checks"]["steps"]
-    assert sequential[1]["first_fall_Ns"] == math.inf and sequential[1]["runs"] == 7  # 0.7 ... 4.9
+    assert sequential[1]["first_fall_Ns"] == math.inf and sequential[1]["max_impulse_Ns"] == 5.0
+    assert sequential[2]["start_from"] == "result on fixed foot in pinocchio" and sequential[2]["runs"] == 2
     pool = RandomOrderPool(seed)
     monkeypatch.setattr(sweep, "ProcessPoolExecutor", pool)
     monkeypatch.setattr(sweep, "wait", pool.wait)
@@ -120,4 +190,4 @@ def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
     assert texts[0] == texts[1] == texts[2]
     (row,) = json.loads(texts[0])
     assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 0.5
-    assert row["runs"] == 5  # 2, 4, 6 (the first fall), then 5 and 5.5 or 4.5
+    assert row["runs"] == 2  # the start bracket (6.0, 8.0) from the estimate, then 5.5 or 4.0

@@ -34,6 +34,22 @@ holds); on a free foot when the foot pitches by more than
 initial height. It **recovered** if none of that happened and, 3 s after the
 push ended (c + 3 sigma), the ICP is within 2 cm of the desired ICP (in the
 foot frame). Runs stop early on a fall.
+
+A *decisive* run (``Simulator.run(..., decisive=True)``, what the largest-push
+searches use) also stops as soon as recovery is certain: after the push has
+ended, the robot has stood **settled** for ``settled_hold`` (0.2 s): the ICP
+within ``settled_icp`` (1 cm, half the final tolerance) of its target, every
+joint speed (and a free foot's pitch rate) at most ``settled_speed``
+(0.1 rad/s), a free foot's velocity at most 1 cm/s, and no constraint of the
+plant active (no CoP saturation, slip or lift-off, no failed solve). Why
+that is final: the robot is then at rest near the standing state the
+controller regulates to, its ICP 4-5 cm inside the toe, with the ankle's
+whole CoP range in reserve; the ICP's divergence from there is
+omega * 1 cm ~ 4 cm/s, which the ankle alone stops (the linear ankle strategy
+captures any ICP inside the foot, thesis eq. 5-7), and 0.2 s of it rules out
+a closed loop that drifts away. ``tests/test_simulation.py`` runs early-stopped
+runs of every contact mode and engine to full length and finds the same
+verdict.
 """
 
 from __future__ import annotations
@@ -97,6 +113,9 @@ class SimulationConfig:
         Time after the push's end at which recovery is judged (s).
     icp_tolerance : float
         Recovered if |x_ICP - x_ICP_des| is below this then (m).
+    settled_icp, settled_speed, settled_hold : float
+        A decisive run's early recovery (module docstring): ICP error (m), joint speeds (rad/s),
+        held for this long (s).
     stop_joints : tuple of str
         Joints whose range ends are mechanical stops (:mod:`tulip_qp.stops`; the TULip knee
         stands straight against its 0 rad stop). Other joints' ranges are failure limits.
@@ -135,6 +154,9 @@ class SimulationConfig:
     hip_height_fraction: float = 0.5
     settle_time: float = 3.0
     icp_tolerance: float = 0.02
+    settled_icp: float = 0.01
+    settled_speed: float = 0.1
+    settled_hold: float = 0.2
     stop_joints: tuple[str, ...] = ("knee_pitch",)
     stop_stiffness: float = 1e4
     stop_damping: float = 100.0
@@ -165,7 +187,15 @@ class SimulationConfig:
             isinstance(substeps, numbers.Real) and math.isfinite(substeps) and int(substeps) == substeps >= 1
         ):
             raise ValueError(f"substeps must be a positive integer, got {substeps}")
-        for name in ("friction", "foot_pitch_limit", "settle_time", "icp_tolerance"):
+        for name in (
+            "friction",
+            "foot_pitch_limit",
+            "settle_time",
+            "icp_tolerance",
+            "settled_icp",
+            "settled_speed",
+            "settled_hold",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
@@ -241,8 +271,12 @@ class Simulator:
         q0: np.ndarray,
         v0: np.ndarray | None = None,
         duration: float | None = None,
+        decisive: bool = False,
     ) -> RunLog:
         """Simulate one push from joint state (q0, v0) and return the log (see :class:`RunLog`).
+
+        ``duration`` (s) defaults to the push's end plus ``settle_time``; ``decisive`` stops the run
+        as recovered once the robot has settled (module docstring), else it runs to the end.
 
         Raises ``ValueError`` if the initial state is not finite or has the
         wrong size; nothing raises inside the loop.
@@ -275,6 +309,7 @@ class Simulator:
         icp_desired = getattr(controller, "icp_desired", robot.foot_middle_x)
         hip_height0 = None
         outcome = None
+        settled_since = math.inf  # since when the robot has stood settled (decisive runs)
         k = 0
         for k in range(steps):
             t = k * config.dt
@@ -325,6 +360,16 @@ class Simulator:
             outcome = self._fall(q, log["com"][k], wrench, foot_q, hip[1], hip_height0, t)
             if outcome is not None:
                 break
+            if decisive and t >= push.end_time:
+                if not self._settled(log, k, icp_desired):
+                    settled_since = math.inf
+                elif t - min(settled_since, t) >= config.settled_hold - 1e-9:
+                    error = abs(log["icp"][k] - icp_desired)
+                    reason = f"settled: ICP {error * 100:.1f} cm from desired, at rest since t = {settled_since:.2f} s"
+                    outcome = Outcome(True, f"{reason} (decided at t = {t:.2f} s)", t)
+                    break
+                else:
+                    settled_since = min(settled_since, t)
             q_next, v_next = plant.joint_state()
             if not math.isfinite(float(q_next.sum() + v_next.sum())):
                 outcome = Outcome(False, "state became non-finite", t, True)
@@ -380,6 +425,17 @@ class Simulator:
         velocity = self.data.oMi[frame.parentJoint].rotation @ (motion.linear + cross(motion.angular, lever))
         return float(velocity[0])
 
+    def _settled(self, log: dict, k: int, icp_desired: float) -> bool:
+        """Step ``k`` of ``log`` is settled: at rest near standing, no constraint active (module docstring)."""
+        config = self.config
+        speed = config.settled_speed
+        if abs(log["icp"][k] - icp_desired) > config.settled_icp or np.abs(log["v"][k]).max() > speed:
+            return False
+        if log["ankle_saturated"][k] or log["slipping"][k] or log["lift_off"][k] or log["solver_failed"][k]:
+            return False
+        foot_v = log["foot_v"][k]
+        return not self.plant.free_foot or (abs(foot_v[2]) <= speed and np.abs(foot_v[:2]).max() <= 0.01)
+
     def _fall(self, q, com, wrench, foot_q, hip_z, hip_z0, t) -> Outcome | None:
         """The fall part of the outcome criterion (module docstring); None while standing."""
         robot, config = self.robot, self.config
@@ -416,10 +472,12 @@ def simulate(
     config: SimulationConfig | None = None,
     q0: np.ndarray | None = None,
     duration: float | None = None,
+    decisive: bool = False,
 ) -> RunLog:
     """Run one push from the controller's equilibrium posture (:mod:`tulip_qp.posture`).
 
-    ``duration`` (s) defaults to the push's end plus ``config.settle_time``.
+    ``duration`` (s) defaults to the push's end plus ``config.settle_time``; ``decisive`` stops a
+    recovered run once it has settled (:meth:`Simulator.run`), else it runs full length.
     """
     from tulip_qp.posture import equilibrium_posture
 
@@ -427,4 +485,4 @@ def simulate(
     simulator = Simulator(robot, config)
     if q0 is None:
         q0 = equilibrium_posture(robot, controller, getattr(controller, "icp_desired", None), simulator.stop_torque)
-    return simulator.run(controller, push, q0, duration=duration)
+    return simulator.run(controller, push, q0, duration=duration, decisive=decisive)

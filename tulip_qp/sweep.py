@@ -1,18 +1,19 @@
-"""Largest allowable push: coarse scan of impulses, then bisection.
+"""Largest allowable push of each job: a search from what is known, over decisive runs.
 
-For one (model, controller, push) the answer is the largest impulse I such
-that every scanned push up to I was recovered. The search is a fixed
-sequence of pushes: the coarse scan runs impulses ``step, 2 step, ...`` (up
-to ``maximum``) until the first fall F; bisection between the last recovered
-impulse F - step and F then narrows the edge to ``tolerance``. Pushes between
-scan points are assumed to fall if a smaller one falls (monotonic outcome);
-the coarse scan guards against the worst of it.
+For one (model, controller, push) the answer is an impulse ``low`` that was recovered with a push
+``high`` at most ``tolerance`` above it that fell (:mod:`tulip_qp.search`). A search starts from a
+bracket it believes holds that edge: the stored result of the same settings
+(:mod:`tulip_qp.limit_cache`), the result of the same controller in another contact mode or engine,
+or the linear-pendulum estimate; it runs both ends before trusting it, widens it while an end
+disagrees and bisects it to the tolerance. Each run stops as soon as its outcome is decided (a fall,
+or the robot settled: :class:`tulip_qp.simulation.Simulator`); ``full_length`` runs every push to
+the end of its settling time.
 
-Pushes run in parallel processes (one per core) and show a tqdm progress bar.
-Idle processes run pushes the sequence may need next (scan points ahead, both
-halves of the bracket); the result, the run count and the checks come from
-the sequence's own pushes only, so they are the same for any number of
-processes and any timing.
+Pushes run in parallel processes (one per core) with a progress bar. The next point of every
+search goes first, in the order of the jobs; idle processes then run points a search may need
+(the other end of a bracket, the halves of a bracket). The result, the run count and the checks
+come from each search's own points only, so they are the same for any number of processes and any
+timing.
 """
 
 from __future__ import annotations
@@ -23,20 +24,21 @@ import math
 import numbers
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import asdict, dataclass, field
-from itertools import islice
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from tulip_qp.controllers import CONTROLLERS, make_controller
+from tulip_qp.limit_cache import linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
+from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
 
 #: Thesis results for comparison (N s): Table 7-3 (DIPM simulation) and Table 5-5 (simple models).
@@ -60,6 +62,9 @@ class SweepJob:
     disturbance rod, :mod:`tulip_qp.rod`, of parameters ``rod``): the rod's search runs over its
     theoretical impulse (eq. 8-6, which sets the release distance d_2); what it reports is the
     impulse it delivered, the integral of its contact force, as the thesis's load cell measured.
+    The search (:mod:`tulip_qp.search`): ``step`` (N s) is the width of the start bracket when it
+    starts from the estimate, ``maximum`` the largest impulse it tries, ``tolerance`` the width of
+    the final bracket.
     """
 
     model: str
@@ -69,7 +74,7 @@ class SweepJob:
     sigma: float = DEFAULT_SIGMA
     direction: int = 1
     controller_options: tuple = ()
-    step: float = 1.0
+    step: float = 0.16
     maximum: float = 20.0
     tolerance: float = 0.01
     config: SimulationConfig = field(default_factory=SimulationConfig)
@@ -78,7 +83,7 @@ class SweepJob:
 
     def __post_init__(self) -> None:
         """Check every setting here, where it enters: a bad one would otherwise surface in a worker
-        process or, for ``step`` and ``maximum``, make the scan endless."""
+        process or, for ``step`` and ``maximum``, make the search endless."""
         for name, value, known in (
             ("controller", self.controller, CONTROLLERS),
             ("push_model", self.push_model, PUSH_MODELS),
@@ -104,7 +109,7 @@ class SweepJob:
             if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{label} must be finite and > 0 {unit}, got {value}")
         if self.maximum < self.step:
-            raise ValueError(f"max impulse {self.maximum} N s is below the scan step {self.step} N s: nothing to scan")
+            raise ValueError(f"max impulse {self.maximum} N s is below the step {self.step} N s: nothing to search")
         if not isinstance(self.config, SimulationConfig):
             raise ValueError(f"config must be a SimulationConfig, got {type(self.config).__name__}")
         if self.disturbance == "rod":
@@ -149,13 +154,19 @@ class SweepResult:
     rod_distance_m: float | None = None
     actuator: str = "ideal"
     sensing: str = "ideal"
+    start_from: str = ""
 
 
 class _Evaluator:
-    """Runs pushes of one job in one process (robot, controller and posture built once)."""
+    """Runs pushes of one job in one process (robot, controller and posture built once).
 
-    def __init__(self, job: SweepJob) -> None:
+    Runs are decisive (they stop once recovered for certain, :class:`tulip_qp.simulation.Simulator`)
+    unless ``full_length``.
+    """
+
+    def __init__(self, job: SweepJob, full_length: bool = False) -> None:
         self.job = job
+        self.decisive = not full_length
         self.robot = load_robot(job.model)
         self.controller = make_controller(job.controller, self.robot, **dict(job.controller_options))
         self.simulator = Simulator(self.robot, job.config)
@@ -171,7 +182,7 @@ class _Evaluator:
             push = GaussianPush.from_impulse(
                 impulse, sigma=job.sigma, direction=job.direction, frame=job.push_frame, model=job.push_model
             )
-        log = self.simulator.run(self.controller, push, self.q0)
+        log = self.simulator.run(self.controller, push, self.q0, decisive=self.decisive)
         checks = {
             "delivered_impulse_Ns": float(push.impulse),
             "ankle_saturated_steps": int(log.ankle_saturated.sum()),
@@ -204,120 +215,44 @@ class _Evaluator:
 
 
 class _Search:
-    """One job's search, a fixed sequence of pushes (module docstring), and the outcomes known so far.
+    """One job's search: its :class:`tulip_qp.search.BracketSearch` once its start is known, and its result.
 
-    The sequence depends only on the job and on the outcomes of its own points, so its points, its
-    result and the checks added up over them are the same however many processes evaluate it and
-    in whatever order they finish. Points evaluated speculatively (scan points beyond the first
-    fall, the halves of a bracket not taken) are kept, since a later step may need them, but count
-    towards nothing unless the sequence reaches them.
+    The points, the result and the checks added up over them depend only on the start and the
+    outcomes, so they are the same however many processes evaluate them and in whatever order they
+    finish. Points evaluated speculatively (the other end of a bracket, the halves not taken) are
+    kept, since a later step may need them, but count towards nothing unless the sequence reaches them.
     """
 
     def __init__(self, job: SweepJob) -> None:
         self.job = job
-        self.outcomes: dict[float, tuple[bool, str, dict]] = {}
-        self.running: set[float] = set()
-        self.scan_count = math.floor(job.maximum / job.step + 1e-9)
+        self.bracket: BracketSearch | None = None
+        self.start_from = ""
 
-    def _scan_point(self, index: int) -> float:
-        """Scan point ``index`` (from 0): (index + 1) step, rounded so that it is one key whatever the
-        float error of the product."""
-        return round((index + 1) * self.job.step, 10)
-
-    def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
-        """Store the outcome of one push."""
-        self.running.discard(impulse)
-        self.outcomes[impulse] = (ok, reason, dict(checks or {}))
-
-    def _walk(self) -> tuple[list[float], tuple[float, float, str] | None, Iterator[float]]:
-        """Follow the sequence through the known outcomes.
-
-        Returns the points of the sequence known so far, the final bracket ``(low, high, reason)``
-        once the sequence has ended (None before), and the unknown points in the order in which
-        they are likely to be needed: the sequence's next point first.
-        """
-        path: list[float] = []
-        low = 0.0
-        for index in range(self.scan_count):
-            impulse = self._scan_point(index)
-            if impulse not in self.outcomes:
-                return path, None, self._scan_candidates(index)
-            path.append(impulse)
-            ok, reason, _ = self.outcomes[impulse]
-            if not ok:
-                return self._bisect(path, low, impulse, reason)
-            low = impulse
-        return path, (low, math.inf, ""), iter(())
-
-    def _bisect(
-        self, path: list[float], low: float, high: float, reason: str
-    ) -> tuple[list[float], tuple[float, float, str] | None, Iterator[float]]:
-        """Bisection of the bracket (low, high) to the tolerance: the second part of :meth:`_walk`."""
-        while high - low > self.job.tolerance:
-            middle = 0.5 * (low + high)
-            if not low < middle < high:  # the floats' resolution, below any sensible tolerance
-                break
-            if middle not in self.outcomes:
-                return path, None, self._bisection_candidates(low, high)
-            path.append(middle)
-            ok, middle_reason, _ = self.outcomes[middle]
-            if ok:
-                low = middle
-            else:
-                high, reason = middle, middle_reason
-        return path, (low, high, reason), iter(())
-
-    def _scan_candidates(self, index: int) -> Iterator[float]:
-        """Unknown scan points from ``index`` on; beyond a known fall, that fall's bracket instead."""
-        for later in range(index, self.scan_count):
-            impulse = self._scan_point(later)
-            if impulse not in self.outcomes:
-                yield impulse
-            elif not self.outcomes[impulse][0]:
-                # needed if every scan point below it recovers
-                yield from self._bisection_candidates(self._scan_point(later - 1) if later else 0.0, impulse)
-                return
-
-    def _bisection_candidates(self, low: float, high: float) -> Iterator[float]:
-        """Unknown midpoints of the bisection tree of (low, high), level by level: each level is half
-        as likely to be needed as the one above; known midpoints are passed through to the half they
-        select."""
-        level = [(low, high)]
-        while level:
-            below = []
-            for lo, hi in level:
-                while hi - lo > self.job.tolerance and lo < 0.5 * (lo + hi) < hi:
-                    middle = 0.5 * (lo + hi)
-                    if middle not in self.outcomes:
-                        yield middle
-                        below += [(lo, middle), (middle, hi)]
-                        break
-                    if self.outcomes[middle][0]:
-                        lo = middle
-                    else:
-                        hi = middle
-            level = below
+    def begin(self, start: tuple[float, float], start_from: str) -> None:
+        """Start the search from the bracket ``start``; ``start_from`` says where it came from."""
+        self.bracket = BracketSearch(start, self.job.tolerance, self.job.maximum)
+        self.start_from = start_from
 
     @property
     def done(self) -> bool:
-        """The sequence has ended."""
-        return self._walk()[1] is not None
+        return self.bracket is not None and self.bracket.done
 
-    def next_points(self, count: int) -> list[float]:
-        """Up to ``count`` unknown impulses that are not running, most likely needed first."""
-        return list(islice((impulse for impulse in self._walk()[2] if impulse not in self.running), count))
+    def final_bracket(self) -> tuple[float, float, str]:
+        """(low, high, fall reason) of the ended sequence."""
+        bracket = None if self.bracket is None else self.bracket.walk()[1]
+        if bracket is None:
+            raise RuntimeError("the search has not ended")
+        return bracket
 
     def result(self) -> SweepResult:
         """The result of the ended sequence, its checks added up over its own points only."""
         job = self.job
-        path, bracket, _ = self._walk()
-        if bracket is None:
-            raise RuntimeError("the search has not ended")
-        low, high, reason = bracket
+        low, high, reason = self.final_bracket()
+        path = self.bracket.walk()[0]
         checks: dict = {}
         delivered = {0.0: 0.0}
         for impulse in path:
-            point_checks = dict(self.outcomes[impulse][2])
+            point_checks = dict(self.bracket.outcomes[impulse][2])
             delivered[impulse] = point_checks.pop("delivered_impulse_Ns", impulse)
             for key, value in point_checks.items():
                 if key.startswith("min_"):
@@ -336,7 +271,7 @@ class _Search:
             max_impulse_Ns=round(delivered[low], 4),
             first_fall_Ns=round(delivered[high], 4) if math.isfinite(high) else math.inf,
             runs=len(path),
-            fall_reason=reason,
+            fall_reason=reason or f"never fell up to the largest impulse tried, {job.maximum:g} N s",
             thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
             contact=job.config.contact,
             engine=job.config.engine,
@@ -348,7 +283,29 @@ class _Search:
             ),
             actuator=job.config.actuator,
             sensing=job.config.sensing,
+            start_from=self.start_from,
         )
+
+
+def estimated_start(job: SweepJob) -> tuple[float, float]:
+    """The start bracket from the linear-pendulum estimate (:func:`tulip_qp.limit_cache.linear_estimate`).
+
+    ``(I, I + step)`` with I the estimate rounded to the tolerance, at least ``step`` and at most
+    ``maximum - step``.
+    """
+    robot = load_robot(job.model)
+    controller = make_controller(job.controller, robot, **dict(job.controller_options))
+    icp_desired = float(getattr(controller, "icp_desired", robot.foot_middle_x))
+    estimate = linear_estimate(robot, icp_desired, job.push_frame)
+    low = round(estimate / job.tolerance) * job.tolerance
+    low = round(min(max(low, job.step), max(job.maximum - job.step, job.step)), 9)
+    return low, round(min(low + job.step, job.maximum), 9) if low < job.maximum else low
+
+
+def _family(job: SweepJob) -> SweepJob:
+    """The job with the simulator's settings at their defaults: jobs that differ only in contact mode,
+    engine or the simulation settings share it, and have limits close to one another."""
+    return replace(job, config=SimulationConfig())
 
 
 def _significant(value: int | float) -> int | float:
@@ -361,8 +318,13 @@ def _significant(value: int | float) -> int | float:
     return float(f"{value:.9g}") if isinstance(value, float) else value
 
 
-def largest_impulse(job: SweepJob, timeout: float | None = None) -> SweepResult:
-    """Search one job in this process, one push at a time (see module docstring).
+def largest_impulse(
+    job: SweepJob,
+    timeout: float | None = None,
+    cache: str | Path | None = None,
+    full_length: bool = False,
+) -> SweepResult:
+    """Search one job in this process, one push at a time (:mod:`tulip_qp.search`).
 
     Parameters
     ----------
@@ -371,6 +333,11 @@ def largest_impulse(job: SweepJob, timeout: float | None = None) -> SweepResult:
     timeout
         Wall-clock limit (s) of the whole search, checked after each push (a push in progress is
         not interrupted); None for no limit.
+    cache
+        Folder of stored brackets (:mod:`tulip_qp.limit_cache`) to start from and to store the result
+        in; None (default) starts from the linear-pendulum estimate and stores nothing.
+    full_length
+        Run every push to the end of the settling time instead of stopping a run once it is decided.
 
     Raises
     ------
@@ -382,32 +349,60 @@ def largest_impulse(job: SweepJob, timeout: float | None = None) -> SweepResult:
     if timeout is not None and not (isinstance(timeout, numbers.Real) and timeout > 0.0):
         raise ValueError(f"timeout must be > 0 s or None, got {timeout}")
     start = time.monotonic()
-    evaluate = _Evaluator(job)
-    search = _Search(job)
-    while points := search.next_points(1):
-        search.record(points[0], *evaluate(points[0]))
+    evaluate = _Evaluator(job, full_length)
+    search = _begin(_Search(job), cache, {})
+    while points := search.bracket.next_points(1):
+        search.bracket.record(points[0], *evaluate(points[0]))
         if timeout is not None and time.monotonic() - start > timeout:
-            raise TimeoutError(f"search not done after {timeout:g} s ({len(search.outcomes)} pushes)")
+            raise TimeoutError(f"search not done after {timeout:g} s ({len(search.bracket.outcomes)} pushes)")
+    if cache is not None:
+        store_bracket(job, *search.final_bracket()[:2], cache)
     return search.result()
 
 
-_EVALUATORS: dict[SweepJob, _Evaluator] = {}
+def _begin(search: _Search, cache: str | Path | None, finished: dict) -> _Search:
+    """Start ``search`` from what is known: its stored bracket, else the final bracket of a finished
+    search of the same family (:func:`_family`), else the estimate."""
+    stored = stored_bracket(search.job, cache) if cache is not None else None
+    if stored is not None:
+        search.begin(stored, "stored result")
+    elif _family(search.job) in finished:
+        low, high, setting = finished[_family(search.job)]
+        search.begin((low, high) if math.isfinite(high) else (low, low + search.job.step), setting)
+    else:
+        search.begin(estimated_start(search.job), "linear-pendulum estimate")
+    return search
 
 
-def _run_push(job: SweepJob, impulse: float) -> tuple[bool, str, dict]:
+_EVALUATORS: dict[tuple[SweepJob, bool], _Evaluator] = {}
+
+
+def _run_push(job: SweepJob, impulse: float, full_length: bool = False) -> tuple[bool, str, dict]:
     """Worker-process task; each process builds a job's robot, controller and posture once."""
-    if job not in _EVALUATORS:
-        _EVALUATORS[job] = _Evaluator(job)
-    return _EVALUATORS[job](impulse)
+    key = (job, full_length)
+    if key not in _EVALUATORS:
+        _EVALUATORS[key] = _Evaluator(job, full_length)
+    return _EVALUATORS[key](impulse)
 
 
-def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: bool = True) -> list[SweepResult]:
-    """Run all jobs' pushes in parallel processes (default: one per core), with a progress bar over pushes.
+def run_sweep(
+    jobs: list[SweepJob],
+    workers: int | None = None,
+    show_progress: bool = True,
+    cache: str | Path | None = None,
+    full_length: bool = False,
+    on_result: Callable[[int, SweepResult], None] | None = None,
+) -> list[SweepResult]:
+    """Run all jobs' searches, their pushes in parallel processes (default: one per core).
 
-    Every free process gets a push: first each unfinished job's next point, then the points each
-    job is next most likely to need (scan points ahead, the halves of its bracket), round robin
-    over the jobs. The results are those of :func:`largest_impulse` whatever ``workers`` and the
-    timing (see :class:`_Search`): speculation only saves time.
+    Each search starts from its stored bracket in ``cache`` (see :func:`largest_impulse`), else from
+    the result of the first listed job of its family (:func:`_family`: the same controller and push
+    in another contact mode or engine), waiting for it, else from the estimate. Every free process
+    gets a push: first the next point of each search in the order of ``jobs``, then points a
+    search may need later (the other end of its bracket, the halves of its bracket), round robin.
+    The results are the same whatever ``workers`` and the timing: speculation only saves time.
+    ``on_result(index, result)`` is called as each search ends; the progress bar counts runs
+    against an estimated total.
 
     Raises
     ------
@@ -417,38 +412,85 @@ def run_sweep(jobs: list[SweepJob], workers: int | None = None, show_progress: b
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be a positive integer, got {workers}")
     workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        with tqdm(total=len(jobs), desc="largest push", unit="job", disable=not show_progress) as bar:
-            results = []
-            for job in jobs:
-                results.append(largest_impulse(job))
-                bar.update(1)
-        return results
     searches = [_Search(job) for job in jobs]
-    with (
-        ProcessPoolExecutor(max_workers=workers) as pool,
-        tqdm(desc="largest push", unit="push", disable=not show_progress) as bar,
-    ):
-        running: dict = {}
-        while active := [search for search in searches if not search.done]:
-            free = workers - len(running)
-            wanted = [search.next_points(free) for search in active]
-            ranked = [
-                (rank, search, points[rank])
-                for search, points in zip(active, wanted, strict=True)
-                for rank in range(len(points))
-            ]
-            for _, search, impulse in sorted(ranked, key=lambda item: item[0])[:free]:
-                search.running.add(impulse)
-                running[pool.submit(_run_push, search.job, impulse)] = (search, impulse)
-            finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            for future in finished:
-                search, impulse = running.pop(future)
-                bar.update(1)
-                search.record(impulse, *future.result())
-        for future in running:  # speculative pushes no search needs any more
-            future.cancel()
+    heads = {}  # family -> index of its first listed job
+    for index, job in enumerate(jobs):
+        heads.setdefault(_family(job), index)
+    finished: dict = {}  # family -> (low, high, setting) of its first listed job, once ended
+    reported: set[int] = set()
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    bar = tqdm(total=0, desc="largest push", unit="run", disable=not show_progress)
+    running: dict = {}
+    try:
+        while True:
+            for index, search in enumerate(searches):  # start what can start, report what ended
+                head = heads[_family(search.job)]
+                if search.bracket is None and (
+                    index == head or searches[head].done or (cache is not None and stored_bracket(search.job, cache))
+                ):
+                    _begin(search, cache, finished)
+                if search.done and index not in reported:
+                    reported.add(index)
+                    if index == head:
+                        low, high, _ = search.final_bracket()
+                        config = search.job.config
+                        setting = f"result on {config.contact} foot in {config.engine}"
+                        finished[_family(search.job)] = (low, high, setting)
+                    if cache is not None:
+                        store_bracket(search.job, *search.final_bracket()[:2], cache)
+                    if on_result is not None:
+                        bar.clear()
+                        on_result(index, search.result())
+            active = [search for search in searches if search.bracket is not None and not search.done]
+            if not active and len(reported) == len(searches):
+                break
+            waiting = sum(search.bracket is None for search in searches)
+            bar.total = bar.n + sum(search.bracket.remaining() for search in active) + 7 * waiting
+            bar.refresh()
+            for search, impulse in _pick(active, workers - len(running)):
+                search.bracket.running.add(impulse)
+                if pool is None:
+                    outcome = _run_push(search.job, impulse, full_length)
+                    search.bracket.record(impulse, *outcome)
+                    bar.update(1)
+                else:
+                    running[pool.submit(_run_push, search.job, impulse, full_length)] = (search, impulse)
+            if pool is not None and running:
+                done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                for future in done:
+                    search, impulse = running.pop(future)
+                    bar.update(1)
+                    search.bracket.record(impulse, *future.result())
+    finally:
+        bar.close()
+        if pool is not None:
+            for future in running:  # speculative pushes no search needs any more
+                future.cancel()
+            pool.shutdown(wait=True, cancel_futures=True)
     return [search.result() for search in searches]
+
+
+def _pick(active: list[_Search], free: int) -> list[tuple[_Search, float]]:
+    """Up to ``free`` (search, impulse) pairs: every search's own next point in list order, then the
+    points they may need later, round robin (a speculative point never runs before a needed one)."""
+    if free <= 0:
+        return []
+    picked: list[tuple[_Search, float]] = []
+    for search in active:
+        point = search.bracket.needed_now()
+        if point is not None:
+            picked.append((search, point))
+            if len(picked) == free:
+                return picked
+    taken = {(id(search), point) for search, point in picked}
+    wanted = [[p for p in s.bracket.next_points(3) if (id(s), p) not in taken] for s in active]
+    for rank in range(3):
+        for search, points in zip(active, wanted, strict=True):
+            if rank < len(points):
+                picked.append((search, points[rank]))
+                if len(picked) == free:
+                    return picked
+    return picked
 
 
 def format_table(results: list[SweepResult]) -> str:
@@ -459,7 +501,7 @@ def format_table(results: list[SweepResult]) -> str:
     """
     header = (
         f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'push':<10} {'push model':<15}"
-        f" {'max impulse':>12} {'thesis':>7} {'CoP sat.':>9} {'fallbacks':>9}  first fall"
+        f" {'max impulse':>12} {'thesis':>7} {'CoP sat.':>9} {'fallbacks':>9} {'runs':>4}  first fall"
     )
     lines = [header]
     for result in results:
@@ -469,7 +511,7 @@ def format_table(results: list[SweepResult]) -> str:
             f"{result.model:<8} {result.controller:<15} {result.contact:<7} {result.engine:<9} "
             f"{result.push_frame:<10} {result.push_model:<15} "
             f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
-            f"{checks.get('solver_failed_steps', 0):>9}  {result.fall_reason}"
+            f"{checks.get('solver_failed_steps', 0):>9} {result.runs:>4}  {result.fall_reason}"
         )
     return "\n".join(lines)
 
