@@ -31,8 +31,8 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from tulip_qp.cli import add_search_options, search_cache
 from tulip_qp.controllers import CONTROLLERS, make_controller
-from tulip_qp.limit_cache import LIMITS_DIR
 from tulip_qp.model import load_robot
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.simulation import SimulationConfig, simulate
@@ -56,18 +56,7 @@ def parse_arguments() -> argparse.Namespace:
         default=None,
         help="impulse of the played-back push (default: between the VMC's and the QP's limits)",
     )
-    parser.add_argument(
-        "--step", type=float, default=0.16, help="width of a search's start bracket from the estimate (N s)"
-    )
-    parser.add_argument(
-        "--cache",
-        default=str(LIMITS_DIR),
-        help="folder of stored search results to start from and to update (default: results/limits)",
-    )
-    parser.add_argument("--no-cache", action="store_true", help="start every search from the estimate, store nothing")
-    parser.add_argument(
-        "--full-length", action="store_true", help="run every push to the end, not only until its outcome is decided"
-    )
+    add_search_options(parser)
     parser.add_argument("--out", default="compare_output", help="output folder")
     parser.add_argument("--json", default=None, help="write the table as JSON (the sweep's format)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
@@ -249,14 +238,14 @@ def main() -> None:
         indices = [i for i, job in enumerate(jobs) if (job.config.contact, job.config.engine) == setting]
         if setting not in printed and all(i in done for i in indices):
             printed.add(setting)
-            where = f"{setting[0]} foot, {setting[1]}"
+            where = f"{'fixed' if setting[0] == 'fixed' else 'free'} foot, {setting[1]}"
             print(f"\n[{time.perf_counter() - start:.0f} s] largest allowable impulse, {where}:")
             print(format_table([done[i] for i in indices]), flush=True)
 
     results = run_sweep(
         jobs,
         workers=args.workers,
-        cache=None if args.no_cache else args.cache,
+        cache=search_cache(args),
         full_length=args.full_length,
         on_result=print_setting,
     )

@@ -109,6 +109,37 @@ def _controller_options(args: argparse.Namespace, controller: str) -> dict:
     return {"solver": args.solver}
 
 
+def add_search_options(parser: argparse.ArgumentParser) -> None:
+    """The largest-push search's options, the same in every subcommand that searches (:mod:`tulip_qp.search`)."""
+    parser.add_argument(
+        "--step", type=float, default=0.16, help="width of the start bracket from the estimate in N s (default 0.16)"
+    )
+    add_cache_options(parser)
+
+
+def add_cache_options(parser: argparse.ArgumentParser) -> None:
+    """Where searches start from (``--cache``, ``--no-cache``) and how long their runs are (``--full-length``)."""
+    from tulip_qp.limit_cache import LIMITS_DIR
+
+    parser.add_argument(
+        "--cache",
+        default=str(LIMITS_DIR),
+        help="folder of stored search results to start from and to update (default: the repository's results/limits)",
+    )
+    parser.add_argument("--no-cache", action="store_true", help="start every search from the estimate; store nothing")
+    parser.add_argument(
+        "--full-length", action="store_true", help="run every push to its end, not only until its outcome is decided"
+    )
+
+
+def search_cache(args: argparse.Namespace) -> str | None:
+    """The ``--cache`` folder, or None with ``--no-cache``; checked as an output folder."""
+    if args.no_cache:
+        return None
+    check_output(args.cache, "--cache", directory=True)
+    return args.cache
+
+
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default="dipm", help="dipm, tulip (packaged URDFs) or a URDF path (default: dipm)")
     parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
@@ -268,7 +299,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                     disturbance=args.disturbance,
                 )
             )
-    results = run_sweep(jobs, workers=args.workers, show_progress=not args.quiet)
+    results = run_sweep(
+        jobs,
+        workers=args.workers,
+        show_progress=not args.quiet,
+        cache=search_cache(args),
+        full_length=args.full_length,
+    )
     print(format_table(results))
     if args.json:
         write_json(results, args.json)
@@ -337,9 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--models", dest="model_list", nargs="+", default=None, help="several models (default: the --model value)"
     )
     sweep_parser.add_argument("--controller", nargs="+", default=["vmc-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
-    sweep_parser.add_argument("--step", type=float, default=0.5, help="coarse scan step in N s (default 0.5)")
+    add_search_options(sweep_parser)
     sweep_parser.add_argument(
-        "--max-impulse", type=float, default=None, help="largest impulse scanned in N s (default 20, rod 10)"
+        "--max-impulse", type=float, default=None, help="largest impulse tried in N s (default 20, rod 10)"
     )
     sweep_parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     sweep_parser.add_argument("--json", default=None, help="write results as a JSON list")

@@ -104,7 +104,7 @@ def job(
         model=model,
         controller=controller,
         controller_options=controller_options(controller, hardware),
-        step=0.5,
+        step=0.16,
         maximum=10.0,
         tolerance=0.01,
         config=effects.config(engine, seed),
@@ -142,11 +142,17 @@ def run_experiment(
     workers: int | None = None,
     show_progress: bool = True,
     tables: tuple[str, ...] = TABLES,
+    cache: str | Path | None = None,
+    full_length: bool = False,
 ) -> list[dict]:
-    """Run every search of ``tables`` once (a job shared by two tables runs once); one row per table entry."""
+    """Run every search of ``tables`` once (a job shared by two tables runs once); one row per table entry.
+
+    ``cache`` and ``full_length`` as in :func:`tulip_qp.sweep.run_sweep`.
+    """
     rows = experiment_jobs(model, engines, seed, tables)
     unique = list(dict.fromkeys(job for _, _, job in rows))
-    results = dict(zip(unique, run_sweep(unique, workers=workers, show_progress=show_progress), strict=True))
+    searched = run_sweep(unique, workers, show_progress, cache=cache, full_length=full_length)
+    results = dict(zip(unique, searched, strict=True))
     return [_row(table, effects, results[job]) for table, effects, job in rows]
 
 
@@ -300,7 +306,7 @@ def experiment_figures(rows: list[dict], out_dir: str | Path, model: str = "tuli
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """Run the experiment's three tables and print them."""
-    from tulip_qp.cli import check_output
+    from tulip_qp.cli import check_output, search_cache
 
     check_output(args.json, "--json")
     check_output(args.out, "--out", directory=True)
@@ -308,7 +314,16 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     engines = tuple(args.engines)
     if "mujoco" in engines:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
-    rows = run_experiment(args.model, engines, args.sensing_seed, args.workers, not args.quiet, tuple(args.tables))
+    rows = run_experiment(
+        args.model,
+        engines,
+        args.sensing_seed,
+        args.workers,
+        not args.quiet,
+        tuple(args.tables),
+        cache=search_cache(args),
+        full_length=args.full_length,
+    )
     print(format_tables(rows))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -321,6 +336,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``experiment`` subcommand."""
+    from tulip_qp.cli import add_cache_options
+
     parser = subparsers.add_parser(
         "experiment",
         help="the thesis's experiment (chapters 8-10) in an experiment-grade simulation",
@@ -340,6 +357,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    add_cache_options(parser)
     parser.add_argument("--json", default=None, help="write every search as JSON (the sweep's format plus effects)")
     parser.add_argument("--out", default=None, help="directory for Figs. 9-2, 9-4 and 9-6 (PNG and PDF)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

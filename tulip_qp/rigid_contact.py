@@ -35,8 +35,87 @@ sliding, ``lambda . (c_free + c) / 2 <= 0`` for a point that touches
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 MODES = ("stick", "off", "slide+", "slide-")  # slide+: the point slides towards +x, friction pushes -x
+
+
+@njit(cache=True)
+def mode_impulses(
+    delassus: np.ndarray, free_velocity: np.ndarray, c_min: np.ndarray, mu: float, impulses: np.ndarray
+) -> bool:
+    """Try the 16 modes of :data:`MODES` per point (heel, toe) in order; write the first valid one's impulses.
+
+    Compiled (numba): the enumeration was 80 % of a free-foot step in Python (about 130 us a mode).
+    Returns False if no mode satisfies every condition (``impulses`` is then left as it is).
+    """
+    slack = 1e-12
+    basis = np.zeros((4, 4))
+    rows = np.zeros(4, dtype=np.int64)
+    targets = np.zeros(4)
+    for heel in range(4):
+        for toe in range(4):
+            modes = (heel, toe)
+            n = 0
+            basis[:, :] = 0.0
+            # unknowns: l_z of each point not off, and l_x of each sticking point; l_x = -+mu l_z when sliding
+            for point in range(2):
+                mode = modes[point]
+                if mode == 1:  # off
+                    continue
+                tangential, normal = 2 * point, 2 * point + 1
+                basis[normal, n] = 1.0
+                if mode == 2:  # slide+
+                    basis[tangential, n] = -mu
+                elif mode == 3:  # slide-
+                    basis[tangential, n] = mu
+                rows[n] = normal
+                targets[n] = c_min[point]
+                n += 1
+                if mode == 0:  # stick
+                    basis[tangential, n] = 1.0
+                    rows[n] = tangential
+                    targets[n] = 0.0
+                    n += 1
+            trial = np.zeros(4)
+            if n > 0:
+                system = np.zeros((n, n))
+                right = np.zeros(n)
+                for i in range(n):
+                    right[i] = targets[i] - free_velocity[rows[i]]
+                    for j in range(n):
+                        for k in range(4):
+                            system[i, j] += delassus[rows[i], k] * basis[k, j]
+                # both edges sticking constrain a rigid foot's x twice (G has rank 3): the least-norm
+                # impulses share the tangential one equally instead of squeezing the sole
+                unknowns = np.linalg.lstsq(system, right, rcond=1e-10)[0]
+                for k in range(4):
+                    for j in range(n):
+                        trial[k] += basis[k, j] * unknowns[j]
+            velocity = free_velocity + delassus @ trial
+            valid = True
+            for i in range(n):  # the mode's equations have no solution if lstsq returned a best fit
+                if abs(velocity[rows[i]] - targets[i]) > 1e-9:
+                    valid = False
+            for point in range(2):
+                if not valid:
+                    break
+                mode = modes[point]
+                tangential, normal = 2 * point, 2 * point + 1
+                if mode == 1:
+                    valid = velocity[normal] >= c_min[point] - slack
+                elif trial[normal] < -slack:
+                    valid = False
+                elif mode == 0:
+                    valid = abs(trial[tangential]) <= mu * trial[normal] + slack
+                elif mode == 2:
+                    valid = velocity[tangential] >= -slack
+                else:
+                    valid = velocity[tangential] <= slack
+            if valid:
+                impulses[:] = trial
+                return True
+    return False
 
 
 class RigidContact:
@@ -62,7 +141,6 @@ class RigidContact:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.iterations = 0
-        self.modes = [(heel, toe) for heel in MODES for toe in MODES]
 
     def minimum_normal_velocity(self, gaps: np.ndarray, h: float) -> np.ndarray:
         """``c_min`` (m/s) of each point from its gap above the ground (m; < 0: sunk in)."""
@@ -71,65 +149,11 @@ class RigidContact:
     def solve(self, delassus: np.ndarray, free_velocity: np.ndarray, gaps: np.ndarray, h: float) -> np.ndarray:
         """Impulses ``[l_x_heel, l_z_heel, l_x_toe, l_z_toe]`` (N s) for one step of length h."""
         c_min = self.minimum_normal_velocity(gaps, h)
-        for modes in self.modes:
-            impulses = self._mode_impulses(modes, delassus, free_velocity, c_min)
-            if impulses is not None:
-                self.iterations = 0
-                return impulses
+        impulses = np.zeros(4)
+        if mode_impulses(delassus, free_velocity, c_min, self.friction, impulses):
+            self.iterations = 0
+            return impulses
         return self._gauss_seidel(delassus, free_velocity, c_min)
-
-    def _mode_impulses(
-        self, modes: tuple[str, str], delassus: np.ndarray, free_velocity: np.ndarray, c_min: np.ndarray
-    ) -> np.ndarray | None:
-        """The impulses of one contact mode per point if they satisfy all conditions, else None."""
-        mu, slack = self.friction, 1e-12
-        # unknowns: l_z of each point not off, and l_x of each sticking point; l_x = -+mu l_z when sliding
-        columns, rows, targets = [], [], []
-        basis = np.zeros((4, 0))
-        for point, mode in enumerate(modes):
-            if mode == "off":
-                continue
-            tangential, normal = 2 * point, 2 * point + 1
-            direction = np.zeros(4)
-            direction[normal] = 1.0
-            if mode != "stick":
-                direction[tangential] = -mu if mode == "slide+" else mu
-            columns.append(direction)
-            rows.append(normal)
-            targets.append(c_min[point])
-            if mode == "stick":
-                direction = np.zeros(4)
-                direction[tangential] = 1.0
-                columns.append(direction)
-                rows.append(tangential)
-                targets.append(0.0)
-        if columns:
-            basis = np.array(columns).T
-            system = delassus[rows] @ basis
-            # both edges sticking constrain a rigid foot's x twice (G has rank 3): the least-norm
-            # impulses share the tangential one equally instead of squeezing the sole
-            unknowns = np.linalg.lstsq(system, np.array(targets) - free_velocity[rows], rcond=1e-10)[0]
-            impulses = basis @ unknowns
-        else:
-            impulses = np.zeros(4)
-        velocity = free_velocity + delassus @ impulses
-        if np.max(np.abs(velocity[rows] - np.array(targets)), initial=0.0) > 1e-9:
-            return None  # the mode's equations have no solution (lstsq returned a best fit)
-        for point, mode in enumerate(modes):
-            tangential, normal = 2 * point, 2 * point + 1
-            if mode == "off":
-                if velocity[normal] < c_min[point] - slack:
-                    return None
-                continue
-            if impulses[normal] < -slack:
-                return None
-            if mode == "stick" and abs(impulses[tangential]) > mu * impulses[normal] + slack:
-                return None
-            if mode == "slide+" and velocity[tangential] < -slack:
-                return None
-            if mode == "slide-" and velocity[tangential] > slack:
-                return None
-        return impulses
 
     def _gauss_seidel(self, delassus: np.ndarray, free_velocity: np.ndarray, c_min: np.ndarray) -> np.ndarray:
         """Projected Gauss-Seidel sweeps, each exact on its point, until the impulses settle."""

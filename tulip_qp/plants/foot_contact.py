@@ -56,6 +56,9 @@ class PinocchioFootContact:
         self.q = np.zeros(self.model.nq)
         self.v = np.zeros(self.model.nv)
         self.applicator: PushApplicator | None = None
+        self._jacobian = np.zeros((4, self.model.nv))  # rows x, z of heel then toe
+        self._points = np.zeros((2, 2))
+        self._lower = np.tril_indices(self.model.nv, -1)
 
     def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
         """Joint state (q, v), foot at its static equilibrium (module docstring)."""
@@ -114,25 +117,26 @@ class PinocchioFootContact:
     ) -> np.ndarray:
         """Accelerations (ABA) with the compliant contact's forces (if ``contact``), stops, push at t (None: none)."""
         model, data = self.model, self.data
-        if contact:
-            points, velocities = self.point_states(q, v)  # also leaves data.oMi at q
-            forces = self.contact.forces(points, velocities)[0]
-        else:  # the rigid contact adds its impulses afterwards; the push needs the placements only
-            pin.forwardKinematics(model, data, q)
-            points, forces = np.zeros((2, 2)), np.zeros((2, 2))
-        fext = [pin.Force.Zero() for _ in range(model.njoints)]
-        if t is not None:
-            force_x = self.applicator.push.force(t)
-            if force_x != 0.0:
-                fext = self.applicator.floating_external_forces(data, force_x)
-        # planar forces (f_x, 0, f_z) at (x, 0, z): moment (0, z f_x - x f_z, 0) about the world origin
-        linear = np.array([forces[:, 0].sum(), 0.0, forces[:, 1].sum()])
-        moment = float(points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1])
-        total = pin.Force(linear, np.array([0.0, moment, 0.0]))
-        fext[self.foot_joint] = fext[self.foot_joint] + data.oMi[self.foot_joint].actInv(total)
         generalised = tau.copy()
         if self.stops:
             generalised[BASE:] += self.stops.torque(q[BASE:], v[BASE:])
+        force_x = 0.0 if t is None else self.applicator.push.force(t)
+        if not contact and force_x == 0.0:  # the rigid contact adds its impulses afterwards
+            return np.array(pin.aba(model, data, q, v, generalised))
+        if contact:
+            points, velocities = self.point_states(q, v)  # also leaves data.oMi at q
+            forces = self.contact.forces(points, velocities)[0]
+        else:  # the push needs the placements only
+            pin.forwardKinematics(model, data, q)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        if force_x != 0.0:
+            fext = self.applicator.floating_external_forces(data, force_x)
+        if contact:
+            # planar forces (f_x, 0, f_z) at (x, 0, z): moment (0, z f_x - x f_z, 0) about the world origin
+            linear = np.array([forces[:, 0].sum(), 0.0, forces[:, 1].sum()])
+            moment = float(points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1])
+            total = pin.Force(linear, np.array([0.0, moment, 0.0]))
+            fext[self.foot_joint] = fext[self.foot_joint] + data.oMi[self.foot_joint].actInv(total)
         return np.array(pin.aba(model, data, q, v, generalised, fext))
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
@@ -162,15 +166,15 @@ class PinocchioFootContact:
         q, v = self.q, self.v
         free_acceleration = self._acceleration(q, v, tau, t, contact=False)
         pin.computeJointJacobians(model, data, q)
-        jacobian = np.vstack(
-            [
-                pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[[0, 2]]
-                for frame in self.points
-            ]
-        )
-        points = np.array([pin.updateFramePlacement(model, data, f).translation[[0, 2]] for f in self.points])
+        jacobian, points = self._jacobian, self._points
+        for i, frame in enumerate(self.points):
+            jacobian[2 * i : 2 * i + 2] = pin.getFrameJacobian(
+                model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )[::2][:2]
+            points[i] = pin.updateFramePlacement(model, data, frame).translation[::2]
+        points = points.copy()
         inverse = pin.computeMinverse(model, data, q)
-        inverse = np.triu(inverse) + np.triu(inverse, 1).T
+        inverse[self._lower] = inverse.T[self._lower]  # Pinocchio fills the upper triangle only
         mapped = inverse @ jacobian.T
         v_free = v + h * free_acceleration
         c_free = jacobian @ v_free

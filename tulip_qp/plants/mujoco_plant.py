@@ -42,7 +42,7 @@ from functools import partial
 import numpy as np
 from scipy.optimize import root
 
-from tulip_qp.dynamics import foot_weight_wrench
+from tulip_qp.dynamics import cross, foot_weight_wrench
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step
 from tulip_qp.plants.mjcf import FOOT_BODY, FOOT_JOINTS, body_name, mjcf_from_robot
@@ -110,19 +110,23 @@ class _MujocoPlant:
     def load(self, tau: np.ndarray, t: float) -> None:
         """Set MuJoCo's inputs for the current state at time t: torques plus stops, the push (module docstring).
 
-        Runs MuJoCo's kinematics of the current ``qpos`` (the push point moves with it), no dynamics.
+        Runs MuJoCo's kinematics of the current ``qpos`` while a push acts (the push point moves with
+        it), no dynamics.
         """
         model, data = self.model, self.data
-        q, v = self.joint_state()
+        q, v = data.qpos[self.qpos_index], data.qvel[self.dof_index]
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[self.dof_index] = np.asarray(tau, dtype=float) + self.stops.torque(q, v)
-        mujoco.mj_kinematics(model, data)
         body = self._push_body
-        force = np.array([self.applicator.push.force(t), 0.0, 0.0])
-        point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self._push_point
+        force_x = self.applicator.push.force(t)
         data.xfrc_applied[:] = 0.0
+        if force_x == 0.0:  # nothing to place: MuJoCo's step runs its own kinematics
+            return
+        mujoco.mj_kinematics(model, data)
+        force = np.array([force_x, 0.0, 0.0])
+        point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self._push_point
         data.xfrc_applied[body, :3] = force
-        data.xfrc_applied[body, 3:] = np.cross(point - data.xipos[body], force)
+        data.xfrc_applied[body, 3:] = cross(point - data.xipos[body], force)
 
     def _body(self, joint_id: int) -> int:
         """MuJoCo body id of Pinocchio joint ``joint_id``'s body (joint 0: the foot, or the world)."""
@@ -156,7 +160,7 @@ class MujocoFixedFoot(_MujocoPlant):
         mujoco.mj_rnePostConstraint(model, data)
         body = self._ankle_body
         torque, force = data.cfrc_int[body, :3], data.cfrc_int[body, 3:]
-        moment = torque + np.cross(data.subtree_com[model.body_rootid[body]], force)
+        moment = torque + cross(data.subtree_com[model.body_rootid[body]], force)
         return np.array([force[0], force[2], moment[1]]) + foot_weight_wrench(self.robot)
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
@@ -241,7 +245,7 @@ class MujocoFootContact(_MujocoPlant):
             frame = contact.frame.reshape(3, 3)
             sign = 1.0 if contact.geom[1] == self._sole else -1.0
             force, torque = sign * frame.T @ local[:3], sign * frame.T @ local[3:]
-            wrench += [force[0], force[2], np.cross(contact.pos, force)[1] + torque[1]]
+            wrench += [force[0], force[2], contact.pos[2] * force[0] - contact.pos[0] * force[2] + torque[1]]
             heel = (rotation.T @ (contact.pos - origin))[0] < self.robot.foot_middle_x
             slot = 0 if heel else 2
             forces[slot : slot + 2] += force[[0, 2]]
