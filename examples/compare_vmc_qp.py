@@ -27,7 +27,9 @@ Run ``python examples/compare_vmc_qp.py --help`` for the options.
 from __future__ import annotations
 
 import argparse
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
@@ -168,28 +170,21 @@ def controller_options(name: str, solver: str) -> tuple:
     return (("solver", solver),) if name.startswith(("qp", "mpc")) else ()
 
 
-def play_qp_against_mpc(results, args, contact: str, out: Path) -> None:
-    """``qp`` and ``mpc`` on one push between their limits (only ``mpc`` survives it), as a meshcat HTML."""
-    from tulip_qp.viz.meshcat_export import write_html
+def playback_run(model: str, controller: str, impulse: float, args: argparse.Namespace, contact: str):
+    """One full-length playback run (a worker-process task)."""
+    robot = load_robot(model)
+    push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
+    policy = make_controller(controller, robot, **dict(controller_options(controller, args.solver)))
+    return simulate(robot, policy, push, SimulationConfig(contact=contact))
 
-    model = args.models[0]
+
+def qp_mpc_impulse(results, model: str, contact: str) -> float | None:
+    """A push between ``qp``'s and ``mpc``'s limits (only ``mpc`` survives it), None if mpc does not beat qp."""
     played = [r for r in results if r.model == model and r.contact == contact and r.engine == "pinocchio"]
     limits = {r.controller: r.max_impulse_Ns for r in played or [r for r in results if r.model == model]}
     if not {"qp", "mpc"} <= set(limits) or limits["mpc"] <= limits["qp"] + 0.02:
-        print("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
-        return
-    impulse = round(0.5 * (limits["qp"] + limits["mpc"]), 2)
-    robot = load_robot(model)
-    logs = []
-    for controller in ("qp", "mpc"):
-        push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
-        controller_object = make_controller(controller, robot, **dict(controller_options(controller, args.solver)))
-        log = simulate(robot, controller_object, push, SimulationConfig(contact=contact))
-        logs.append(log)
-        print(f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}")
-    html = out / "playback_qp_mpc.html"
-    write_html(logs, html)
-    print(f"wrote {html}: qp and mpc side by side at {impulse:.2f} N s")
+        return None
+    return round(0.5 * (limits["qp"] + limits["mpc"]), 2)
 
 
 def playback_impulse(results, model: str) -> tuple[float, str]:
@@ -283,18 +278,16 @@ def main() -> None:
         contact = "foot" if "foot" in args.contacts else "fixed"
         played = [r for r in results if r.contact == contact and r.engine == "pinocchio"] or results
         impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(played, model)
-        robot = load_robot(model)
-        logs = []
-        for controller in args.controllers:
-            push = GaussianPush.from_impulse(impulse, sigma=args.sigma, frame=args.push_frame, model=args.push_model)
-            log = simulate(
-                robot,
-                make_controller(controller, robot, **dict(controller_options(controller, args.solver))),
-                push,
-                SimulationConfig(contact=contact),
-            )
+        pair = qp_mpc_impulse(results, model, contact)
+        runs = [(controller, impulse) for controller in args.controllers]
+        runs += [(controller, pair) for controller in ("qp", "mpc")] if pair is not None else []
+        # the playback runs are full length and independent: one process each, as the searches
+        with ProcessPoolExecutor(max_workers=args.workers or os.cpu_count() or 1) as pool:
+            futures = [pool.submit(playback_run, model, name, value, args, contact) for name, value in runs]
+            played_logs = [future.result() for future in futures]
+        logs = played_logs[: len(args.controllers)]
+        for controller, log in zip(args.controllers, logs, strict=True):
             path = log.save(out / f"run_{model}_{controller}_{impulse:.2f}Ns.npz")
-            logs.append(log)
             print(
                 f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}"
                 f" ({log.outcome.reason}) -> {path}"
@@ -318,7 +311,13 @@ def main() -> None:
             print(f"wrote {strip['filmstrip']} ({strip['panels'][0]} runs x {strip['panels'][1]} key frames)")
         except ChromiumError as error:
             print(f"no filmstrip ({error})")
-        play_qp_against_mpc(results, args, contact, out)
+        if pair is None:
+            print("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
+        else:
+            for controller, log in zip(("qp", "mpc"), played_logs[len(args.controllers) :], strict=True):
+                print(f"  {controller:<14} {pair:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}")
+            write_html(played_logs[len(args.controllers) :], out / "playback_qp_mpc.html")
+            print(f"wrote {out / 'playback_qp_mpc.html'}: qp and mpc side by side at {pair:.2f} N s")
     print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
 
 

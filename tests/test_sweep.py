@@ -190,4 +190,4 @@ def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
     assert texts[0] == texts[1] == texts[2]
     (row,) = json.loads(texts[0])
     assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 0.5
-    assert row["runs"] == 2  # the start bracket (6.0, 8.0) from the estimate, then 5.5 or 4.0
+    assert row["runs"] == 4  # the start (6.0, 8.0) from the estimate: 6.0 falls, 4.0 recovers, then 5.0 and 5.5

@@ -92,7 +92,7 @@ CASES = {
     "sweep --max-impulse nan": ([*SWEEP, "--max-impulse", "nan"], ["max impulse", "nan"]),
     "sweep --max-impulse inf": ([*SWEEP, "--max-impulse", "inf"], ["max impulse", "inf"]),
     "sweep --max-impulse 0": ([*SWEEP, "--max-impulse", "0"], ["max impulse", "0.0"]),
-    "sweep --max-impulse < step": ([*SWEEP, "--max-impulse", "0.2"], ["max impulse 0.2", "step 0.5"]),
+    "sweep --max-impulse < step": ([*SWEEP, "--max-impulse", "0.1"], ["max impulse 0.1", "step 0.16"]),
     "sweep rod --max-impulse": ([*SWEEP, "--disturbance", "rod", "--max-impulse", "30"], ["max impulse 30.0"]),
     "sweep --workers": ([*SWEEP[:-1], "0"], ["workers", "0"]),
     "sweep --json": ([*SWEEP, "--json", "DIR"], ["--json", "DIR"]),
