@@ -4,9 +4,13 @@ One step = everything the controller does for one (q, v): the Pinocchio pass, th
 the mode logic, the QP assembly and the solve (and the retry/relaxed/fallback path when a solve
 fails). States come from a ``vmc-hip-ankle`` run of a push (default 5 N s at the ``push`` frame), so
 the QP sees the active sets of a real recovery. Prints median and 99th percentile (us); the default
-backend's rows have ``"default": true`` in the JSON. Also: the split of a default ``qp`` step into
-Pinocchio (state and observer), assembly and solve, and the wall time of a 3 s fixed-foot push
-simulation with ``qp`` in the loop::
+backend's rows have ``"default": true`` in the JSON. For scale, in the same run, a **bare-bones
+step** of the same size: the Pinocchio calls a step needs (all terms, CoM and its Jacobian), the
+QP's arrays filled by copies, and ``daqp.solve`` of the default ``qp`` step's own problem; each step
+is also given as a ratio to it. Also: the split of a default ``qp`` step into Pinocchio (state and
+observer), assembly and solve; the time per 1 ms control step of each plant (fixed foot and free
+foot, Pinocchio and MuJoCo) with the torques of a ``qp`` run held; and the wall time of a 3 s
+fixed-foot push simulation with ``qp`` in the loop::
 
     python benchmarks/bench_control_step.py [--models dipm tulip] [--impulse 5.0] [--json PATH]
 """
@@ -65,6 +69,60 @@ class _Timed:
         return result
 
 
+def bare_bones_times(robot, states: tuple[np.ndarray, np.ndarray], repeats: int) -> np.ndarray:
+    """Per-step wall times (s) of the least a Python QP step of ``qp``'s size does (module docstring)."""
+    import daqp
+    import pinocchio as pin
+
+    controller = make_controller("qp", robot)
+    qs, vs = states
+    controller(qs[0], vs[0])
+    problem = controller.problem
+    H, g, C = problem.H.copy(), problem.g.copy(), problem.C.copy()
+    lower, upper = problem.lower_all.copy(), problem.upper_all.copy()
+    buffers = [np.zeros_like(array) for array in (H, g, C, lower, upper)]
+    sense = np.zeros(len(lower), dtype=np.int32)
+    model, data = robot.model, robot.model.createData()
+    times = []
+    for _ in range(repeats):
+        for q, v in zip(qs, vs, strict=True):
+            start = time.perf_counter()
+            pin.computeAllTerms(model, data, q, v)
+            pin.jacobianCenterOfMass(model, data, q, False)
+            for buffer, array in zip(buffers, (H, g, C, lower, upper), strict=True):
+                np.copyto(buffer, array)
+            daqp.solve(buffers[0], buffers[1], buffers[2], buffers[4], buffers[3], sense)
+            times.append(time.perf_counter() - start)
+    return np.array(times)
+
+
+def plant_step_times(robot, impulse: float) -> dict:
+    """Median wall time (us) of one 1 ms control step of each plant, in a 1 s closed-loop ``qp`` run of each."""
+    from tulip_qp.simulation import SimulationConfig
+
+    medians = {}
+    for contact, engine in (("fixed", "pinocchio"), ("foot", "pinocchio"), ("fixed", "mujoco"), ("foot", "mujoco")):
+        try:
+            simulator = Simulator(robot, SimulationConfig(contact=contact, engine=engine))
+        except ImportError:  # mujoco not installed
+            continue
+        times: list[float] = []
+        step = simulator.plant.step
+
+        def timed(tau, t, step=step, times=times):
+            start = time.perf_counter()
+            report = step(tau, t)
+            times.append(time.perf_counter() - start)
+            return report
+
+        simulator.plant.step = timed
+        controller = make_controller("qp", robot)
+        q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
+        simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=1.0)
+        medians[f"{contact}_{engine}"] = 1e6 * float(np.median(times))
+    return medians
+
+
 def step_split(robot, states: tuple[np.ndarray, np.ndarray]) -> dict:
     """Mean time per step (us) of the default ``qp`` step's parts, by wrapping its pieces with timers."""
     controller = make_controller("qp", robot)
@@ -103,10 +161,15 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", type=str, default=None, help="write the rows as JSON")
     args = parser.parse_args(argv)
-    rows, splits, simulations = [], {}, {}
+    rows, splits, simulations, plants = [], {}, {}, {}
     for model in args.models:
         robot = load_robot(model)
         states = push_states(model, args.impulse, args.duration)
+        reference = float(np.median(bare_bones_times(robot, states, args.repeats))) * 1e6
+        rows.append(
+            {"model": model, "controller": "bare-bones", "backend": "daqp", "default": False, "median_us": reference}
+        )
+        print(f"{model:<6} bare-bones step (Pinocchio + array fills + daqp.solve): median {reference:8.1f} us")
         variants = [("vmc-ankle", None), ("vmc-hip-ankle", None)]
         variants += [(name, backend) for name in ("qp-ankle", "qp") for backend in available_backends()]
         for name, backend in variants:
@@ -122,18 +185,30 @@ def main(argv: list[str] | None = None) -> dict:
                     "median_us": float(np.median(times)),
                     "p99_us": float(np.percentile(times, 99)),
                     "steps": int(len(times)),
+                    "ratio_to_bare_bones": float(np.median(times)) / reference,
                 }
             )
             print(
                 f"{model:<6} {name:<14} {backend or '-':<9} median {rows[-1]['median_us']:8.1f} us"
-                f"   p99 {rows[-1]['p99_us']:8.1f} us{'   (default)' if rows[-1]['default'] else ''}",
+                f"   p99 {rows[-1]['p99_us']:8.1f} us   {rows[-1]['ratio_to_bare_bones']:5.2f} x bare-bones"
+                f"{'   (default)' if rows[-1]['default'] else ''}",
                 flush=True,
             )
         splits[model] = step_split(robot, states)
         print(f"{model:<6} qp step split (us): " + ", ".join(f"{k} {v:.1f}" for k, v in splits[model].items()))
+        plants[model] = plant_step_times(robot, args.impulse)
+        print(
+            f"{model:<6} plant per 1 ms control step (us): "
+            + ", ".join(f"{k} {v:.1f}" for k, v in plants[model].items())
+        )
         simulations[model] = simulation_time(robot, args.impulse)
         print(f"{model:<6} 3 s fixed-foot push simulation with qp: {simulations[model]:.3f} s", flush=True)
-    report = {"steps": rows, "qp_step_split_us": splits, "simulation_3s_qp_s": simulations}
+    report = {
+        "steps": rows,
+        "qp_step_split_us": splits,
+        "plant_step_us": plants,
+        "simulation_3s_qp_s": simulations,
+    }
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(report, handle, indent=2)
