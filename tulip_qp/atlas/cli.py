@@ -139,8 +139,10 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--solver", default="daqp", help="QP backend of the qp controllers (default: daqp)")
     parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
-    parser.add_argument("--step", type=float, default=0.5, help="coarse scan step in N s (default 0.5)")
-    parser.add_argument("--max-impulse", type=float, default=20.0, help="largest impulse scanned in N s (default 20)")
+    parser.add_argument(
+        "--step", type=float, default=0.16, help="width of the start bracket from the estimate in N s (default 0.16)"
+    )
+    parser.add_argument("--max-impulse", type=float, default=20.0, help="largest impulse tried in N s (default 20)")
     parser.add_argument("--tolerance", type=float, default=0.01, help="bisection tolerance in N s (default 0.01)")
     parser.add_argument("--contact", default="fixed", choices=CONTACTS, help="fixed or foot (default fixed)")
     parser.add_argument("--engine", default="pinocchio", choices=ENGINES, help="physics engine (default pinocchio)")

@@ -50,7 +50,7 @@ class AtlasJob:
     sigma : float
         Width of the Gaussian push (s).
     step, maximum, tolerance : float
-        The search's scan step, largest scanned impulse and bisection tolerance (N s).
+        The search's start-bracket width from the estimate, largest impulse and bisection tolerance (N s).
     contact, engine : str
         The simulator's foot model and physics engine (:class:`tulip_qp.simulation.SimulationConfig`).
     urdf_sha256 : str
@@ -146,7 +146,7 @@ def build_grid(
     *,
     solver: str = "daqp",
     sigma: float = DEFAULT_SIGMA,
-    step: float = 0.5,
+    step: float = 0.16,
     maximum: float = 20.0,
     tolerance: float = 0.01,
     contact: str = "fixed",
@@ -169,7 +169,7 @@ def build_grid(
     sigma
         Gaussian push width (s).
     step, maximum, tolerance
-        The search's scan step, largest impulse and bisection tolerance (N s).
+        The search's start-bracket width from the estimate, largest impulse and bisection tolerance (N s).
     contact, engine
         The simulator's foot model and engine.
 
