@@ -1,9 +1,9 @@
 """The push-recovery atlas (``tulip-qp atlas``) and pushes at a height above the hip.
 
 The atlas tests run a real Dask ``LocalCluster`` of two worker processes, started once for the
-module. Searches are coarse (scan step 4 N s up to 8 N s, tolerance 2 N s: three pushes each) so
-that the file runs in seconds; what is tested is that the atlas is the searches, not their
-precision.
+module. Searches are coarse (start bracket 2 N s wide, up to 8 N s, tolerance 2 N s: two pushes
+each, from the estimate's (6, 8) N s) so that the file runs in seconds; what is tested is that the
+atlas is the searches, not their precision.
 """
 
 import sys
@@ -22,7 +22,7 @@ from tulip_qp.model import ModelError, load_robot, resolve_urdf
 from tulip_qp.push import GaussianPush, PushApplicator, push_height, trunk_extent
 from tulip_qp.sweep import SweepJob, largest_impulse
 
-COARSE = {"step": 4.0, "maximum": 8.0, "tolerance": 2.0}
+COARSE = {"step": 2.0, "maximum": 8.0, "tolerance": 2.0}
 
 
 # --- pushes at a height above the hip ----------------------------------------------------------
@@ -246,7 +246,7 @@ def test_the_command_writes_table_ranking_and_figures(client, first_run, capsys)
     """The command on the cached grid, on a running scheduler: nothing computed, every output written."""
     out = first_run[0].parent
     argv = ["atlas", "--models", "dipm", "--controllers", "vmc-ankle", "vmc-hip-ankle", "--push-heights", "0.1"]
-    argv += ["push", "--directions", "forward", "--step", "4", "--max-impulse", "8", "--tolerance", "2"]
+    argv += ["push", "--directions", "forward", "--step", "2", "--max-impulse", "8", "--tolerance", "2"]
     assert main([*argv, "--scheduler", client.scheduler.address, "--quiet", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "4 jobs, 0 computed, 4 from the cache, 0 failed" in printed
