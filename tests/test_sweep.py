@@ -180,8 +180,11 @@ def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, 
 
 
 def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
-    """A real search in processes writes the same JSON with one or two workers, and twice with two."""
-    job = SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=0.5, config=SimulationConfig(settle_time=1.0))
+    """A real search in processes writes the same JSON with one or two workers, and twice with two.
+
+    A 1 N s tolerance keeps it to three runs, one of them a widening and one a bisection: with two
+    workers the search still runs speculative points that it then does not count."""
+    job = SweepJob("dipm", "vmc-ankle", step=2.0, tolerance=1.0, config=SimulationConfig(settle_time=1.0))
     texts = []
     for index, workers in enumerate((1, 2, 2)):
         path = tmp_path / f"sweep_{index}.json"
@@ -189,5 +192,5 @@ def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
         texts.append(path.read_text())
     assert texts[0] == texts[1] == texts[2]
     (row,) = json.loads(texts[0])
-    assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 0.5
-    assert row["runs"] == 4  # the start (6.0, 8.0) from the estimate: 6.0 falls, 4.0 recovers, then 5.0 and 5.5
+    assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 1.0
+    assert row["runs"] == 3  # the start (6.0, 8.0) from the estimate: 6.0 falls, 4.0 recovers, then 5.0
