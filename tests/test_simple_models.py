@@ -3,6 +3,7 @@
 import json
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -12,7 +13,6 @@ from hypothesis import strategies as st
 from tulip_qp.push import DEFAULT_SIGMA, GaussianPush
 from tulip_qp.simple_models import (
     SimpleModelParams,
-    largest_impulse_ipm,
     lipfm_band,
     lipfm_margin,
     lipm_band,
@@ -76,8 +76,9 @@ def test_flywheel_extends_the_region_beyond_the_ankle_strategy():
 
 
 def test_ipfm_inside_the_foot_never_uses_the_flywheel():
-    run = simulate(THESIS, "ipfm", com_x0=0.1, com_velocity0=0.0)
-    ipm = simulate(THESIS, "ipm", com_x0=0.1, com_velocity0=0.0)
+    # settled within 1 s (the horizon here, 1.5 s, judges recovery at its end)
+    run = simulate(THESIS, "ipfm", com_x0=0.1, com_velocity0=0.0, settle_time=1.5)
+    ipm = simulate(THESIS, "ipm", com_x0=0.1, com_velocity0=0.0, settle_time=1.5)
     assert run.recovered and np.all(run.flywheel_torque == 0.0)
     np.testing.assert_allclose(run.com_x, ipm.com_x, atol=1e-14)
 
@@ -100,16 +101,26 @@ def test_bang_bang_profile_is_symmetric_and_stops_at_theta_max():
     assert run.flywheel_velocity[-1] == pytest.approx(0.0, abs=1e-12)
 
 
-@settings(max_examples=15, deadline=None)
-@given(impulse=st.floats(-14.0, 14.0), x0=st.floats(-0.15, 0.25), v0=st.floats(-0.6, 0.6))
-def test_flywheel_never_exceeds_theta_max(impulse, x0, v0):
+# Each example is a batch of 5-12 runs, simulated at once (a batch of ten costs about 1.5 single runs):
+# six examples search 30-72 pushes and initial states, more than the fifteen single runs this replaces.
+@settings(max_examples=6, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-14.0, 14.0), st.floats(-0.15, 0.25), st.floats(-0.6, 0.6)), min_size=5, max_size=12)
+)
+def test_flywheel_never_exceeds_theta_max(runs):
+    impulse, x0, v0 = (np.array(values) for values in zip(*runs, strict=True))
     result = simulate_batch(THESIS, "ipfm", x0, v0, impulse, settle_time=1.0)
-    assert result["max_flywheel_angle"][0] <= THESIS.theta_max + 1e-12
+    assert np.all(result["max_flywheel_angle"] <= THESIS.theta_max + 1e-12)
 
 
-def test_largest_impulse_brackets_the_outcome():
-    """The returned impulse is recovered and 0.01 N s more is not (scan + bisection)."""
-    limit = largest_impulse_ipm(THESIS, DEFAULT_SIGMA)
+def test_largest_impulse_brackets_the_outcome(cli_results):
+    """The returned impulse is recovered and 0.01 N s more is not (scan + bisection).
+
+    The limit is the command's (``cli_results``): ``largest_impulse_ipm`` of the thesis's parameters at
+    the default sigma, searched once for the module.
+    """
+    assert cli_results["params"] == asdict(THESIS) and cli_results["sigma_s"] == DEFAULT_SIGMA
+    limit = cli_results["ipm_Ns"]
     outcome = simulate_batch(THESIS, "ipm", THESIS.icp_desired, 0.0, [limit, limit + 0.01])["recovered"]
     assert outcome.tolist() == [True, False]
 
