@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import matplotlib.colors as mcolors
 import matplotlib.pyplot as plt
@@ -21,7 +22,6 @@ from tulip_qp.viz.plots import (
     largest_impulse_figure,
     phase_figure,
     plot_largest_impulse,
-    plot_runs,
     torque_figure,
 )
 
@@ -45,19 +45,6 @@ def close_figures():
 
 def same_colour(a, b) -> bool:
     return np.allclose(mcolors.to_rgba(a), mcolors.to_rgba(b))
-
-
-def test_plot_runs_writes_png_and_pdf(tmp_path):
-    paths = plot_runs(four_runs(), tmp_path / "figures")
-    assert sorted(path.name for path in paths) == sorted(
-        f"{stem}.{ext}"
-        for stem in ("capture_point", "joint_angles", "torques", "phase_portrait")
-        for ext in ("png", "pdf")
-    )
-    for path in paths:
-        head = path.read_bytes()[:8]
-        assert head.startswith(b"\x89PNG" if path.suffix == ".png" else b"%PDF")
-        assert path.stat().st_size > 5000
 
 
 def test_capture_figure_lines_and_edges(dipm_runs):
@@ -153,17 +140,26 @@ def test_largest_impulse_bars(tmp_path):
         largest_impulse_figure([])
 
 
-def test_plot_command_json_summary(tmp_path):
-    log_path = run("dipm", "vmc-hip-ankle", 5.0).save(tmp_path / "hip.npz")
+def test_plot_command_writes_png_and_pdf_and_a_json_summary(tmp_path):
+    """``plot`` of four logs and a sweep's results: ``plot_runs``' figures and the largest-impulse chart, each
+    as PNG and PDF, listed in the JSON summary (one test for the function and the command: the figures are
+    drawn once)."""
+    logs = [str(log.save(tmp_path / f"run_{index}.npz")) for index, log in enumerate(four_runs())]
     sweep = tmp_path / "sweep.json"
     sweep.write_text(json.dumps(SWEEP))
     summary_path = tmp_path / "summary.json"
-    code = main(
-        ["plot", str(log_path), "--out", str(tmp_path / "out"), "--results", str(sweep), "--json", str(summary_path)]
-    )
+    code = main(["plot", *logs, "--out", str(tmp_path / "out"), "--results", str(sweep), "--json", str(summary_path)])
     assert code == 0
     summary = json.loads(summary_path.read_text())
-    assert summary["command"] == "plot"
-    assert len(summary["files"]) == 10
-    assert all(entry["bytes"] > 0 for entry in summary["files"])
+    assert summary["command"] == "plot" and summary["inputs"] == logs
+    paths = [Path(entry["path"]) for entry in summary["files"]]
+    assert sorted(path.name for path in paths) == sorted(
+        f"{stem}.{ext}"
+        for stem in ("capture_point", "joint_angles", "torques", "phase_portrait", "largest_impulse")
+        for ext in ("png", "pdf")
+    )
+    for entry, path in zip(summary["files"], paths, strict=True):
+        head = path.read_bytes()[:8]
+        assert head.startswith(b"\x89PNG" if path.suffix == ".png" else b"%PDF")
+        assert entry["bytes"] == path.stat().st_size > 5000
     assert main(["plot", str(tmp_path / "missing.npz"), "--out", str(tmp_path)]) == 2
