@@ -8,7 +8,7 @@ from tulip_qp.controllers import make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture, nominal_posture
 from tulip_qp.push import GaussianPush
-from tulip_qp.simulation import Simulator
+from tulip_qp.simulation import SimulationConfig, Simulator
 
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
@@ -30,8 +30,9 @@ def test_rest_is_gravity_compensation(name, controller_name):
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
 def test_moderate_push_recovered_within_constraints(name):
+    """Recovery judged 1 s after the push (not the default 3 s): the robot is at rest well before."""
     robot = load_robot(name)
-    simulator = Simulator(robot)
+    simulator = Simulator(robot, SimulationConfig(settle_time=1.0))
     controller = make_controller("qp", robot)
     q0 = equilibrium_posture(robot, controller, None, simulator.stop_torque)
     log = simulator.run(controller, GaussianPush.from_impulse(2.0), q0)

@@ -130,10 +130,11 @@ def test_simulator_keeps_the_cop_in_the_foot(name):
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
 @pytest.mark.parametrize("controller_name", ["vmc-ankle", "vmc-hip-ankle"])
 def test_small_push_recovered_huge_push_not(name, controller_name):
+    """Recovery is judged 1 s after the push (not the default 3 s): the small push has settled well before."""
     robot = load_robot(name)
     controller = make_controller(controller_name, robot)
-    small = simulate(robot, controller, GaussianPush.from_impulse(2.0))
-    assert small.outcome.recovered, small.outcome.reason
+    small = simulate(robot, controller, GaussianPush.from_impulse(2.0), SimulationConfig(settle_time=1.0))
+    assert small.outcome.recovered and small.t[-1] == pytest.approx(1.14), small.outcome.reason
     assert abs(small.icp[-1] - robot.foot_middle_x) < 0.02
     huge = simulate(robot, controller, GaussianPush.from_impulse(15.0))
     assert not huge.outcome.recovered
