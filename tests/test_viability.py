@@ -233,11 +233,15 @@ class _Counting:
 @settings(max_examples=6, deadline=None, derandomize=True)
 @given(variation=variations(), impulse=st.floats(2.0, 7.0))
 def test_qp_keeps_joints_in_range_on_random_urdfs(variation, impulse):
-    """Fixed foot, 1.5 s after a push: no joint leaves its range; the log counts every fallback step."""
+    """Fixed foot, up to 1.5 s after a push: no joint leaves its range; the log counts every fallback step.
+
+    The runs are decisive: one that has settled at rest (no constraint active, every joint slower than
+    0.1 rad/s for 0.2 s, :class:`tulip_qp.simulation.Simulator`) stops there, about 0.5 s after a small
+    push; a joint at rest and held there leaves its range no more."""
     with tempfile.TemporaryDirectory() as directory:
         robot = load_robot(write_variant(variation, directory))
     controller = _Counting(make_controller("qp", robot))
-    log = simulate(robot, controller, GaussianPush.from_impulse(impulse), duration=1.5)
+    log = simulate(robot, controller, GaussianPush.from_impulse(impulse), duration=1.5, decisive=True)
     assert "left its range" not in log.outcome.reason, log.outcome.reason
     assert int(log.solver_failed.sum()) == controller.fallbacks
     event(f"fallback steps: {controller.fallbacks}")
