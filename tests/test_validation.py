@@ -150,13 +150,19 @@ def test_bad_option_is_one_clear_line(argv, words, paths, capsys):
         assert paths.get(word, word) in err, err
 
 
-def test_entry_point_refuses_a_zero_step_at_once():
-    """The installed command: a zero scan step used to loop for ever, a zero sigma to end in a traceback."""
-    for argv, message in (
-        (["sweep", "--step", "0"], "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"),
-        (["simulate", "--sigma", "0"], "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"),
-    ):
-        result = subprocess.run(
-            [sys.executable, "-m", "tulip_qp", *argv], capture_output=True, text=True, timeout=60, check=False
-        )
-        assert result.returncode == 2 and result.stderr == message
+def test_entry_point_refuses_a_zero_step_at_once(capsys):
+    """The installed command: a zero scan step used to loop for ever, a zero sigma to end in a traceback.
+
+    The zero step goes through the real entry point (``python -m tulip_qp``: its exit code and every byte of
+    its stderr); the zero sigma through ``main`` in this process, which is what the entry point calls."""
+    result = subprocess.run(
+        [sys.executable, "-m", "tulip_qp", "sweep", "--step", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr == "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"
+    code, err = run(["simulate", "--sigma", "0"], capsys)
+    assert code == 2 and err == "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"

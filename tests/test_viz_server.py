@@ -14,6 +14,7 @@ import meshcat
 import pytest
 from viz_logs import run
 
+from tulip_qp.viz.cli import main
 from tulip_qp.viz.meshcat_html import decode_commands
 from tulip_qp.viz.meshcat_playback import PlaybackOptions
 from tulip_qp.viz.meshcat_server import MeshcatServer, PortInUseError, send_scene
@@ -99,20 +100,29 @@ def test_view_serve_command_sends_scene_to_a_real_server(run_file):
     assert "Traceback" not in stderr
 
 
-def test_busy_port_gives_a_clear_message(run_file):
-    with socket.socket() as busy:
-        busy.bind(("127.0.0.1", 0))
-        busy.listen()
-        port = busy.getsockname()[1]
-        result = subprocess.run(
-            [sys.executable, "-m", "tulip_qp.viz.cli", "view", str(run_file), "--serve", "--port", str(port)],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-    assert result.returncode == 2
-    assert f"port {port}" in result.stderr and "already in use" in result.stderr
-    assert "Traceback" not in result.stderr
+def test_busy_port_gives_a_clear_message(run_file, capsys):
+    """The command in this process (the entry point is the test above's): exit 2, one clear line, no server.
+
+    Were the busy port missed, the command would serve for ever: an alarm turns that into a failure."""
+
+    def expire(signum, frame):
+        raise AssertionError("the command did not refuse the busy port within 20 s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(20)
+    try:
+        with socket.socket() as busy:
+            busy.bind(("127.0.0.1", 0))
+            busy.listen()
+            port = busy.getsockname()[1]
+            code = main(["view", str(run_file), "--serve", "--port", str(port)])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"port {port}" in err and "already in use" in err
+    assert "Traceback" not in err and err.startswith("tulip-qp view: error: ") and len(err.splitlines()) == 1
 
 
 def test_in_process_server_round_trip():
