@@ -23,9 +23,10 @@ def test_gains_solve_the_steady_state_riccati_equation():
     F = np.array([[1.0, DT], [0.0, 1.0]])
     G = np.array([[0.5 * DT * DT], [DT]])
     Q, H, R = noise_a**2 * G @ G.T, np.array([[1.0, 0.0]]), noise_q**2
-    # iterate the filter's covariance recursion to its fixed point and compare the gain
+    # iterate the filter's covariance recursion to its fixed point and compare the gain (the gain agrees to
+    # 1e-13 after 500 iterations and stays there: 2000 is well past the fixed point)
     P = np.eye(2)
-    for _ in range(20000):
+    for _ in range(2000):
         predicted = F @ P @ F.T + Q
         K = predicted @ H.T / (H @ predicted @ H.T + R)
         P = (np.eye(2) - K @ H) @ predicted
@@ -66,12 +67,16 @@ def test_bad_filter_constants_are_named(name, value):
         kalman_gains(**arguments)
 
 
-@settings(max_examples=30, deadline=None)
-@given(st.floats(0.5, 100.0), st.floats(-2.0, 2.0))
-def test_estimates_stay_finite_and_near_a_steady_speed(noise, speed):
-    estimator = JointVelocityEstimator(1, DT, acceleration_noise=noise)
-    estimates = [
-        estimator.update(_quantise(np.array([speed * k * DT])), np.zeros(1), np.zeros(1))[0] for k in range(1500)
-    ]
+# The filter treats each joint on its own (the same gains, elementwise updates): an example is one process
+# noise and 1-8 speeds, one joint each, filtered at once. Ten examples search about as many (noise, speed)
+# pairs as thirty single-joint ones did, and ten noise levels, at a third of the cost.
+@settings(max_examples=10, deadline=None)
+@given(st.floats(0.5, 100.0), st.lists(st.floats(-2.0, 2.0), min_size=1, max_size=8))
+def test_estimates_stay_finite_and_near_a_steady_speed(noise, speeds):
+    speeds = np.array(speeds)
+    estimator = JointVelocityEstimator(len(speeds), DT, acceleration_noise=noise)
+    zeros = np.zeros(len(speeds))
+    estimates = np.array([estimator.update(_quantise(speeds * k * DT), zeros, zeros) for k in range(1500)])
     # each estimate carries quantisation noise (more with more process noise); their mean has no bias
-    assert np.all(np.isfinite(estimates)) and abs(np.mean(estimates[-500:]) - speed) < 0.01
+    assert np.all(np.isfinite(estimates))
+    assert np.all(np.abs(np.mean(estimates[-500:], axis=0) - speeds) < 0.01)
