@@ -7,8 +7,6 @@ must be refused within seconds.
 """
 
 import signal
-import subprocess
-import sys
 
 import pytest
 
@@ -151,18 +149,13 @@ def test_bad_option_is_one_clear_line(argv, words, paths, capsys):
 
 
 def test_entry_point_refuses_a_zero_step_at_once(capsys):
-    """The installed command: a zero scan step used to loop for ever, a zero sigma to end in a traceback.
+    """The command: a zero scan step used to loop for ever, a zero sigma to end in a traceback.
 
-    The zero step goes through the real entry point (``python -m tulip_qp``: its exit code and every byte of
-    its stderr); the zero sigma through ``main`` in this process, which is what the entry point calls."""
-    result = subprocess.run(
-        [sys.executable, "-m", "tulip_qp", "sweep", "--step", "0"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
-    assert result.returncode == 2
-    assert result.stderr == "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"
-    code, err = run(["simulate", "--sigma", "0"], capsys)
-    assert code == 2 and err == "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"
+    Run through ``main`` in this process (what ``python -m tulip_qp`` calls; ``test_cli`` runs that entry
+    point for real), under this module's 20 s alarm: the whole of stderr, and exit code 2."""
+    for argv, message in (
+        (["sweep", "--step", "0"], "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"),
+        (["simulate", "--sigma", "0"], "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"),
+    ):
+        code, err = run(argv, capsys)
+        assert code == 2 and err == message
