@@ -4,11 +4,14 @@ Both Pinocchio contact laws (rigid time stepping and compliant springs) and MuJo
 engine with its own soft contact, same URDF, same initial state) are checked.
 """
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.model import load_robot
 from tulip_qp.plants.foot_contact import PinocchioFootContact
 from tulip_qp.posture import place_com
 from tulip_qp.push import GaussianPush
@@ -58,11 +61,19 @@ def tipping_time(log, pitch=0.1):
     return float(log.t[index[0]]) if len(index) else np.inf
 
 
-@pytest.mark.parametrize("contact_model", ["rigid", "compliant"])
-def test_com_past_the_toe_tips_about_the_toe(dipm, contact_model):
+@functools.cache
+def toe_run(engine, contact_model="rigid"):
+    """The DIPM held straight with its CoM 2 cm past the toe, on a free foot, for at most 1.5 s (simulated
+    once per process: the rigid Pinocchio run is both a tipping test's and the MuJoCo comparison's)."""
+    dipm = load_robot("dipm")
     q0 = leaning(dipm, dipm.toe_x + 0.02)
-    simulator = Simulator(dipm, SimulationConfig(contact="foot", contact_model=contact_model))
-    log = simulator.run(HoldPosture(dipm, q0), GaussianPush(0.0), q0, duration=1.5)
+    simulator = Simulator(dipm, SimulationConfig(contact="foot", contact_model=contact_model, engine=engine))
+    return simulator.run(HoldPosture(dipm, q0), GaussianPush(0.0), q0, duration=1.5)
+
+
+@pytest.mark.parametrize("contact_model", ["rigid", "compliant"])
+def test_com_past_the_toe_tips_about_the_toe(contact_model):
+    log = toe_run("pinocchio", contact_model)
     assert log.outcome.fell and "foot tipped over" in log.outcome.reason
     assert log.foot_q[-1, 2] > 0.15  # positive pitch about +y: the toe down, the heel up
     assert log.sole_height[-1, 0] > 0.02  # the heel has lifted
@@ -71,11 +82,14 @@ def test_com_past_the_toe_tips_about_the_toe(dipm, contact_model):
 
 
 def test_com_over_the_foot_stays_put(dipm, tulip):
-    """Rigid floor: the joints held by a PD, 2 s, the foot and the joints stay put to 1e-6."""
+    """Rigid floor: the joints held by a PD, 1 s, the foot and the joints stay put to 1e-6.
+
+    (The rigid contact holds them exactly: 1e-18 m and 1e-14 rad after 0.5 s, 1 s and 2 s alike; the
+    compliant floor's slow drift, below, is the one that needs its 2 s.)"""
     for robot in (dipm, tulip):
         q0 = leaning(robot, 0.05)
         simulator = Simulator(robot, SimulationConfig(contact="foot"))
-        log = simulator.run(HoldPosture(robot, q0), GaussianPush(0.0), q0, duration=2.0)
+        log = simulator.run(HoldPosture(robot, q0), GaussianPush(0.0), q0, duration=1.0)
         assert not log.outcome.fell
         assert np.max(np.abs(log.foot_q - log.foot_q[0])) < 1e-6
         assert np.max(np.abs(log.q - q0)) < 1e-6
@@ -134,13 +148,8 @@ def test_compliant_contact_never_creates_energy(dipm):
     assert energies[-1] < energies[0] - 0.05
 
 
-def test_tipping_time_agrees_with_mujoco(dipm):
+def test_tipping_time_agrees_with_mujoco():
     pytest.importorskip("mujoco")
-    q0 = leaning(dipm, dipm.toe_x + 0.02)
-    times = {}
-    for engine in ("pinocchio", "mujoco"):
-        simulator = Simulator(dipm, SimulationConfig(contact="foot", engine=engine))
-        log = simulator.run(HoldPosture(dipm, q0), GaussianPush(0.0), q0, duration=1.5)
-        times[engine] = tipping_time(log)
+    times = {engine: tipping_time(toe_run(engine)) for engine in ("pinocchio", "mujoco")}
     assert np.isfinite(times["pinocchio"])
     assert times["mujoco"] == pytest.approx(times["pinocchio"], rel=0.05)
