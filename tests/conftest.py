@@ -1,10 +1,44 @@
-"""Shared fixtures: the packaged robots, loaded once per test session.
+"""Shared fixtures: the packaged robots, loaded once per test session; and how ``pytest -n`` shares out tests.
 
 ``tulip_qp`` (and with it Pinocchio) is imported in the fixtures, not here: under ``pytest -n`` the
 controlling process loads this file too but runs no test, and need not wait for those imports.
+
+Under ``pytest -n`` (pytest-xdist) each test goes to whichever worker is free, except the tests of
+the modules in :data:`SHARED_SETUP`: those share expensive set-up (module-scoped fixtures, or the
+push runs :mod:`viz_logs` simulates once per process), so each group runs in one worker, which
+computes that set-up once. The groups are handed out first, the largest first; single tests then
+fill both workers to the end.
 """
 
 import pytest
+
+#: Groups of test modules that share expensive set-up (group name: module file names).
+SHARED_SETUP = {
+    "atlas": ("test_atlas.py",),  # a Dask LocalCluster and the grid's searches
+    "simple-models": ("test_simple_models.py",),  # the command's two largest-impulse searches
+    "foot-contact": ("test_foot_contact.py",),  # the tipping run two tests share
+    "viz": (  # viz_logs's runs and the module fixtures built on them
+        "test_plots.py",
+        "test_viz_browser.py",
+        "test_viz_cli.py",
+        "test_viz_fall.py",
+        "test_viz_foot.py",
+        "test_viz_server.py",
+    ),
+}
+_GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module in modules}
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """Each group of :data:`SHARED_SETUP` is one work unit, every other test its own."""
+    from xdist.scheduler import LoadScopeScheduling
+
+    class SharedSetupScheduling(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            module = nodeid.split("::", 1)[0].rsplit("/", 1)[-1]
+            return _GROUP_OF.get(module, nodeid)
+
+    return SharedSetupScheduling(config, log)
 
 
 @pytest.fixture(scope="session")
