@@ -29,6 +29,7 @@ SHARED_SETUP = {
 _GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module in modules}
 
 
+@pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist: unknown, and unused, without it
 def pytest_xdist_make_scheduler(config, log):
     """Each group of :data:`SHARED_SETUP` is one work unit, every other test its own."""
     from xdist.scheduler import LoadScopeScheduling
