@@ -20,7 +20,6 @@ from tulip_qp.simple_models import (
     simulate,
     simulate_batch,
 )
-from tulip_qp.viz.simple_model_plots import write_figures
 
 THESIS = SimpleModelParams.thesis()
 
@@ -166,12 +165,22 @@ def _straight_chain_com_distance(root) -> float:
 
 
 @pytest.fixture(scope="module")
-def cli_results(tmp_path_factory):
+def cli_run(tmp_path_factory):
+    """``tulip-qp simple-models --json --out``, once for the module: its results and its figures' folder.
+
+    The command searches both limits (Table 5-5) and draws the figures with them, as a user's run does:
+    the figure test reads that folder instead of drawing its own set.
+    """
     from tulip_qp.cli import main
 
-    path = tmp_path_factory.mktemp("simple") / "table.json"
-    assert main(["simple-models", "--json", str(path)]) == 0
-    return json.loads(path.read_text())
+    root = tmp_path_factory.mktemp("simple")
+    assert main(["simple-models", "--json", str(root / "table.json"), "--out", str(root / "figures")]) == 0
+    return json.loads((root / "table.json").read_text()), root / "figures"
+
+
+@pytest.fixture(scope="module")
+def cli_results(cli_run):
+    return cli_run[0]
 
 
 def test_cli_json_keys(cli_results):
@@ -207,9 +216,13 @@ def test_cli_help(capsys):
     assert "--sigma" in capsys.readouterr().out
 
 
-def test_figures_are_written(tmp_path):
-    paths = write_figures(THESIS, tmp_path, grid=3, limits=(5.0, 7.0))
+def test_figures_are_written(cli_run):
+    """The command's ``--out``: figures 5-2, 5-8, 5-9 and the push responses 5-5/5-11, each as PNG and PDF."""
+    paths = sorted(cli_run[1].iterdir())
     names = {path.name for path in paths}
     for stem in ("fig5-2_lipm_band", "fig5-8_lipfm_band", "fig5-9_phase_portraits", "fig5-5_5-11_push_responses"):
         assert {f"{stem}.png", f"{stem}.pdf"} <= names
-    assert all(path.stat().st_size > 1000 for path in paths)
+    assert len(paths) == 8 and all(path.stat().st_size > 1000 for path in paths)
+    for path in paths:
+        head = path.read_bytes()[:8]
+        assert head.startswith(b"\x89PNG" if path.suffix == ".png" else b"%PDF")
