@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from tulip_qp.cli import build_parser, main
+from tulip_qp.run_log import RunLog
 
 
 def subcommands():
@@ -21,29 +22,6 @@ def test_every_subcommand_has_help(command, capsys):
         main([command, "--help"])
     assert exit_info.value.code == 0
     assert "--json" in capsys.readouterr().out
-
-
-def test_simulate_writes_log_and_json(tmp_path, capsys):
-    out, summary = tmp_path / "run.npz", tmp_path / "run.json"
-    code = main(
-        [
-            "simulate",
-            "--model",
-            "dipm",
-            "--controller",
-            "vmc-ankle",
-            "--impulse",
-            "2",
-            "--out",
-            str(out),
-            "--json",
-            str(summary),
-        ]
-    )
-    assert code == 0 and out.exists()
-    data = json.loads(summary.read_text())
-    assert data["recovered"] is True and data["impulse_Ns"] == pytest.approx(2.0)
-    assert "recovered" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
@@ -77,13 +55,15 @@ def test_bad_input_is_one_clear_line(argv, message, capsys):
     assert message in err and "Traceback" not in err
 
 
-def test_simulate_on_a_free_foot_reports_the_foot(tmp_path):
+def test_simulate_on_a_free_foot_reports_the_foot(tmp_path, capsys):
     summary = tmp_path / "run.json"
     argv = ["simulate", "--model", "dipm", "--controller", "vmc-ankle", "--impulse", "7", "--contact", "foot"]
     assert main([*argv, "--json", str(summary)]) == 0
     data = json.loads(summary.read_text())
     assert data["recovered"] is False and "foot tipped over" in data["reason"]
+    assert data["impulse_Ns"] == pytest.approx(7.0)
     assert data["max_foot_pitch_rad"] > 0.19 and data["max_sole_lift_m"] > 0.02
+    assert "(gaussian): fell - foot tipped over" in capsys.readouterr().out
 
 
 def test_python_dash_m_entry_point():
@@ -96,11 +76,16 @@ def test_python_dash_m_entry_point():
     assert json.loads(result.stdout)["mass_kg"] == pytest.approx(17.94)
 
 
-def test_simulate_an_experiment_grade_rod_hit(tmp_path):
-    summary = tmp_path / "run.json"
+def test_simulate_an_experiment_grade_rod_hit_writes_log_and_json(tmp_path, capsys):
+    """Also the run log (``--out``) and the summary of a recovered run, in JSON and on stdout."""
+    out, summary = tmp_path / "run.npz", tmp_path / "run.json"
     argv = ["simulate", "--model", "tulip", "--controller", "vmc-ankle", "--gains", "table-9-1", "--impulse", "3"]
     argv += ["--disturbance", "rod", "--contact", "foot", "--actuator", "sea", "--sensing", "thesis"]
-    assert main([*argv, "--json", str(summary)]) == 0
+    assert main([*argv, "--out", str(out), "--json", str(summary)]) == 0
     data = json.loads(summary.read_text())
     # the rod delivers more than its eq. 8-6 impulse: it does not stop dead on the robot
     assert data["recovered"] is True and 3.1 < data["impulse_Ns"] < 3.6
+    log = RunLog.load(out)
+    assert data["log"] == str(out) and len(log.t) == data["steps"] and log.summary()["impulse_Ns"] == data["impulse_Ns"]
+    printed = capsys.readouterr().out
+    assert "(rod): recovered" in printed and f"log written to {out}" in printed
