@@ -70,28 +70,35 @@ class _Timed:
 
 
 def bare_bones_times(robot, states: tuple[np.ndarray, np.ndarray], repeats: int) -> np.ndarray:
-    """Per-step wall times (s) of the least a Python QP step of ``qp``'s size does (module docstring)."""
+    """Per-step wall times (s) of the least a Python QP step of ``qp``'s size does (module docstring).
+
+    Each step's own QP (recorded by running ``qp`` over the states first) is copied into fixed
+    buffers and solved by ``daqp.solve`` from a cold start, after the Pinocchio calls of the state.
+    """
     import daqp
     import pinocchio as pin
 
     controller = make_controller("qp", robot)
     qs, vs = states
-    controller(qs[0], vs[0])
-    problem = controller.problem
-    H, g, C = problem.H.copy(), problem.g.copy(), problem.C.copy()
-    lower, upper = problem.lower_all.copy(), problem.upper_all.copy()
-    buffers = [np.zeros_like(array) for array in (H, g, C, lower, upper)]
-    sense = np.zeros(len(lower), dtype=np.int32)
+    problems = []
+    for q, v in zip(qs, vs, strict=True):
+        controller(q, v)
+        problem = controller.problem
+        problems.append([problem.H.copy(), problem.g.copy(), problem.C.copy(), problem.upper_all.copy()])
+        problems[-1].append(problem.lower_all.copy())
+    buffers = [np.zeros_like(array) for array in problems[0]]
+    sense = np.zeros(len(buffers[3]), dtype=np.int32)
     model, data = robot.model, robot.model.createData()
     times = []
     for _ in range(repeats):
-        for q, v in zip(qs, vs, strict=True):
+        for q, v, arrays in zip(qs, vs, problems, strict=True):
             start = time.perf_counter()
             pin.computeAllTerms(model, data, q, v)
             pin.jacobianCenterOfMass(model, data, q, False)
-            for buffer, array in zip(buffers, (H, g, C, lower, upper), strict=True):
+            for buffer, array in zip(buffers, arrays, strict=True):
                 np.copyto(buffer, array)
-            daqp.solve(buffers[0], buffers[1], buffers[2], buffers[4], buffers[3], sense)
+            sense[:] = 0
+            daqp.solve(*buffers, sense)
             times.append(time.perf_counter() - start)
     return np.array(times)
 
