@@ -144,7 +144,8 @@ class RigidContact:
 
     def minimum_normal_velocity(self, gaps: np.ndarray, h: float) -> np.ndarray:
         """``c_min`` (m/s) of each point from its gap above the ground (m; < 0: sunk in)."""
-        return np.where(gaps > 0.0, -gaps / h, -self.baumgarte * gaps / h)
+        # per point in plain floats: np.where on two entries costs ~15 us, a quarter of the contact solve
+        return np.array([-gap / h if gap > 0.0 else -self.baumgarte * gap / h for gap in gaps.tolist()])
 
     def solve(self, delassus: np.ndarray, free_velocity: np.ndarray, gaps: np.ndarray, h: float) -> np.ndarray:
         """Impulses ``[l_x_heel, l_z_heel, l_x_toe, l_z_toe]`` (N s) for one step of length h."""
