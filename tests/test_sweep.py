@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from tulip_qp import sweep
 from tulip_qp.limit_cache import stored_bracket
-from tulip_qp.search import BracketSearch
+from tulip_qp.search import GUARDS, BracketSearch
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, largest_impulse, write_csv, write_json
 
@@ -56,14 +56,24 @@ def test_bracket_search_finds_the_edge_from_any_start(limit, a, width):
     assert low == 0.0 or search.outcomes[low][0]
     assert not search.outcomes[high][0]
     doublings = math.log2(abs(limit - a) / width + 2.0)
-    assert len(path) <= 3 + 2 * math.ceil(doublings) + math.ceil(math.log2(width / 0.01))
+    assert len(path) <= 3 + 2 * math.ceil(doublings) + math.ceil(math.log2(width / 0.01)) + len(GUARDS)
+    assert not search.guard_fell  # a monotonic outcome: every guard below the edge recovered
 
 
-def test_a_stored_bracket_that_holds_costs_two_runs_and_one_that_moved_a_few_more():
-    assert len(run_search(BracketSearch((6.23, 6.24), 0.01, 20.0), outcomes_below(6.237)).walk()[0]) == 2
+def test_a_stored_bracket_that_holds_costs_its_two_ends_and_the_guards():
+    held = run_search(BracketSearch((6.23, 6.24), 0.01, 20.0), outcomes_below(6.237))
+    assert held.walk()[0] == [6.23, 6.24, 1.56, 3.12, 4.67]  # both ends, then 25, 50, 75 % of the edge
     moved = run_search(BracketSearch((6.23, 6.24), 0.01, 20.0), outcomes_below(6.19))
     path, (low, high, _), _ = moved.walk()
-    assert low <= 6.19 < high and len(path) <= 8
+    assert low <= 6.19 < high and len(path) <= 8 + len(GUARDS)
+
+
+def test_a_fall_below_the_edge_is_found_by_a_guard_and_reported():
+    """Not monotonic: pushes in (2.0, 3.5] fall although 6 N s is recovered. The guard at half the
+    edge falls; the edge reported is the one below it, flagged."""
+    search = run_search(BracketSearch((6.0, 6.16), 0.01, 20.0), lambda i: i <= 2.0 or 3.5 < i <= 6.1)
+    path, (low, high, _), _ = search.walk()
+    assert search.guard_fell and low <= 2.0 < high and high - low <= 0.01
 
 
 def test_search_from_the_estimate_finds_the_edge(monkeypatch):
@@ -74,7 +84,8 @@ def test_search_from_the_estimate_finds_the_edge(monkeypatch):
     assert result.max_impulse_Ns <= 6.237 < result.first_fall_Ns
     assert result.first_fall_Ns - result.max_impulse_Ns <= 0.01
     assert Threshold.calls[:2] == list(sweep.estimated_start(job))  # both ends of the start first
-    assert result.start_from == "linear-pendulum estimate" and result.runs <= 7
+    assert result.start_from == "linear-pendulum estimate" and result.runs <= 7 + len(GUARDS)
+    assert result.monotonic
     assert result.thesis_Ns == 7.82
     assert result.runs == len(Threshold.calls) == result.checks["steps"]
 
@@ -88,7 +99,7 @@ def test_a_stored_result_is_verified_at_both_ends(monkeypatch, tmp_path):
     assert stored_bracket(job, tmp_path) is not None
     Threshold.calls = []
     second = largest_impulse(job, cache=tmp_path)
-    assert len(Threshold.calls) == second.runs == 2 and second.start_from == "stored result"
+    assert len(Threshold.calls) == second.runs == 2 + len(GUARDS) and second.start_from == "stored result"
     assert second.max_impulse_Ns == first.max_impulse_Ns
     monkeypatch.setattr(Threshold, "limit", 5.9)
     moved = largest_impulse(job, cache=tmp_path)
@@ -169,7 +180,8 @@ def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, 
     sequential = [asdict(result) for result in sweep.run_sweep(jobs, workers=1, show_progress=False)]
     assert sequential[0]["runs"] == sequential[0]["checks"]["steps"]
     assert sequential[1]["first_fall_Ns"] == math.inf and sequential[1]["max_impulse_Ns"] == 5.0
-    assert sequential[2]["start_from"] == "result on fixed foot in pinocchio" and sequential[2]["runs"] == 2
+    assert sequential[2]["start_from"] == "result on fixed foot in pinocchio"
+    assert sequential[2]["runs"] == 2 + len(GUARDS)
     pool = RandomOrderPool(seed)
     monkeypatch.setattr(sweep, "ProcessPoolExecutor", pool)
     monkeypatch.setattr(sweep, "wait", pool.wait)
@@ -193,4 +205,4 @@ def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
     assert texts[0] == texts[1] == texts[2]
     (row,) = json.loads(texts[0])
     assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 1.0
-    assert row["runs"] == 3  # the start (6.0, 8.0) from the estimate: 6.0 falls, 4.0 recovers, then 5.0
+    assert row["runs"] == 5  # the start (6.0, 8.0): 6.0 falls, 4.0 recovers, then 5.0; guards 1 and 2 (4.0 ran)

@@ -10,13 +10,17 @@ and trusts it only after running both ends:
 2. widen while an end disagrees: while ``low`` recovers, run ``low + w`` (if ``a`` fell: ``high - w``)
    with ``w`` the bracket's width, doubling at each further step (never past ``maximum``, never
    below 0 N s);
-3. bisect ``(low, high)`` down to ``tolerance``.
+3. bisect ``(low, high)`` down to ``tolerance``;
+4. **guard** the edge: run pushes at 25, 50 and 75 % of ``low``, lowest first (they settle fast, so
+   they are cheap). Where the outcome is not monotonic, a smaller push can fall while a larger one is
+   recovered; a guard that falls becomes the new ``high``, the edge is bisected again between it and
+   the guard below it, and the result says the outcome was not monotonic (``guard_fell``).
 
-A stored bracket of the same settings costs two runs (both ends agree); a start off by ``d`` costs
-about ``2 log2(d / w)`` more. The sequence depends only on the start and on the outcomes of its own
-points, so any number of processes finishing in any order gives the same points and result. The
-search assumes the outcome is monotonic in the impulse near the edge, as the coarse scan of earlier
-releases did between its points.
+A stored bracket of the same settings costs five runs (both ends agree, three guards); a start off
+by ``d`` costs about ``2 log2(d / w)`` more. The sequence depends only on the start and on the
+outcomes of its own points, so any number of processes finishing in any order gives the same points
+and result. Between its points the search assumes the outcome is monotonic, as the coarse scan of
+earlier releases did between its integer points.
 """
 
 from __future__ import annotations
@@ -24,6 +28,9 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from itertools import islice
+
+#: Guards: fractions of the edge at which a push must be recovered too (step 4 of the sequence).
+GUARDS = (0.25, 0.5, 0.75)
 
 
 def _key(impulse: float) -> float:
@@ -51,6 +58,7 @@ class BracketSearch:
         self.start, self.tolerance, self.maximum = (a, b), tolerance, maximum
         self.outcomes: dict[float, tuple[bool, str, dict]] = {}
         self.running: set[float] = set()
+        self.guard_fell = False  # a guard below the edge fell (known once the sequence has ended)
 
     def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
         """Store the outcome of one push."""
@@ -64,6 +72,31 @@ class BracketSearch:
         reason)`` once the sequence has ended (None before), and the unknown points most likely
         needed next, the sequence's own next point first.
         """
+        path, bracket, wanted = self._edge()
+        if bracket is None or not 0.0 < bracket[0]:
+            return path, bracket, wanted
+        low = bracket[0]
+        recovered = 0.0
+        guards = [g for g in self.guard_points(low) if g not in path]
+        for index, guard in enumerate(guards):
+            if guard not in self.outcomes:
+                return path, None, guards[index:]
+            path.append(guard)
+            ok, reason, _ = self.outcomes[guard]
+            if not ok:  # a fall below the edge: the outcome is not monotonic; the edge is below this guard
+                self.guard_fell = True
+                return self._bisect(path, recovered, guard, reason)
+            recovered = guard
+        self.guard_fell = False
+        return path, bracket, []
+
+    def guard_points(self, low: float) -> list[float]:
+        """The guards of an edge at ``low``: :data:`GUARDS` of it, on the tolerance's grid, ascending."""
+        points = {_key(round(fraction * low / self.tolerance) * self.tolerance) for fraction in GUARDS}
+        return sorted(point for point in points if 0.0 < point < low)
+
+    def _edge(self) -> tuple[list[float], tuple[float, float, str] | None, list[float]]:
+        """Steps 1 to 3 of the sequence (module docstring): the edge before the guards."""
         path: list[float] = []
         a, b = self.start
         if a not in self.outcomes:
@@ -162,11 +195,12 @@ class BracketSearch:
             return 0
         a, b = self.start
         if not path:
-            return 2
+            return 2 + len(GUARDS)
         known = [p for p in path if self.outcomes[p][0]]
         low = max(known, default=0.0)
         fallen = [p for p in path if not self.outcomes[p][0]]
         high = min(fallen, default=None)
         if high is None:  # still widening upwards
-            return 1 + math.ceil(math.log2(max(2.0 * (b - a), self.tolerance) / self.tolerance))
-        return 1 + max(0, math.ceil(math.log2(max(high - low, self.tolerance) / self.tolerance)) - 1)
+            return 1 + len(GUARDS) + math.ceil(math.log2(max(2.0 * (b - a), self.tolerance) / self.tolerance))
+        bisections = max(0, math.ceil(math.log2(max(high - low, self.tolerance) / self.tolerance)) - 1)
+        return 1 + bisections + len(GUARDS) if self._edge()[1] is None else len(wanted)

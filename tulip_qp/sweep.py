@@ -132,7 +132,9 @@ class SweepResult:
     and fell back, the smallest F_z, and the runs that ended with a joint out of its range; the
     same counts over the recovered runs only (``*_recovered``); with a free foot also the largest
     foot pitch and heel/toe lift in recovered runs, and the recovered runs in which an edge lifted
-    more than :data:`TIP_HEIGHT` (the foot tipped).
+    more than :data:`TIP_HEIGHT` (the foot tipped). ``start_from`` says where the search started;
+    ``monotonic`` is False if a guard below the edge fell (:mod:`tulip_qp.search`): the outcome is not
+    monotonic there, and the edge reported is the one below that fall.
     """
 
     model: str
@@ -155,6 +157,7 @@ class SweepResult:
     actuator: str = "ideal"
     sensing: str = "ideal"
     start_from: str = ""
+    monotonic: bool = True
 
 
 class _Evaluator:
@@ -284,6 +287,7 @@ class _Search:
             actuator=job.config.actuator,
             sensing=job.config.sensing,
             start_from=self.start_from,
+            monotonic=not self.bracket.guard_fell,
         )
 
 
@@ -512,6 +516,7 @@ def format_table(results: list[SweepResult]) -> str:
             f"{result.push_frame:<10} {result.push_model:<15} "
             f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
             f"{checks.get('solver_failed_steps', 0):>9} {result.runs:>4}  {result.fall_reason}"
+            + ("" if result.monotonic else " (not monotonic: a smaller push fell, this is the edge below it)")
         )
     return "\n".join(lines)
 
