@@ -50,7 +50,9 @@ PREVIOUS = {
 def job_of(row: tuple[str, str, str, str]) -> SweepJob:
     model, controller, contact, engine = row
     options = (("solver", "daqp"),) if controller.startswith(("qp", "mpc")) else ()
-    return SweepJob(model, controller, controller_options=options, config=SimulationConfig(contact=contact, engine=engine))
+    return SweepJob(
+        model, controller, controller_options=options, config=SimulationConfig(contact=contact, engine=engine)
+    )
 
 
 def previous_candidates(limit: float) -> list[float]:

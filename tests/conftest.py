@@ -10,7 +10,14 @@ computes that set-up once. The groups are handed out first, the largest first; s
 fill both workers to the end.
 """
 
+import os
+import tempfile
+
 import pytest
+
+# searches the command line runs store their brackets (tulip_qp.limit_cache): in the tests, in a folder
+# of this process's own, so no test reads what another test, or an earlier run, stored in results/limits
+os.environ["TULIP_QP_LIMITS_DIR"] = tempfile.mkdtemp(prefix="tulip_qp_limits_")
 
 #: Groups of test modules that share expensive set-up (group name: module file names).
 SHARED_SETUP = {

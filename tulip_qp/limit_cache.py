@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -33,8 +34,9 @@ import pinocchio as pin
 
 from tulip_qp.model import Robot, resolve_urdf
 
-#: Where searches store their final brackets: ``results/limits`` of the repository.
-LIMITS_DIR = Path(__file__).resolve().parents[1] / "results" / "limits"
+#: Where searches store their final brackets: ``results/limits`` of the repository, or the folder named
+#: by the environment variable ``TULIP_QP_LIMITS_DIR`` (the tests point it at a folder of their own).
+LIMITS_DIR = Path(os.environ.get("TULIP_QP_LIMITS_DIR") or Path(__file__).resolve().parents[1] / "results" / "limits")
 #: SweepJob fields that only steer the search, not an outcome: left out of the key.
 SEARCH_FIELDS = ("step", "maximum", "tolerance")
 
