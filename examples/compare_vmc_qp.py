@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
@@ -322,4 +323,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except ValueError as error:  # a bad option, named with its value by the check where it enters
+        print(f"compare_vmc_qp.py: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None

@@ -159,3 +159,15 @@ def test_entry_point_refuses_a_zero_step_at_once(capsys):
     ):
         code, err = run(argv, capsys)
         assert code == 2 and err == message
+
+
+def test_main_job_refuses_a_bad_search_option_in_one_line():
+    """The main job checks its search options before any search starts: one line, exit code 2."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "compare_vmc_qp.py"
+    result = subprocess.run([sys.executable, str(script), "--step", "nan"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == ["compare_vmc_qp.py: error: step must be finite and > 0 N s, got nan"]

@@ -354,7 +354,7 @@ def largest_impulse(
         raise ValueError(f"timeout must be > 0 s or None, got {timeout}")
     start = time.monotonic()
     evaluate = _Evaluator(job, full_length)
-    search = _begin(_Search(job), cache, {})
+    search = _begin(_Search(job), stored_bracket(job, cache) if cache is not None else None, {})
     while points := search.bracket.next_points(1):
         search.bracket.record(points[0], *evaluate(points[0]))
         if timeout is not None and time.monotonic() - start > timeout:
@@ -364,10 +364,9 @@ def largest_impulse(
     return search.result()
 
 
-def _begin(search: _Search, cache: str | Path | None, finished: dict) -> _Search:
-    """Start ``search`` from what is known: its stored bracket, else the final bracket of a finished
-    search of the same family (:func:`_family`), else the estimate."""
-    stored = stored_bracket(search.job, cache) if cache is not None else None
+def _begin(search: _Search, stored: tuple[float, float] | None, finished: dict) -> _Search:
+    """Start ``search`` from what is known: its ``stored`` bracket, else the final bracket of a
+    finished search of the same family (:func:`_family`), else the estimate."""
     if stored is not None:
         search.begin(stored, "stored result")
     elif _family(search.job) in finished:
@@ -421,6 +420,8 @@ def run_sweep(
     for index, job in enumerate(jobs):
         heads.setdefault(_family(job), index)
     finished: dict = {}  # family -> (low, high, setting) of its first listed job, once ended
+    # read once: a search stores its own bracket when it ends, which must not change another's start
+    stored = [stored_bracket(job, cache) if cache is not None else None for job in jobs]
     reported: set[int] = set()
     pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     bar = tqdm(total=0, desc="largest push", unit="run", disable=not show_progress)
@@ -429,10 +430,8 @@ def run_sweep(
         while True:
             for index, search in enumerate(searches):  # start what can start, report what ended
                 head = heads[_family(search.job)]
-                if search.bracket is None and (
-                    index == head or searches[head].done or (cache is not None and stored_bracket(search.job, cache))
-                ):
-                    _begin(search, cache, finished)
+                if search.bracket is None and (index == head or searches[head].done or stored[index]):
+                    _begin(search, stored[index], finished)
                 if search.done and index not in reported:
                     reported.add(index)
                     if index == head:
