@@ -7,6 +7,8 @@ origin (the ankle's projection on the ground in the packaged models).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -112,16 +114,27 @@ def com_above_foot(
 ) -> tuple[np.ndarray, np.ndarray]:
     """World CoM ``[x, z]`` (m) and velocity (m/s) of the bodies above the foot, on the free-foot model.
 
-    The thesis's m and CoM: the whole model's CoM minus the foot's (Pinocchio's subtree CoMs
-    ``data.com[j]`` are in joint j's frame, so the foot is taken out explicitly). Runs the forward
-    kinematics of (q, v) on ``data``.
+    The thesis's m and CoM: the whole model's CoM minus the foot's. The foot is the root, its
+    coordinates ``[x, z, pitch]`` (pitch about +y), so its CoM at lever ``l`` (foot frame) is
+    ``[x, z] + R_y(pitch) l`` in closed form. Runs the forward kinematics of (q, v) on ``data``.
     """
     pin.centerOfMass(model, data, q, v)
     foot = robot.foot_inertia
-    placement, motion = data.oMi[1], data.v[1]
-    foot_com = placement.act(foot.lever)
-    foot_com_velocity = placement.rotation @ (motion.linear + cross(motion.angular, foot.lever))
-    total, mass = robot.mass + foot.mass, robot.mass
-    com = (total * data.com[0] - foot.mass * foot_com) / mass
-    com_velocity = (total * data.vcom[0] - foot.mass * foot_com_velocity) / mass
-    return com[[0, 2]], com_velocity[[0, 2]]
+    foot_x, foot_z, pitch = q[:3].tolist()
+    foot_vx, foot_vz, pitch_rate = v[:3].tolist()
+    lever_x, _, lever_z = foot.lever.tolist()
+    c, s = math.cos(pitch), math.sin(pitch)
+    offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
+    com_x, _, com_z = data.com[0].tolist()
+    com_vx, _, com_vz = data.vcom[0].tolist()
+    foot_mass, mass = float(foot.mass), robot.mass
+    total = mass + foot_mass
+    com = (
+        (total * com_x - foot_mass * (foot_x + offset_x)) / mass,
+        (total * com_z - foot_mass * (foot_z + offset_z)) / mass,
+    )
+    com_velocity = (
+        (total * com_vx - foot_mass * (foot_vx + pitch_rate * offset_z)) / mass,
+        (total * com_vz - foot_mass * (foot_vz - pitch_rate * offset_x)) / mass,
+    )
+    return np.array(com), np.array(com_velocity)

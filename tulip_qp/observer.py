@@ -25,7 +25,7 @@ whose every row contains the ground's reaction, so a foot rocking on a
 compliant floor was read as a push and fed back with a loop gain above 1.
 
 Assuming the push is a horizontal force on the trunk, the ankle and hip rows
-give its size and height (:func:`horizontal_force_on_trunk`): the size is
+give its size and height (the hip row gives F dz, the ankle row then F): the size is
 what the friction rows need, and from it come the push's share in the foot
 rows and, for a joint resting on a mechanical stop (whose residual mixes the
 push with the stop's own torque), in that joint's row. If the new state does
@@ -41,30 +41,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.model import Robot
 from tulip_qp.step_state import FOOT, StepState
 
-
-def horizontal_force_on_trunk(
-    robot: Robot, trunk_jacobian: np.ndarray, joint_rows: list[float]
-) -> tuple[float, list[float]]:
-    """Horizontal force F (N) on the trunk that explains the ankle and hip rows of ``joint_rows``.
-
-    ``trunk_jacobian`` (6 x nv, world-aligned at the trunk joint) belongs to the free-foot model
-    (foot first); ``joint_rows`` is a generalised force on the joints. A horizontal force F at
-    height dz above the hip gives coordinate j the force F (dx_hip/dq_j + domega_y/dq_j dz). The hip
-    row gives F dz, the ankle row then F. Returns F and the generalised force it implies on every
-    coordinate, the foot's included. (0, zeros) where the ankle's lever vanishes.
-    """
-    linear, angular = trunk_jacobian[0].tolist(), trunk_jacobian[4].tolist()
-    ankle, hip = FOOT + robot.ankle, FOOT + robot.hip
-    lever, hip_arm = linear[ankle], angular[hip]
-    if abs(lever) < 1e-6 or abs(hip_arm) < 1e-12:
-        return 0.0, [0.0] * len(linear)
-    force_times_height = joint_rows[robot.hip] / hip_arm
-    force = (joint_rows[robot.ankle] - angular[ankle] * force_times_height) / lever
-    return force, [force * dx + dtheta * force_times_height for dx, dtheta in zip(linear, angular, strict=True)]
+#: :func:`observer_kernel`'s statuses: no history (estimate zero), an estimate, a reset (not committed).
+OBSERVER_FRESH, OBSERVER_ESTIMATE, OBSERVER_RESET = 0, 1, 2
 
 
 class MomentumObserver:
@@ -94,71 +77,136 @@ class MomentumObserver:
 
     def reset(self) -> None:
         """Forget the history."""
-        self.previous: tuple[list, list, list, list] | None = None
-        self.residual = [0.0] * self.robot.nq
-        self.estimate = np.zeros(self.nv)
+        nq, nv = self.robot.nq, self.nv
+        self.has_previous = False
+        self.residual = np.zeros(nq)
+        self.estimate = np.zeros(nv)
         self.force_x = 0.0
-        self._pending: tuple[list, list, list] | None = None
+        self.pending = False  # True after an update that awaits its commit
+        # [configuration, velocity] of the last committed and the pending state, beta, torques, momentum
+        self._previous_state, self._state = np.zeros(2 * nv), np.zeros(2 * nv)
+        self._previous_beta, self._beta = np.zeros(nq), np.zeros(nq)
+        self._previous_tau, self._momentum = np.zeros(nq), np.zeros(nq)
+        self._on_stop = np.zeros(nq, dtype=np.bool_)
 
     def update(self, state: StepState, applied: np.ndarray | None = None) -> np.ndarray:
         """Estimate (free-foot coordinates) at the state of this step; then call :meth:`commit` with the torques sent.
 
         ``applied``: the joint torques that acted over the last period where they are measured (a
-        series-elastic actuator's spring), instead of the torques sent then. The joint rows are
-        short (nq = 2-3), so the filter runs on Python floats.
+        series-elastic actuator's spring), instead of the torques sent then.
         """
-        velocity = state.velocity
-        configuration_values, velocity_values = state.configuration.tolist(), velocity.tolist()
-        momentum = (state.mass[FOOT:] @ velocity).tolist()
-        # beta = g - C^T v on the joint rows: (C^T v)_j = C[:, j] . v
-        beta = (state.gravity_torque[FOOT:] - velocity @ state.coriolis()[:, FOOT:]).tolist()
-        self.force_x = 0.0
-        self._pending = (configuration_values, velocity_values, beta)
-        if self.previous is not None:
-            q_previous, v_previous, beta_previous, tau_previous = self.previous
-            if applied is not None:
-                tau_previous = applied.tolist()
-            half_dt = 0.5 * self.dt
-            jump = max(
-                abs(q1 - q0 - half_dt * (v1 + v0))
-                for q1, q0, v1, v0 in zip(configuration_values, q_previous, velocity_values, v_previous, strict=True)
-            )
-            if not jump <= self.tolerance or not math.isfinite(sum(momentum)):  # NaN fails the first test
-                self.previous = None
-        if self.previous is None:
-            self.residual = [0.0] * self.robot.nq
-            self.estimate = np.zeros(self.nv)
-            self.momentum = momentum
-            return self.estimate
-        dt, gain = self.dt, self.bandwidth
-        residual = [
-            r + gain * (p - (p0 + dt * (tau + r - 0.5 * (b0 + b))))
-            for r, p, p0, tau, b0, b in zip(
-                self.residual, momentum, self.momentum, tau_previous, beta_previous, beta, strict=True
-            )
-        ]
-        self.momentum = momentum
-        if not math.isfinite(sum(residual)):
-            self.reset()
-            return self.estimate
-        self.residual = residual
-        self.force_x, implied = horizontal_force_on_trunk(self.robot, state.trunk_jacobian(), residual)
-        # foot rows from the fitted force: their measured rows hold the ground's forces; a joint on
-        # its stop keeps the fitted value too, its row mixes the push with the stop's torque
-        estimate = implied[:FOOT] + residual
         for index, joint in enumerate(state.stop_joints):
-            if state.on_stop[index]:
-                estimate[FOOT + joint] = implied[FOOT + joint]
-        self.estimate = np.array(estimate)
+            self._on_stop[joint] = state.on_stop[index]
+        if applied is not None:
+            self._previous_tau[:] = applied
+        status, self.force_x = observer_kernel(
+            state.mass,
+            state.gravity_torque,
+            state.coriolis(),
+            state.trunk_jacobian(),
+            state.configuration,
+            state.velocity,
+            self.has_previous,
+            self.dt,
+            self.bandwidth,
+            self.tolerance,
+            FOOT + self.robot.ankle,
+            FOOT + self.robot.hip,
+            self._on_stop,
+            self._previous_state,
+            self._state,
+            self._previous_beta,
+            self._beta,
+            self._previous_tau,
+            self._momentum,
+            self.residual,
+            self.estimate,
+        )
+        self.has_previous = status == OBSERVER_ESTIMATE
+        self.pending = status != OBSERVER_RESET
         return self.estimate
-
-    @property
-    def pending(self) -> bool:
-        """True after an :meth:`update` that awaits its :meth:`commit`."""
-        return self._pending is not None
 
     def commit(self, tau: np.ndarray) -> None:
         """Remember the torques sent at the state of the last :meth:`update`."""
-        configuration, velocity, beta = self._pending
-        self.previous = (configuration, velocity, beta, np.asarray(tau, dtype=float).tolist())
-        self._pending = None
+        self._previous_state[:] = self._state
+        self._previous_beta[:] = self._beta
+        self._previous_tau[:] = tau
+        self.has_previous = True
+        self.pending = False
+
+
+@njit(cache=True)
+def observer_kernel(
+    mass: np.ndarray,
+    gravity: np.ndarray,
+    coriolis: np.ndarray,
+    trunk_jacobian: np.ndarray,
+    configuration: np.ndarray,
+    velocity: np.ndarray,
+    has_previous: bool,
+    dt: float,
+    gain: float,
+    tolerance: float,
+    ankle: int,
+    hip: int,
+    on_stop: np.ndarray,
+    previous_state: np.ndarray,
+    state: np.ndarray,
+    previous_beta: np.ndarray,
+    beta: np.ndarray,
+    previous_tau: np.ndarray,
+    momentum: np.ndarray,
+    residual: np.ndarray,
+    estimate: np.ndarray,
+) -> tuple[int, float]:
+    """One observer step in place (module docstring): returns (status, F_x in N).
+
+    Writes this step's state and ``beta = g - C^T v`` (joint rows) for :meth:`MomentumObserver.commit`,
+    the residual and the estimate; ``momentum`` holds ``p_j`` of the last step. The history is
+    dropped (all zeros; status ``OBSERVER_FRESH``) on a jump off the trapezoidal rule or a non-finite
+    momentum; a non-finite residual resets the observer (``OBSERVER_RESET``: this step is not committed).
+    Compiled (numba): as Python it cost four times the Coriolis pass it reads.
+    """
+    nv = len(configuration)
+    nq = nv - FOOT
+    state[:nv] = configuration
+    state[nv:] = velocity
+    finite = True
+    for j in range(nq):
+        row = FOOT + j
+        beta[j] = gravity[row]
+        p = 0.0
+        for k in range(nv):
+            beta[j] -= velocity[k] * coriolis[k, row]  # (C^T v)_j = C[:, j] . v
+            p += mass[row, k] * velocity[k]
+        momentum_previous, momentum[j] = momentum[j], p
+        residual_next = residual[j] + gain * (
+            p - (momentum_previous + dt * (previous_tau[j] + residual[j] - 0.5 * (previous_beta[j] + beta[j])))
+        )
+        finite = finite and math.isfinite(p)
+        estimate[row] = residual_next  # the residual, kept below if the history holds
+    if has_previous:
+        jump = 0.0
+        for k in range(nv):
+            jump = max(jump, abs(state[k] - previous_state[k] - 0.5 * dt * (state[nv + k] + previous_state[nv + k])))
+        has_previous = jump <= tolerance and finite  # NaN fails the first test
+    for j in range(nq):
+        residual[j] = estimate[FOOT + j] if has_previous else 0.0
+        finite = finite and math.isfinite(residual[j])
+    estimate[:] = 0.0
+    if not has_previous or not finite:
+        residual[:] = 0.0
+        return OBSERVER_RESET if has_previous else OBSERVER_FRESH, 0.0
+    # a horizontal force F at height dz above the hip gives coordinate k the force F (dx/dq_k + dtheta/dq_k dz)
+    lever, hip_arm = trunk_jacobian[0, ankle], trunk_jacobian[4, hip]
+    if abs(lever) < 1e-6 or abs(hip_arm) < 1e-12:
+        force_x, force_times_height = 0.0, 0.0
+    else:
+        force_times_height = residual[hip - FOOT] / hip_arm
+        force_x = (residual[ankle - FOOT] - trunk_jacobian[4, ankle] * force_times_height) / lever
+    # foot rows from the fitted force: their measured rows hold the ground's forces; a joint on
+    # its stop keeps the fitted value too, its row mixes the push with the stop's torque
+    for k in range(nv):
+        implied = force_x * trunk_jacobian[0, k] + trunk_jacobian[4, k] * force_times_height
+        estimate[k] = implied if k < FOOT or on_stop[k - FOOT] else residual[k - FOOT]
+    return OBSERVER_ESTIMATE, force_x

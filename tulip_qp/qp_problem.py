@@ -41,6 +41,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.step_state import CONTACT_FORCES, StepState
 
@@ -77,6 +78,33 @@ class QpLayout:
     def force(self, point: int, axis: int) -> int:
         """Column of the force at ``point`` (0 heel, 1 toe) along ``axis`` (0 x, 1 z)."""
         return self.nq + self.stops + 2 * point + axis
+
+
+@njit(cache=True)
+def weighted_least_squares(A: np.ndarray, b: np.ndarray, weights: np.ndarray, H: np.ndarray, g: np.ndarray) -> None:
+    """``H = 2 A^T W A`` and ``g = -2 A^T W b`` in place (W = diag(weights)).
+
+    Compiled (numba): on these few rows four numpy calls cost more than the arithmetic.
+    """
+    rows, columns = A.shape
+    for i in range(columns):
+        g[i] = 0.0
+        for j in range(columns):
+            H[i, j] = 0.0
+    for row in range(rows):
+        weight = 2.0 * weights[row]
+        if weight == 0.0:
+            continue
+        for i in range(columns):
+            left = weight * A[row, i]
+            if left == 0.0:
+                continue
+            g[i] -= left * b[row]
+            for j in range(i, columns):
+                H[i, j] += left * A[row, j]
+    for i in range(columns):  # exactly symmetric
+        for j in range(i):
+            H[i, j] = H[j, i]
 
 
 def torque_columns(layout: QpLayout, stop_joints: tuple[int, ...], rows: np.ndarray) -> None:
@@ -179,11 +207,6 @@ class QpProblem(_RowViews):
         self._varying_bounds = [b for b in self.bounds if not getattr(b, "constant", False)]
         self.H = np.zeros((nx, nx))
         self.g = np.zeros(nx)
-        self._weighted = np.zeros_like(self.A)
-        self._weighted_targets = np.zeros_like(self.b)
-        # the weights are fixed once built (a task switches a row off by zeroing it): H = A^T (2W) A
-        self._double_weights = (2.0 * self.weights)[:, None]
-        self._minus_double_weights = -2.0 * self.weights
         self._penalty_rows = self.A[self._penalty]
         self._penalty_targets = self.b[self._penalty]
         self._equality_rows = self.C[: self.equality_rows]
@@ -201,11 +224,7 @@ class QpProblem(_RowViews):
             lower, upper = bound.compute(state)
             self.x_lower[bound.variables] = lower
             self.x_upper[bound.variables] = upper
-        # H = 2 A^T W A, g = -2 A^T W b
-        np.multiply(self.A, self._double_weights, out=self._weighted)
-        np.dot(self._weighted.T, self.A, out=self.H)
-        np.multiply(self.b, self._minus_double_weights, out=self._weighted_targets)
-        np.dot(self.A.T, self._weighted_targets, out=self.g)
+        weighted_least_squares(self.A, self.b, self.weights, self.H, self.g)
 
     def relaxed(self, relaxable: np.ndarray, slack_weight: float) -> RelaxedProblem:
         """The problem with a slack ``s_i >= 0`` on the bounds of the ``relaxable`` variables.

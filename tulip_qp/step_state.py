@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from tulip_qp.model import Robot
 
@@ -36,6 +37,67 @@ def chain_below_trunk(robot: Robot) -> list[int]:
         joints.append(model.joints[joint].idx_q)
         joint = model.parents[joint]
     return joints
+
+
+@njit(cache=True)
+def state_kernel(
+    upper_mass: np.ndarray,
+    nonlinear_in: np.ndarray,
+    gravity_in: np.ndarray,
+    com_world: np.ndarray,
+    com_jacobian: np.ndarray,
+    configuration: np.ndarray,
+    velocity: np.ndarray,
+    constants: np.ndarray,
+    trunk_row: np.ndarray,
+    mass: np.ndarray,
+    nonlinear: np.ndarray,
+    gravity: np.ndarray,
+    bias: np.ndarray,
+    contact_matrix: np.ndarray,
+    com: np.ndarray,
+    com_velocity: np.ndarray,
+    scalars: np.ndarray,
+) -> None:
+    """Everything :meth:`StepState.update` derives from Pinocchio's pass, in place (module docstring).
+
+    ``constants``: heel x, z, toe x, z, the foot's CoM lever x, z (m, foot frame), the mass above
+    the foot and the foot's (kg), the trunk pitch at q = 0 less its linear part (rad). ``trunk_row``:
+    d trunk pitch / d [foot_q, q]. ``scalars`` receives the trunk's pitch and rate. Compiled
+    (numba): as Python it cost eight times the Pinocchio pass it follows.
+    """
+    nv = len(configuration)
+    for i in range(nv):  # computeAllTerms fills the upper triangle only
+        for j in range(nv):
+            mass[i, j] = upper_mass[i, j] if j >= i else upper_mass[j, i]
+        nonlinear[i] = nonlinear_in[i]
+        gravity[i] = gravity_in[i]
+        bias[i] = nonlinear_in[i]
+    heel_x, heel_z, toe_x, toe_z, lever_x, lever_z, mass_above, foot_mass, pitch_offset = constants
+    foot_x, foot_z, pitch = configuration[0], configuration[1], configuration[2]
+    foot_vx, foot_vz, pitch_rate = velocity[0], velocity[1], velocity[2]
+    c, s = math.cos(pitch), math.sin(pitch)
+    contact_matrix[2, 0] = -s * heel_x + c * heel_z  # r_z: moment of f_x
+    contact_matrix[2, 1] = -(c * heel_x + s * heel_z)  # -r_x: moment of f_z
+    contact_matrix[2, 2] = -s * toe_x + c * toe_z
+    contact_matrix[2, 3] = -(c * toe_x + s * toe_z)
+    # the foot's CoM taken out of the whole robot's
+    offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
+    com_vx = com_vz = 0.0
+    for j in range(nv):
+        com_vx += com_jacobian[0, j] * velocity[j]
+        com_vz += com_jacobian[2, j] * velocity[j]
+    total = mass_above + foot_mass
+    com[0] = (total * com_world[0] - foot_mass * (foot_x + offset_x)) / mass_above - foot_x
+    com[1] = (total * com_world[2] - foot_mass * (foot_z + offset_z)) / mass_above
+    com_velocity[0] = (total * com_vx - foot_mass * (foot_vx + pitch_rate * offset_z)) / mass_above
+    com_velocity[1] = (total * com_vz - foot_mass * (foot_vz - pitch_rate * offset_x)) / mass_above
+    pitch_sum = rate_sum = 0.0
+    for j in range(nv):
+        pitch_sum += trunk_row[j] * configuration[j]
+        rate_sum += trunk_row[j] * velocity[j]
+    scalars[0] = pitch_offset + pitch_sum
+    scalars[1] = rate_sum
 
 
 class StepState:
@@ -114,15 +176,26 @@ class StepState:
         self.q_values: list[float] = [0.0] * nq
         self.v_values: list[float] = [0.0] * nq
         self._stop_levels = [float(robot.lower[j]) + stop_band for j in self.stop_joints]
-        self._lower_triangle = np.tril(np.ones((nv, nv), dtype=bool), -1)
-        # constants of the closed-form foot kinematics (module docstring)
+        # constants of the closed-form foot kinematics (module docstring), in :func:`state_kernel`'s order
         model = self.model
-        self._edges = [model.frames[model.getFrameId(name)].placement.translation.tolist() for name in ("heel", "toe")]
+        heel, toe = (model.frames[model.getFrameId(name)].placement.translation for name in ("heel", "toe"))
         foot = robot.foot_inertia
-        self._foot_mass, self._foot_lever = float(foot.mass), [float(value) for value in foot.lever]
-        self._trunk_row = self.trunk_row.tolist()
-        self._total_mass = robot.mass + self._foot_mass
-        self._trunk_pitch_offset = self._rotation_pitch(np.zeros(nv))
+        self._trunk_row = np.concatenate([np.zeros(FOOT), self.trunk_row])
+        self._trunk_row[2] = -1.0  # the foot's pitch (about +y) tilts the trunk forward
+        self._constants = np.array(
+            [
+                heel[0],
+                heel[2],
+                toe[0],
+                toe[2],
+                foot.lever[0],
+                foot.lever[2],
+                robot.mass,
+                float(foot.mass),
+                self._rotation_pitch(np.zeros(nv)),
+            ]
+        )
+        self._scalars = np.zeros(2)
 
     def _rotation_pitch(self, configuration: np.ndarray) -> float:
         """Trunk pitch from the trunk joint's world rotation (thesis sign), minus the linear part."""
@@ -148,41 +221,31 @@ class StepState:
             self._foot_moved = False
         data = self.data
         pin.computeAllTerms(self.model, data, configuration, velocity)
-        mass = self.mass
-        mass[:] = data.M  # upper triangle only
-        np.copyto(mass, mass.T, where=self._lower_triangle)
-        self.nonlinear[:] = data.nle
-        self.gravity_torque[:] = data.g
-        self._bias[:] = self.nonlinear
+        scalars = self._scalars
+        state_kernel(
+            data.M,
+            data.nle,
+            data.g,
+            data.com[0],
+            data.Jcom,
+            configuration,
+            velocity,
+            self._constants,
+            self._trunk_row,
+            self.mass,
+            self.nonlinear,
+            self.gravity_torque,
+            self._bias,
+            self.contact_matrix,
+            self.com,
+            self.com_velocity,
+            scalars,
+        )
+        self.trunk_pitch, self.trunk_rate = float(scalars[0]), float(scalars[1])
         self.external_force_x = 0.0
         self.external_set = False
-        # foot kinematics in closed form (module docstring); the foot's CoM taken out of the whole robot's
-        foot_x, foot_z, pitch = configuration[:FOOT].tolist()
-        foot_vx, foot_vz, pitch_rate = velocity[:FOOT].tolist()
-        c, s = math.cos(pitch), math.sin(pitch)
-        B = self.contact_matrix
-        (heel_x, _, heel_z), (toe_x, _, toe_z) = self._edges
-        B[2, 0] = -s * heel_x + c * heel_z  # r_z: moment of f_x
-        B[2, 1] = -(c * heel_x + s * heel_z)  # -r_x: moment of f_z
-        B[2, 2] = -s * toe_x + c * toe_z
-        B[2, 3] = -(c * toe_x + s * toe_z)
-        lever_x, _, lever_z = self._foot_lever
-        offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
-        com_x, _, com_z = data.com[0].tolist()
-        com_vx, _, com_vz = (data.Jcom @ velocity).tolist()
-        total, foot_mass, mass_above = self._total_mass, self._foot_mass, self.robot.mass
-        self.com[0] = (total * com_x - foot_mass * (foot_x + offset_x)) / mass_above - foot_x
-        self.com[1] = (total * com_z - foot_mass * (foot_z + offset_z)) / mass_above
-        self.com_velocity[0] = (total * com_vx - foot_mass * (foot_vx + pitch_rate * offset_z)) / mass_above
-        self.com_velocity[1] = (total * com_vz - foot_mass * (foot_vz - pitch_rate * offset_x)) / mass_above
-        q_values, v_values = configuration[FOOT:].tolist(), velocity[FOOT:].tolist()
-        self.q_values, self.v_values = q_values, v_values
-        pitch_sum = rate_sum = 0.0
-        for sign, angle, rate in zip(self._trunk_row, q_values, v_values, strict=True):
-            pitch_sum += sign * angle
-            rate_sum += sign * rate
-        self.trunk_pitch = self._trunk_pitch_offset + pitch_sum - pitch
-        self.trunk_rate = rate_sum - pitch_rate
+        q_values = self.q_values = configuration[FOOT:].tolist()
+        self.v_values = velocity[FOOT:].tolist()
         for index, joint in enumerate(self.stop_joints):
             self.on_stop[index] = q_values[joint] <= self._stop_levels[index]
 

@@ -90,6 +90,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.model import Robot
 from tulip_qp.step_state import StepState
@@ -178,6 +179,66 @@ def gravity_lipschitz(robot: Robot) -> np.ndarray:
     return lipschitz
 
 
+@njit(cache=True)
+def bounds_kernel(
+    joints: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    gravity: np.ndarray,
+    inertia: np.ndarray,
+    dt: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> None:
+    """:func:`braking_capacity` and :func:`side_bound` of every joint, both sides, written out.
+
+    Compiled (numba): it runs at every control step; ``tests/test_viability.py`` checks it agrees
+    with the two functions. ``joints`` holds a row ``[q_min, q_max, v_max, effort, L, cap, effort -
+    L]`` per joint, ``q_min = -inf`` for a joint with a mechanical stop (the velocity rule only).
+    """
+    for i in range(len(q)):
+        q_min, v_max, effort, lipschitz, cap, least = (
+            joints[i, 0],
+            joints[i, 2],
+            joints[i, 3],
+            joints[i, 4],
+            joints[i, 5],
+            joints[i, 6],
+        )
+        for side in (1.0, -1.0):
+            position, rate, weight, q_max = q[i], v[i], gravity[i], joints[i, 1]
+            if side < 0.0:
+                if q_min == -math.inf:
+                    lower[i] = -(v_max + rate) / dt
+                    break
+                # the lower side as the upper of the mirror image
+                position, rate, weight, q_max = -position, -rate, -weight, -q_min
+            ahead = dt * rate if rate > 0.0 else 0.0
+            way = q_max - position - ahead
+            torque = max(effort + weight - lipschitz * ahead, least)
+            brake = min(torque / inertia[i], cap)
+            if torque <= 0.0 or way <= 0.0:
+                a_dec = max(brake, 0.0)
+            else:
+                floor = max(least, 0.0)
+                reach = (torque - floor) / lipschitz
+                if way <= reach:
+                    work = torque * way - 0.5 * lipschitz * way * way
+                else:
+                    work = torque * reach - 0.5 * lipschitz * reach * reach + floor * (way - reach)
+                a_dec = min(work / (inertia[i] * way), cap)
+            bound = min(2.0 * (q_max - position - dt * rate) / (dt * dt), (v_max - rate) / dt)
+            discriminant = a_dec * (a_dec * dt * dt - 4.0 * dt * rate + 8.0 * (q_max - position))
+            viable = -brake
+            if discriminant >= 0.0:
+                viable = max(viable, (math.sqrt(discriminant) - 2.0 * rate - a_dec * dt) / (2.0 * dt))
+            bound = min(bound, viable)
+            if side > 0.0:
+                upper[i] = bound
+            else:
+                lower[i] = -bound
+
+
 class JointLimitConstraint:
     """Position, velocity and viability bounds on each joint's acceleration (module docstring).
 
@@ -212,19 +273,22 @@ class JointLimitConstraint:
         self.stop_joints = tuple(stop_joints)
         # a joint with nothing heavy beyond it has L = 0; a tiny positive L keeps the closed form finite
         self.lipschitz = np.maximum(gravity_lipschitz(robot), 1e-9)
-        # per joint, the constants of one step as floats: scalar math is faster than numpy on 2-3 joints
-        self._joints = [
-            (
-                -math.inf if i in self.stop_joints else float(robot.lower[i]) + position_margin,
-                float(robot.upper[i]) - position_margin,
-                float(robot.velocity_limit[i]),
-                float(robot.effort_limit[i]),
-                float(self.lipschitz[i]),
-                float(self.deceleration[i]),
-                float(robot.effort_limit[i] - self.lipschitz[i]),
-            )
-            for i in range(robot.nq)
-        ]
+        # per joint, the constants of one step: [q_min, q_max, v_max, effort, L, cap, effort - L]
+        self._joints = np.array(
+            [
+                (
+                    -math.inf if i in self.stop_joints else float(robot.lower[i]) + position_margin,
+                    float(robot.upper[i]) - position_margin,
+                    float(robot.velocity_limit[i]),
+                    float(robot.effort_limit[i]),
+                    float(self.lipschitz[i]),
+                    float(self.deceleration[i]),
+                    float(robot.effort_limit[i] - self.lipschitz[i]),
+                )
+                for i in range(robot.nq)
+            ]
+        ).reshape(robot.nq, 7)
+        self._inertia = np.zeros(robot.nq)
         self._base = robot.base_dofs  # the state's gravity torques are the floating model's: foot first
         self._lower, self._upper = np.zeros(robot.nq), np.zeros(robot.nq)
         self.variables = np.arange(robot.nq)  # the accelerations lead x
@@ -234,65 +298,20 @@ class JointLimitConstraint:
 
         Returns this constraint's two arrays, overwritten at every call.
         """
-        dt = self.dt
-        lower, upper = self._lower, self._upper
-        sqrt = math.sqrt
-        # :func:`braking_capacity` and :func:`side_bound` written out (``tests/test_viability.py`` checks
-        # they agree): this runs at every control step, and scalar math without calls is the fastest there is
-        for i, (constants, q, v, g, inertia) in enumerate(
-            zip(
-                self._joints,
-                state.q.tolist(),
-                state.v.tolist(),
-                state.gravity_torque[self._base :].tolist(),
-                state.mass_matrix.diagonal().tolist(),
-                strict=True,
-            )
-        ):
-            q_min, q_max, v_max, effort, lipschitz, cap, least = constants
-            for side in (1.0, -1.0):
-                if side < 0.0:
-                    if q_min == -math.inf:  # a mechanical stop: the velocity rule only
-                        lower[i] = -(v_max + v) / dt
-                        break
-                    q, v, g, q_max = -q, -v, -g, -q_min  # the lower side as the upper of the mirror image
-                ahead = dt * v if v > 0.0 else 0.0
-                way = q_max - q - ahead
-                torque = effort + g - lipschitz * ahead
-                if torque < least:
-                    torque = least
-                brake = torque / inertia
-                if brake > cap:
-                    brake = cap
-                if torque <= 0.0 or way <= 0.0:
-                    a_dec = brake if brake > 0.0 else 0.0
-                else:
-                    floor = least if least > 0.0 else 0.0
-                    reach = (torque - floor) / lipschitz
-                    if way <= reach:
-                        work = torque * way - 0.5 * lipschitz * way * way
-                    else:
-                        work = torque * reach - 0.5 * lipschitz * reach * reach + floor * (way - reach)
-                    a_dec = work / (inertia * way)
-                    if a_dec > cap:
-                        a_dec = cap
-                bound = 2.0 * (q_max - q - dt * v) / (dt * dt)
-                other = (v_max - v) / dt
-                if other < bound:
-                    bound = other
-                discriminant = a_dec * (a_dec * dt * dt - 4.0 * dt * v + 8.0 * (q_max - q))
-                other = -brake
-                if discriminant >= 0.0:
-                    root = (sqrt(discriminant) - 2.0 * v - a_dec * dt) / (2.0 * dt)
-                    if root > other:
-                        other = root
-                if other < bound:
-                    bound = other
-                if side > 0.0:
-                    upper[i] = bound
-                else:
-                    lower[i] = -bound
-        return lower, upper
+        mass = state.mass_matrix
+        for i in range(len(self._inertia)):
+            self._inertia[i] = mass[i, i]
+        bounds_kernel(
+            self._joints,
+            state.q,
+            state.v,
+            state.gravity_torque[self._base :],
+            self._inertia,
+            self.dt,
+            self._lower,
+            self._upper,
+        )
+        return self._lower, self._upper
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on every joint's acceleration; none for a joint resting on its stop (the stop's rows

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import qpsolvers
+from numba import njit
 
 #: Large finite bound used where a backend does not accept infinities.
 BIG = 1e9
@@ -49,6 +50,38 @@ BACKEND_OPTIONS: dict[str, dict] = {
 RETRY_ORDER = ("daqp", "proxqp", "quadprog")
 #: DAQP's exit flag of a problem it proved infeasible.
 DAQP_INFEASIBLE = -1
+#: DAQP's primal feasibility tolerance.
+DAQP_PRIMAL_TOLERANCE = BACKEND_OPTIONS["daqp"]["primal_tol"]
+
+
+@njit(cache=True)
+def daqp_sense(lower: np.ndarray, upper: np.ndarray, active: np.ndarray, warm: bool, sense: np.ndarray) -> None:
+    """DAQP's row flags: equal bounds an equality, else the previous working set (``warm``) or free.
+
+    Compiled (numba): as numpy calls this bookkeeping cost more than DAQP's own solve.
+    """
+    for row in range(len(lower)):
+        if lower[row] == upper[row]:
+            sense[row] = DAQP_EQUALITY
+        elif warm:
+            sense[row] = active[row]
+        else:
+            sense[row] = DAQP_FREE
+
+
+@njit(cache=True)
+def daqp_active_set(multipliers: np.ndarray, active: np.ndarray) -> None:
+    """The working set of a solution, each row at its side: upper (``lambda > 0``) or lower (``< 0``).
+
+    Comparisons, not a sign: a NaN multiplier leaves its row free.
+    """
+    for row in range(len(multipliers)):
+        if multipliers[row] > 0.0:
+            active[row] = DAQP_ACTIVE
+        elif multipliers[row] < 0.0:
+            active[row] = DAQP_ACTIVE | DAQP_LOWER
+        else:
+            active[row] = DAQP_FREE
 
 
 def available_backends() -> list[str]:
@@ -96,6 +129,7 @@ class QpSolver:
         self._proxqp.clear()
         self._active: np.ndarray | None = None
         self._sense: np.ndarray | None = None
+        self._warm = False
         self._certified_infeasible = False
         self.retries = 0
 
@@ -138,27 +172,20 @@ class QpSolver:
         lower, upper = problem.lower_all, problem.upper_all
         if self._sense is None or len(self._sense) != len(lower):
             self._sense = np.zeros(len(lower), dtype=np.int32)
-            self._equal = np.zeros(len(lower), dtype=bool)
-            self._active = None
+            self._active = np.zeros(len(lower), dtype=np.int32)
+            self._warm = False
         sense = self._sense
-        if warm and self._active is not None:
-            sense[:] = self._active  # the previous step's working set, each row at its side
-        else:
-            sense[:] = DAQP_FREE
-        np.equal(lower, upper, out=self._equal)
-        sense[self._equal] = DAQP_EQUALITY
+        daqp_sense(lower, upper, self._active, warm and self._warm, sense)
         x, _, exitflag, info = daqp.solve(
-            problem.H, problem.g, problem.C, upper, lower, sense, **BACKEND_OPTIONS["daqp"]
+            problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=DAQP_PRIMAL_TOLERANCE
         )
         if exitflag < 1:
-            self._active = None
+            self._warm = False
             self._certified_infeasible = exitflag == DAQP_INFEASIBLE
             return None
-        if warm:  # comparisons, not np.sign: a NaN multiplier leaves its row free
-            multipliers = info["lam"]
-            self._active = np.greater(multipliers, 0.0) * DAQP_ACTIVE + np.less(multipliers, 0.0) * (
-                DAQP_ACTIVE | DAQP_LOWER
-            )
+        if warm:
+            daqp_active_set(info["lam"], self._active)
+            self._warm = True
         return x
 
     def _solve_proxqp(self, problem, warm: bool) -> np.ndarray | None:
