@@ -101,7 +101,7 @@ class IdealActuators:
 
     def step(self, command: np.ndarray, joint_velocity: np.ndarray, dt: float) -> np.ndarray:
         """Torque (N m) applied over [t, t + dt]: ``clip(command, -effort, effort)``."""
-        self._torque = np.clip(np.asarray(command, dtype=float), -self._effort, self._effort)
+        self._torque = _clip(np.asarray(command, dtype=float), -self._effort, self._effort)
         return self._torque.copy()
 
     @property

@@ -36,7 +36,7 @@ def desired_cop(icp_x: float, icp_desired: float, gain: float, heel_x: float, to
     x_CoP_des = x_ICP - K_p,ICP (x_ICP_des - x_ICP), clipped to [heel, toe]
     as the thesis does when the desired CoP lies outside the support polygon.
     """
-    return float(np.clip(icp_x - gain * (icp_desired - icp_x), heel_x, toe_x))
+    return min(max(float(icp_x - gain * (icp_desired - icp_x)), heel_x), toe_x)
 
 
 def cop_moment(wrench, sole_z: float) -> float:

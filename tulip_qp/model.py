@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -101,12 +102,12 @@ class Robot:
     frame_ids: dict[str, int] = field(default_factory=dict)
     trunk_joint: int = 0
 
-    @property
+    @cached_property
     def nq(self) -> int:
         """Number of actuated joints."""
         return self.model.nq
 
-    @property
+    @cached_property
     def foot_mass(self) -> float:
         """Mass of the foot link (kg); 0 for a massless foot."""
         return float(self.foot_inertia.mass)
@@ -121,7 +122,7 @@ class Robot:
         base = np.zeros(self.base_dofs) if foot is None else np.asarray(foot, dtype=float)
         return np.concatenate([base, np.asarray(q, dtype=float)])
 
-    @property
+    @cached_property
     def gravity(self) -> float:
         """Gravity magnitude (m/s^2)."""
         return float(-self.model.gravity.linear[2])

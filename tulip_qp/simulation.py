@@ -328,7 +328,7 @@ class Simulator:
                 command = np.zeros(robot.nq)
                 log["solver_failed"][k] = True
             status = getattr(controller, "status", None)
-            limited = np.clip(command, -robot.effort_limit, robot.effort_limit)
+            limited = np.minimum(np.maximum(command, -robot.effort_limit), robot.effort_limit)
             # beyond the effort by more than a QP solver's tolerance (1e-6 N m)
             log["torque_saturated"][k] = bool(np.any(np.abs(command - limited) > TORQUE_TOLERANCE))
             com, com_velocity, hip, push_point, sole_height = self._kinematics(foot_q, foot_v, q, v, applicator)

@@ -152,7 +152,7 @@ def cop_limited(
     if low > high:  # no ankle torque keeps the CoP in the foot: leave it, the fall criterion decides
         return tau, wrench, True
     limited = tau.copy()
-    limited[robot.ankle] = float(np.clip(ankle, low, high))
+    limited[robot.ankle] = min(max(float(ankle), low), high)
     return limited, wrench + slope * (limited[robot.ankle] - ankle), True
 
 
