@@ -51,6 +51,41 @@ def _worst_violation(planner: BalancePlanner, plan, external: np.ndarray) -> flo
     return worst
 
 
+def _plan_steps(controller: MpcController, steps: int) -> list[int]:
+    """The steps at which the controller should have planned in a run of ``steps`` steps: every period,
+    and at each detection, after which the periods count from the detection's plan's start."""
+    planned, next_plan = [], 0
+    for step in range(steps):
+        if step in controller.detected_at:
+            planned.append(step)
+            next_plan = step + controller.detection_steps
+        elif step >= next_plan:
+            planned.append(step)
+            next_plan = step + controller.period_steps
+    return planned
+
+
+def test_a_detected_push_is_planned_for_at_once():
+    """The plan at a detection starts ``detection_latency`` later, from the state predicted there, and the
+    next periodic plan starts one period after it; before the push, one plan a period."""
+    robot = ROBOTS["dipm"]
+    controller = MpcController(robot, hip_locked=False, record=True)
+    simulator = Simulator(robot)
+    q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
+    push = GaussianPush.from_impulse(4.0)
+    log = simulator.run(controller, push, q0, duration=0.3)
+    (detected,) = controller.detected_at
+    # detected on the push's rise, before its peak (the observer's bandwidth lags it by a few ms)
+    assert push.centre - 3 * push.sigma < detected * controller.dt < push.centre
+    starts = [start for start, _ in controller.plans]
+    event = detected + controller.detection_steps
+    periodic_before = [k + controller.period_steps for k in range(0, detected, controller.period_steps)]
+    assert starts[: len(periodic_before)] == periodic_before
+    after = starts[len(periodic_before) :]
+    assert after[0] == event and np.all(np.diff(after) == controller.period_steps)
+    assert controller.plan_count == len(_plan_steps(controller, len(log.t)))
+
+
 def _check_plan(robot, planner: BalancePlanner, plan, q0: np.ndarray, v0: np.ndarray, external: np.ndarray) -> None:
     """Double integrator, ranges, speeds, terminal rest and ICP, node rows: everything the plan promises."""
     h, planned = np.diff(plan.times)[:, None], planner.planned
@@ -157,7 +192,7 @@ def test_failed_plans_fall_back_without_raising(monkeypatch):
     monkeypatch.setattr(planner_module, "daqp", FAILING_DAQP)
     push = GaussianPush.from_impulse(4.0)
     log = simulator.run(controller, push, q0, duration=0.3)
-    assert controller.plan_count == (len(log.t) - 1) // controller.period_steps + 1
+    assert controller.plan_count == len(_plan_steps(controller, len(log.t)))
     assert controller.plan_failures == controller.plan_count
     assert controller.plan is None and not log.solver_failed.any()
     assert np.allclose(log.tau_command, simulator.run(reference, push, q0, duration=0.3).tau_command, atol=1e-9)
@@ -183,9 +218,12 @@ def test_a_failed_plan_keeps_the_last_one(monkeypatch):
 def test_the_sweep_counts_the_plans_of_a_planning_controller_only():
     from tulip_qp.sweep import SweepJob, _Evaluator
 
-    ok, _, checks = _Evaluator(SweepJob(model="dipm", controller="mpc"))(1.0)
-    # a 1 N s push recovers; a plan every 20 ms over the run's 3.1 s, none of them failed
-    assert ok and checks["plans"] == math.ceil(checks["steps"] / 20)
+    evaluator = _Evaluator(SweepJob(model="dipm", controller="mpc"))
+    ok, _, checks = evaluator(1.0)
+    # a 1 N s push recovers; a plan every 20 ms over the run's 3.1 s and one at the push's detection,
+    # none of them failed
+    assert ok and len(evaluator.controller.detected_at) == 1
+    assert checks["plans"] == len(_plan_steps(evaluator.controller, checks["steps"]))
     assert checks["plan_failures"] == checks["plan_failures_recovered"] == 0
     _, _, qp_checks = _Evaluator(SweepJob(model="dipm", controller="qp"))(1.0)
     assert "plans" not in qp_checks and "plan_failures" not in qp_checks
@@ -209,3 +247,41 @@ def test_the_sweep_counts_the_plans_of_a_planning_controller_only():
 def test_bad_plan_settings_are_refused_with_their_name(settings, change, named):
     with pytest.raises(ValueError, match=named):
         settings(**change)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+@pytest.mark.parametrize("pitch", [-0.02, 0.015])
+def test_the_plan_sees_a_pitched_foot_as_the_legs_angle_to_the_ground(name, pitch):
+    """A foot pitched by p with the ankle turned back by p is the flat foot's pose of every body above it.
+
+    The plan's joint torques and F_z must then be the flat foot's; F_x and M_y turn with the foot, and
+    the terminal ICP (level ground) is the flat foot's world ICP. A planner that ignored the foot's
+    pitch (the plan's foot at the origin) gives torques off by m g z_G p, about 1 N m per 10 mrad.
+    """
+    robot = ROBOTS[name]
+    planner = _planner(robot)
+    node, terminal = planner.node, planner.terminal
+    q = nominal_posture(robot)
+    q[robot.hip] += 0.2
+    v = np.zeros(robot.nq)
+    v[robot.ankle], v[robot.hip] = 0.3, -0.8
+    a = np.zeros(robot.nq)
+    a[robot.hip] = 5.0
+    external = np.zeros(robot.floating_model.nv)
+    node.set_foot(np.zeros(3))
+    flat = node.values(q, v, a, external)
+    flat_icp = terminal.evaluate(q, v)[0]
+    turned = q.copy()
+    turned[robot.ankle] += pitch * robot.pitch_sign(robot.ankle)  # the leg keeps its angle to the ground
+    node.set_foot(np.array([0.01, 0.0, pitch]))
+    pitched = node.values(turned, v, a, external)
+    torques = node.rows - 5
+    np.testing.assert_allclose(pitched[:torques], flat[:torques], atol=1e-9)
+    assert pitched[-1] == pytest.approx(flat[-1], abs=1e-9)  # F_z
+    # the heel's and toe's normal forces: those of the flat foot but for the edges' move in the world
+    # (z_s sin p and L (1 - cos p), under a millimetre: F_z times that over L, about half a newton)
+    np.testing.assert_allclose(pitched[torques : torques + 2], flat[torques : torques + 2], atol=0.5)
+    world_icp = terminal.evaluate(turned, v, pitch)[0] * math.cos(pitch)
+    assert world_icp == pytest.approx(flat_icp, abs=2e-4)
+    node.set_foot(np.zeros(3))
+    assert np.abs(node.values(turned, v, a, external)[:torques] - flat[:torques]).max() > 0.3

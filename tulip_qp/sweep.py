@@ -201,10 +201,17 @@ class _Evaluator:
         if hasattr(self.controller, "plan_failures"):  # a planning controller: plans that failed, and all
             checks["plan_failures"] = int(self.controller.plan_failures)
             checks["plans"] = int(self.controller.plan_count)
+            checks["push_detections"] = len(self.controller.detected_at)
         # the same counts over recovered runs only: a falling robot's last steps say nothing about a
         # controller's guarantees, a recovered run's do
         checks["recovered_runs"] = int(recovered)
-        for name in ("ankle_saturated_steps", "torque_saturated_steps", "slipping_steps", "solver_failed_steps"):
+        for name in (
+            "ankle_saturated_steps",
+            "torque_saturated_steps",
+            "slipping_steps",
+            "lift_off_steps",
+            "solver_failed_steps",
+        ):
             checks[f"{name}_recovered"] = checks[name] if recovered else 0
         if "plan_failures" in checks:
             checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0

@@ -18,7 +18,11 @@ Timing (deterministic, no wall clock in the loop)
 A plan is computed every ``period = h`` (the plan's grid step, default 20 ms) from the state the
 QP estimated at that step, and is **used one period later**: the plan computed at ``t`` starts at
 ``t + h`` from the state predicted there (the measured state carried on with the acceleration the
-QP is tracking over ``[t, t + h]``), as a plan computed on the robot would be. A plan whose QP has
+QP is tracking over ``[t, t + h]``), as a plan computed on the robot would be. A push does not wait
+for the period's end: the step the momentum observer's horizontal push first reaches
+``detection_force``, a plan is computed at once and used ``detection_latency`` (5 ms) later, from
+the state predicted there; the periods go on from that plan's start (re-armed when the observed
+push has faded below half the threshold). A plan whose QP has
 no solution is a failed plan, counted in :attr:`MpcController.plan_failures`; the QP then tracks
 the last plan on (after its horizon: its final rest posture), or, before any plan, runs on its own
 ICP task. Nothing raises inside the loop; ``status.solver_failed`` is the 1 kHz QP's, as for ``qp``.
@@ -27,6 +31,13 @@ The push
 --------
 Causal: the plan sees the push only through the state and the momentum observer of the QP
 (``controller.observer.estimate``), assumed to decay over the horizon (``PlanSettings.push_decay``).
+
+The foot
+--------
+The plan starts from the QP's estimate of the whole state, the foot's included: the foot is held
+still over the plan where it will be at the plan's start (its pose carried on at its present rates),
+so that the joints' angles to the ground, the gravity torques, the heel's and toe's normal forces
+and the terminal ICP are those of a foot that rolls (:meth:`tulip_qp.mpc.node_rows.NodeRows.set_foot`).
 
 The 1 kHz layer
 ---------------
@@ -69,6 +80,12 @@ class MpcSettings:
     acceleration_blend : float
         ``T_b`` (s): at a plan switch the reference's acceleration moves linearly from the one
         tracked until then to the new plan's over ``T_b`` (:meth:`MpcController.reference`); 0 for a step.
+    detection_force : float
+        The momentum observer's horizontal push (N) at which a push counts as detected: a plan is
+        computed at once (module docstring); 0 turns it off.
+    detection_latency : float
+        The time (s) a plan at a detection is given to compute: it starts that long after the
+        detection, from the state predicted there (a whole number of control periods).
     """
 
     plan: PlanSettings = field(default_factory=PlanSettings)
@@ -78,9 +95,18 @@ class MpcSettings:
     cold_iterations: int = 3
     warm_iterations: int = 1
     acceleration_blend: float = 0.005
+    detection_force: float = 10.0
+    detection_latency: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in ("tracking_weight", "tracking_stiffness", "tracking_damping", "acceleration_blend"):
+        for name in (
+            "tracking_weight",
+            "tracking_stiffness",
+            "tracking_damping",
+            "acceleration_blend",
+            "detection_force",
+            "detection_latency",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"MPC setting {name} must be a finite number >= 0, got {value!r}")
@@ -133,6 +159,14 @@ class MpcController:
         self.period_steps = round(settings.plan.step / dt)
         if self.period_steps < 1 or abs(self.period_steps * dt - settings.plan.step) > 1e-9:
             raise ValueError(f"the plan's step {settings.plan.step} s must be a whole number of control periods {dt} s")
+        self.detection_steps = round(settings.detection_latency / dt)
+        if abs(self.detection_steps * dt - settings.detection_latency) > 1e-9 or not (
+            1 <= self.detection_steps <= self.period_steps
+        ):
+            raise ValueError(
+                f"the detection latency {settings.detection_latency} s must be a whole number of control periods"
+                f" {dt} s between one and the plan's step {settings.plan.step} s"
+            )
         gains = QpGains() if gains is None else gains
         stops = [robot.joint_names.index(name) for name in gains.stop_joints if name in robot.joint_names]
         torque_joints = [j for j in range(robot.nq) if j not in stops]
@@ -171,6 +205,9 @@ class MpcController:
         self.pending: tuple[Plan, int] | None = None
         self.plan_failures = 0
         self.plan_count = 0
+        self.detected_at: list[int] = []  # the steps at which a push was detected
+        self.push_detected = False
+        self.next_plan = 0  # the step of the next periodic plan
         self.plans: list[tuple[int, Plan]] = []
 
     def __call__(
@@ -196,8 +233,17 @@ class MpcController:
             self.tracking.set_reference(*reference)
         tau = self.qp(q, v, foot, torque)
         self.status = self.qp.status
-        if step % self.period_steps == 0:
-            self._replan(step)
+        observer, threshold = self.qp.observer, self.settings.detection_force
+        detected = observer is not None and threshold > 0.0 and abs(observer.force_x) >= threshold
+        if detected and not self.push_detected:  # a push's onset: plan now, not at the period's end
+            self.detected_at.append(step)
+            self._replan(step, self.detection_steps)
+            self.next_plan = step + self.detection_steps  # the periods go on from this plan's start
+        elif step >= self.next_plan:
+            self._replan(step, self.period_steps)
+            self.next_plan = step + self.period_steps
+        # re-armed once the observed push has faded below half the threshold
+        self.push_detected = detected or (self.push_detected and abs(observer.force_x) >= 0.5 * threshold)
         self.step = step + 1
         return tau
 
@@ -230,9 +276,9 @@ class MpcController:
             a = a + delta * (1.0 - elapsed / blend_time)
         return q, v, a
 
-    def _replan(self, step: int) -> None:
-        """Plan from this step's estimated state, to start one period later (module docstring)."""
-        state, h = self.qp.state, self.settings.plan.step
+    def _replan(self, step: int, lead_steps: int) -> None:
+        """Plan from this step's estimated state, to start ``lead_steps`` control periods later (module docstring)."""
+        state, h = self.qp.state, lead_steps * self.dt
         q, v = state.q.copy(), state.v.copy()
         if self.plan is None:
             acceleration = self.qp.planned_acceleration
@@ -240,18 +286,20 @@ class MpcController:
             acceleration = self.reference(step)[2]
         q += h * v + 0.5 * h * h * acceleration
         v += h * acceleration
+        # the foot where it will be at the plan's start, at its present rates (the QP holds it still)
+        foot = state.foot_q + h * state.foot_v
         observer = self.qp.observer
         external = np.zeros(self.robot.floating_model.nv) if observer is None else observer.estimate
         settings = self.settings
         iterations = settings.cold_iterations if self.planner.guess is None else settings.warm_iterations
         self.plan_count += 1
         plan = None
-        if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
-            plan = self.planner.solve(q, v, external, iterations)
+        if np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(foot)):
+            plan = self.planner.solve(q, v, external, iterations, foot, h)
         if plan is None:
             self.plan_failures += 1
             return
-        start = step + self.period_steps
+        start = step + lead_steps
         self.pending = (plan, start)
         if self.record:
             self.plans.append((start, plan))

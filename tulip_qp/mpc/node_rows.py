@@ -2,14 +2,16 @@
 
 With joint accelerations as the plan's inputs, the dynamics of the plan are a double integrator
 (exact); every nonlinearity of the robot sits in what the accelerations cost: the generalised force
-of the free-foot model (:attr:`tulip_qp.model.Robot.floating_model`, the foot held still at the
-origin) that realises ``(q, v, a)`` under the observed push ``tau_ext``,
+of the free-foot model (:attr:`tulip_qp.model.Robot.floating_model`, the foot held still where the
+QP's estimate puts it at the plan's start, :meth:`NodeRows.set_foot`; at the origin on the fixed
+foot) that realises ``(q, v, a)`` under the observed push ``tau_ext``,
 
     F(q, v, a) = RNEA(q, v, a) - tau_ext = [F_x, F_z, M_y, tau_1 .. tau_n]
 
 (the foot rows are the ground wrench about the foot's origin, as the QP's foot rows
 ``M_fj a + h_f - tau_ext,f = B f``; the joint rows the joint torques). With both sole edges at the
-sole height ``z_s``, the normal forces at heel and toe follow from the wrench:
+sole height ``z_s`` (the flat foot; :meth:`NodeRows.set_foot` for a pitched one), the normal forces
+at heel and toe follow from the wrench:
 
     f_z,heel = (M_y - z_s F_x + x_toe F_z) / (x_toe - x_heel)
     f_z,toe  = F_z - f_z,heel
@@ -28,6 +30,8 @@ respect to the planned joints' ``(q, v, a)`` come from ``pinocchio.computeRNEADe
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -74,17 +78,14 @@ class NodeRows:
         heel, toe = (model.frames[model.getFrameId(name)].placement.translation for name in ("heel", "toe"))
         if abs(heel[2] - toe[2]) > 1e-9:
             raise ValueError("the plan's CoP rows need heel and toe at the same height")
-        length = toe[0] - heel[0]
-        # f_z,heel = c . [F_x, F_z, M_y], f_z,toe = F_z - f_z,heel
-        heel_row = np.array([-heel[2], toe[0], 1.0]) / length
+        self._edges = (float(heel[0]), float(toe[0]), float(heel[2]))  # heel x, toe x, sole z (foot frame)
         self.planned = [FOOT + j for j in planned]
         torques = [FOOT + j for j in torque_joints]
         wrench_map = np.zeros((5 + len(torques), model.nv))  # rows of the node from F
         for row, column in enumerate(torques):
             wrench_map[row, column] = 1.0
         n = len(torques)
-        wrench_map[n, :FOOT] = heel_row
-        wrench_map[n + 1, :FOOT] = np.array([0.0, 1.0, 0.0]) - heel_row
+        self._heel_row = n  # the heel's and toe's normal-force rows, set by set_foot
         wrench_map[n + 2, [FX, FZ]] = 1.0, -friction
         wrench_map[n + 3, [FX, FZ]] = -1.0, -friction
         wrench_map[n + 4, FZ] = 1.0
@@ -104,6 +105,26 @@ class NodeRows:
         self._dq = np.zeros((nodes, model.nv, len(planned)))
         self._dv = np.zeros_like(self._dq)
         self._da = np.zeros_like(self._dq)
+        self.set_foot(np.zeros(FOOT))
+
+    def set_foot(self, foot: np.ndarray) -> None:
+        """Hold the foot still at ``foot = [x, z, pitch]`` (m, m, rad about +y) in the rows that follow.
+
+        The edges move with the foot's pitch: at world offsets ``r = R_y(pitch) p`` from the foot's
+        origin, with ``F_x`` taken at their mean height ``r_z`` (they differ by ``L sin(pitch)``,
+        under a millimetre on a foot that rocks), the heel's normal force is
+        ``(M_y - r_z F_x + r_x,toe F_z) / (r_x,toe - r_x,heel)``; the toe's is ``F_z`` less it.
+        """
+        self.foot = np.array(foot, dtype=float)
+        heel_x, toe_x, sole_z = self._edges
+        c, s = math.cos(self.foot[2]), math.sin(self.foot[2])
+        heel_world_x, toe_world_x = c * heel_x + s * sole_z, c * toe_x + s * sole_z
+        mean_height = -0.5 * s * (heel_x + toe_x) + c * sole_z
+        heel_row = np.array([-mean_height, toe_world_x, 1.0]) / (toe_world_x - heel_world_x)
+        self.wrench_map[self._heel_row, :FOOT] = heel_row
+        self.wrench_map[self._heel_row + 1, :FOOT] = np.array([0.0, 1.0, 0.0]) - heel_row
+        self._configuration[:, :FOOT] = self.foot
+        self._values[0][:FOOT] = self.foot
 
     def evaluate(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, external: np.ndarray
@@ -129,7 +150,7 @@ class NodeRows:
     def values(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, external: np.ndarray) -> np.ndarray:
         """Row values only (one RNEA pass), for checks."""
         configuration, velocity, acceleration = self._values
-        configuration[FOOT:], velocity[FOOT:], acceleration[FOOT:] = q, v, a
+        configuration[FOOT:], velocity[FOOT:], acceleration[FOOT:] = q, v, a  # the foot: set_foot's
         return self.wrench_map @ (pin.rnea(self.model, self.data, configuration, velocity, acceleration) - external)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

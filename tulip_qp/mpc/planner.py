@@ -277,7 +277,7 @@ class BalancePlanner:
         self._point_C = self.C[self._point_state]
         self._point_D = self.D[self._point_state]
         # the push is held over each interval, as its acceleration is; the plan starts one step after
-        # the push was observed
+        # the push was observed (:meth:`solve`'s lead)
         self._decay = np.exp(-(self.times[self._point_acceleration] + s.step) / s.push_decay)
         self.guess: np.ndarray | None = None  # accelerations (N, n) of the linearisation point
         self.last_status = 0
@@ -295,13 +295,28 @@ class BalancePlanner:
         v[:, self.planned] += self.D @ accelerations
         return q, v
 
-    def solve(self, q0: np.ndarray, v0: np.ndarray, external: np.ndarray, iterations: int = 1) -> Plan | None:
+    def solve(
+        self,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        external: np.ndarray,
+        iterations: int = 1,
+        foot: np.ndarray | None = None,
+        lead: float | None = None,
+    ) -> Plan | None:
         """A plan from joint state ``(q0, v0)`` (rad, rad/s) under the push ``external`` (free-foot
         coordinates), with up to ``iterations`` SQP iterations (the last whose QP was solved); None if
         the first QP has no solution.
 
+        ``foot``: the foot's ``[x, z, pitch]`` (m, m, rad), held still over the plan (None: flat at
+        the origin, the fixed foot); the node rows and the terminal ICP are those of the foot there.
+        ``lead``: the time (s) from the push's observation to the plan's start (None: one period
+        ``step``), over which the push has already decayed.
         The held joints keep ``q0`` with zero rate. The linearisation point is the previous plan
         shifted by one interval (:meth:`shift`), or rest."""
+        self.node.set_foot(np.zeros(3) if foot is None else foot)
+        lead = self.settings.step if lead is None else lead
+        self._decay = np.exp(-(self.times[self._point_acceleration] + lead) / self.settings.push_decay)
         q0 = np.array(q0, dtype=float)
         v0 = np.array(v0, dtype=float)
         held = np.setdiff1d(np.arange(len(q0)), self.planned)
@@ -353,7 +368,7 @@ class BalancePlanner:
         speed_bar = v_bar[1:-1, self.planned].ravel()
         rows_lower[self._speed_rows] = -self._v_max - speed_bar
         rows_upper[self._speed_rows] = self._v_max - speed_bar
-        icp, icp_dq, icp_dv = self.terminal.evaluate(q_bar[-1], v_bar[-1])
+        icp, icp_dq, icp_dv = self.terminal.evaluate(q_bar[-1], v_bar[-1], float(self.node.foot[2]))
         icp_row = icp_dq @ self._Cq[-n:] + icp_dv @ self._Dv[-n:]
         rest = -v_bar[-1, self.planned][self._resting]
         above, below = self._above, self._below

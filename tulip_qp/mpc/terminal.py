@@ -49,27 +49,42 @@ class TerminalIcp:
         self.planned = list(planned)
         height = float(pin.centerOfMass(self.model, self.data, np.asarray(nominal, dtype=float))[2]) - robot.sole_z
         self.omega = math.sqrt(robot.gravity / height)
+        self.sole_z = robot.sole_z
         ankle_x = float(self.model.jointPlacements[self.model.getJointId("ankle_pitch")].translation[0])
         ankle_reach = float(robot.effort_limit[robot.ankle]) / (robot.mass * robot.gravity)
         self.lower = max(robot.heel_x, ankle_x - ankle_reach) + margin
         self.upper = min(robot.toe_x, ankle_x + ankle_reach) - margin
 
-    def _com_x_row(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """``x_G`` (m) and the row ``J_x`` (m/rad) at ``q``."""
+    def _com_rows(self, q: np.ndarray) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """``x_G, z_G`` (m, foot frame) and the rows ``J_x, J_z`` (m/rad) at ``q``."""
         jacobian = pin.jacobianCenterOfMass(self.model, self.data, q)
-        return float(self.data.com[0][0]), jacobian[0]
+        com = self.data.com[0]
+        return float(com[0]), float(com[2]), jacobian[0], jacobian[2]
 
-    def evaluate(self, q: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """``x_ICP`` (m) and its Jacobians over the planned joints' ``q`` and ``v``."""
-        com_x, row = self._com_x_row(q)
+    def evaluate(self, q: np.ndarray, v: np.ndarray, pitch: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
+        """``x_ICP`` (m) and its Jacobians over the planned joints' ``q`` and ``v``, on a foot held at
+        ``pitch`` (rad about +y).
+
+        The ground stays level: on a foot pitched by ``p`` the world ICP and the edges move by
+        ``R_y(p)``, so the row that keeps the world ICP between the world edges reads, divided by
+        ``cos p``, ``x_ICP + tan p (z_G - z_s + zdot_G / omega_0)`` against the foot-frame range (the
+        rate of ``J_z v`` in q left out: ``tan p`` is a few milliradians).
+        """
+        com_x, com_z, row, row_z = self._com_rows(q)
         value = com_x + float(row @ v) / self.omega
         d_q = row[self.planned].copy()
         shifted = np.array(q, dtype=float)
         for column, joint in enumerate(self.planned):
             shifted[joint] = q[joint] + DIFFERENCE_STEP
-            ahead = float(self._com_x_row(shifted)[1] @ v)
+            ahead = float(self._com_rows(shifted)[2] @ v)
             shifted[joint] = q[joint] - DIFFERENCE_STEP
-            behind = float(self._com_x_row(shifted)[1] @ v)
+            behind = float(self._com_rows(shifted)[2] @ v)
             shifted[joint] = q[joint]
             d_q[column] += (ahead - behind) / (2.0 * DIFFERENCE_STEP * self.omega)
-        return value, d_q, row[self.planned] / self.omega
+        d_v = row[self.planned] / self.omega
+        if pitch != 0.0:
+            slope = math.tan(pitch)
+            value += slope * (com_z - self.sole_z + float(row_z @ v) / self.omega)
+            d_q += slope * row_z[self.planned]
+            d_v += slope * row_z[self.planned] / self.omega
+        return value, d_q, d_v
