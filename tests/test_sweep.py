@@ -91,19 +91,24 @@ def test_search_from_the_estimate_finds_the_edge(monkeypatch):
 
 
 def test_a_stored_result_is_verified_at_both_ends(monkeypatch, tmp_path):
-    """The second search of the same settings runs just the two ends of the first one's bracket; a moved
-    limit is found again from there."""
+    """The second search of the same settings runs just the two ends of the first one's bracket, its
+    guards' outcomes stored with it; a moved limit is found again from there, and guarded by runs."""
     monkeypatch.setattr(sweep, "_Evaluator", Threshold)
     job = SweepJob("dipm", "vmc-ankle")
     first = largest_impulse(job, cache=tmp_path)
-    assert stored_bracket(job, tmp_path) is not None
+    stored = stored_bracket(job, tmp_path)
+    assert stored is not None and len(stored.guards) == len(GUARDS) and all(stored.guards.values())
+    assert first.guards_from == "runs"
     Threshold.calls = []
     second = largest_impulse(job, cache=tmp_path)
-    assert len(Threshold.calls) == second.runs == 2 + len(GUARDS) and second.start_from == "stored result"
+    assert len(Threshold.calls) == second.runs == 2 and second.start_from == "stored result"
+    assert second.guards_from == "stored result" and second.monotonic
     assert second.max_impulse_Ns == first.max_impulse_Ns
     monkeypatch.setattr(Threshold, "limit", 5.9)
+    Threshold.calls = []
     moved = largest_impulse(job, cache=tmp_path)
     assert moved.max_impulse_Ns <= 5.9 < moved.first_fall_Ns <= 5.91
+    assert moved.guards_from == "runs" and len(Threshold.calls) > 2 + len(GUARDS) - 1
     other = SweepJob("dipm", "vmc-ankle", sigma=0.02)  # other settings, another key
     assert stored_bracket(other, tmp_path) is None
 

@@ -9,7 +9,9 @@ are not, since any bracket is only a start. A URDF edited by one byte is another
 
 A stored bracket is never taken on trust: the search runs both ends and widens when one disagrees
 (:mod:`tulip_qp.search`), so a change of code that moves a limit moves the result too, and costs a
-few runs more.
+few runs more. The record also keeps the outcomes of the search's guards (the pushes below the edge
+that check the outcome is monotonic); a search whose stored ends both come out as stored takes them
+from there instead of running them again (``guards_from`` in its result says which).
 
 Without a stored result, the start is the **linear estimate of the ankle strategy with the joints
 locked** (thesis eqs. 5-6 and 5-7, and Appendix A): the robot turns about the ankle as one rigid
@@ -29,6 +31,7 @@ import math
 import os
 from dataclasses import asdict
 from pathlib import Path
+from typing import NamedTuple
 
 import pinocchio as pin
 
@@ -50,25 +53,38 @@ def settings_key(job) -> str:
     return f"{path.stem}_{job.controller}_{urdf}_{digest}"
 
 
-def stored_bracket(job, directory: Path | str) -> tuple[float, float] | None:
-    """The final bracket of the last search of ``job``'s settings in ``directory``, or None."""
+class StoredSearch(NamedTuple):
+    """What the last search of the same settings left: its final bracket (N s) and its guards' outcomes
+    (impulse in N s -> recovered)."""
+
+    low: float
+    high: float
+    guards: dict[float, bool]
+
+
+def stored_bracket(job, directory: Path | str) -> StoredSearch | None:
+    """The final bracket and the guards of the last search of ``job``'s settings in ``directory``, or None."""
     path = Path(directory) / f"{settings_key(job)}.json"
     try:
         record = json.loads(path.read_text())
         low, high = float(record["low_Ns"]), float(record["high_Ns"])
-    except (OSError, ValueError, KeyError, TypeError):  # absent or unreadable: start from the estimate
+        guards = {float(impulse): bool(ok) for impulse, ok in record.get("guards", {}).items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):  # absent or unreadable: the estimate
         return None
-    return (low, high) if 0.0 < low < high and math.isfinite(high) else None
+    return StoredSearch(low, high, guards) if 0.0 < low < high and math.isfinite(high) else None
 
 
-def store_bracket(job, low: float, high: float, directory: Path | str) -> Path | None:
-    """Store a search's final bracket for the next search of the same settings; None if it never fell."""
+def store_bracket(
+    job, low: float, high: float, directory: Path | str, guards: dict[float, bool] | None = None
+) -> Path | None:
+    """Store a search's final bracket and its guards' outcomes for the next search of the same
+    settings; None if it never fell."""
     if not (0.0 < low < high and math.isfinite(high)):
         return None
     path = Path(directory) / f"{settings_key(job)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     record = {"key": settings_key(job), "model": str(job.model), "controller": job.controller}
-    record |= {"low_Ns": low, "high_Ns": high}
+    record |= {"low_Ns": low, "high_Ns": high, "guards": {f"{g:g}": ok for g, ok in sorted((guards or {}).items())}}
     path.write_text(json.dumps(record, indent=2) + "\n")
     return path
 

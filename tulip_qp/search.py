@@ -16,11 +16,12 @@ and trusts it only after running both ends:
    recovered; a guard that falls becomes the new ``high``, the edge is bisected again between it and
    the guard below it, and the result says the outcome was not monotonic (``guard_fell``).
 
-A stored bracket of the same settings costs five runs (both ends agree, three guards); a start off
-by ``d`` costs about ``2 log2(d / w)`` more. The sequence depends only on the start and on the
-outcomes of its own points, so any number of processes finishing in any order gives the same points
-and result. Between its points the search assumes the outcome is monotonic, as the coarse scan of
-earlier releases did between its integer points.
+A stored bracket of the same settings costs two runs: both ends agree with it, and then the guards'
+outcomes stored with it stand for the guards (a search that moved off its stored bracket runs its
+guards); a start off by ``d`` costs about ``2 log2(d / w)`` more, and three guards. The sequence
+depends only on the start and on the outcomes of its own points, so any number of processes
+finishing in any order gives the same points and result. Between its points the search assumes the
+outcome is monotonic, as the coarse scan of earlier releases did between its integer points.
 """
 
 from __future__ import annotations
@@ -49,9 +50,19 @@ class BracketSearch:
         Width of the final bracket (N s).
     maximum : float
         Largest impulse tried (N s): a search that recovers there ends with ``high = inf``.
+    stored_guards : dict, optional
+        The guards' outcomes (impulse -> recovered) stored with a start bracket of the same settings:
+        taken instead of running the guards when the search ends on that very bracket, both of its
+        ends having come out as stored, and every stored guard recovered (``guards_stored``).
     """
 
-    def __init__(self, start: tuple[float, float], tolerance: float, maximum: float) -> None:
+    def __init__(
+        self,
+        start: tuple[float, float],
+        tolerance: float,
+        maximum: float,
+        stored_guards: dict[float, bool] | None = None,
+    ) -> None:
         a, b = (_key(min(x, maximum)) for x in start)
         if not (0.0 < a < b or 0.0 < a == b == maximum):
             raise ValueError(f"the start bracket must satisfy 0 < a < b, got {start}")
@@ -59,6 +70,8 @@ class BracketSearch:
         self.outcomes: dict[float, tuple[bool, str, dict]] = {}
         self.running: set[float] = set()
         self.guard_fell = False  # a guard below the edge fell (known once the sequence has ended)
+        self.stored_guards = {_key(g): ok for g, ok in (stored_guards or {}).items()}
+        self.guards_stored = False  # the guards' outcomes were the stored ones
 
     def record(self, impulse: float, ok: bool, reason: str, checks: dict | None = None) -> None:
         """Store the outcome of one push."""
@@ -78,6 +91,10 @@ class BracketSearch:
         low = bracket[0]
         recovered = 0.0
         guards = [g for g in self.guard_points(low) if g not in path]
+        self.guards_stored = self._stored_guards_hold(bracket, guards)
+        if self.guards_stored:
+            self.guard_fell = False
+            return path, bracket, []
         for index, guard in enumerate(guards):
             if guard not in self.outcomes:
                 return path, None, guards[index:]
@@ -89,6 +106,15 @@ class BracketSearch:
             recovered = guard
         self.guard_fell = False
         return path, bracket, []
+
+    def _stored_guards_hold(self, bracket: tuple[float, float, str], guards: list[float]) -> bool:
+        """The stored guards stand for these: the search ended on its stored start bracket, whose
+        ends both came out as stored, and each of these guards is stored as recovered."""
+        return (
+            bool(self.stored_guards)
+            and (bracket[0], bracket[1]) == self.start
+            and all(self.stored_guards.get(guard, False) for guard in guards)
+        )
 
     def guard_points(self, low: float) -> list[float]:
         """The guards of an edge at ``low``: :data:`GUARDS` of it, on the tolerance's grid, ascending."""
@@ -194,8 +220,9 @@ class BracketSearch:
         if bracket is not None:
             return 0
         a, b = self.start
+        guards = 0 if self.stored_guards else len(GUARDS)
         if not path:
-            return 2 + len(GUARDS)
+            return 2 + guards
         known = [p for p in path if self.outcomes[p][0]]
         low = max(known, default=0.0)
         fallen = [p for p in path if not self.outcomes[p][0]]
@@ -203,4 +230,4 @@ class BracketSearch:
         if high is None:  # still widening upwards
             return 1 + len(GUARDS) + math.ceil(math.log2(max(2.0 * (b - a), self.tolerance) / self.tolerance))
         bisections = max(0, math.ceil(math.log2(max(high - low, self.tolerance) / self.tolerance)) - 1)
-        return 1 + bisections + len(GUARDS) if self._edge()[1] is None else len(wanted)
+        return 1 + bisections + guards if self._edge()[1] is None else len(wanted)

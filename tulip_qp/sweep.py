@@ -33,7 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tulip_qp.controllers import CONTROLLERS, make_controller
-from tulip_qp.limit_cache import linear_estimate, store_bracket, stored_bracket
+from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
@@ -134,7 +134,8 @@ class SweepResult:
     foot pitch and heel/toe lift in recovered runs, and the recovered runs in which an edge lifted
     more than :data:`TIP_HEIGHT` (the foot tipped). ``start_from`` says where the search started;
     ``monotonic`` is False if a guard below the edge fell (:mod:`tulip_qp.search`): the outcome is not
-    monotonic there, and the edge reported is the one below that fall.
+    monotonic there, and the edge reported is the one below that fall. ``guards_from`` is
+    ``"stored result"`` where the guards' outcomes came with the stored bracket instead of from runs.
     """
 
     model: str
@@ -158,6 +159,7 @@ class SweepResult:
     sensing: str = "ideal"
     start_from: str = ""
     monotonic: bool = True
+    guards_from: str = "runs"
 
 
 class _Evaluator:
@@ -238,10 +240,21 @@ class _Search:
         self.bracket: BracketSearch | None = None
         self.start_from = ""
 
-    def begin(self, start: tuple[float, float], start_from: str) -> None:
-        """Start the search from the bracket ``start``; ``start_from`` says where it came from."""
-        self.bracket = BracketSearch(start, self.job.tolerance, self.job.maximum)
+    def begin(self, start: tuple[float, float], start_from: str, stored_guards: dict | None = None) -> None:
+        """Start the search from the bracket ``start``; ``start_from`` says where it came from;
+        ``stored_guards`` the guards' outcomes stored with it (:class:`tulip_qp.search.BracketSearch`)."""
+        self.bracket = BracketSearch(start, self.job.tolerance, self.job.maximum, stored_guards)
         self.start_from = start_from
+
+    def store(self, cache: str | Path) -> None:
+        """Store the ended search's bracket and its guards' outcomes (:mod:`tulip_qp.limit_cache`)."""
+        low, high, _ = self.final_bracket()
+        bracket = self.bracket
+        if bracket.guards_stored:
+            guards = bracket.stored_guards
+        else:
+            guards = {g: bracket.outcomes[g][0] for g in bracket.guard_points(low) if g in bracket.outcomes}
+        store_bracket(self.job, low, high, cache, guards)
 
     @property
     def done(self) -> bool:
@@ -295,6 +308,7 @@ class _Search:
             sensing=job.config.sensing,
             start_from=self.start_from,
             monotonic=not self.bracket.guard_fell,
+            guards_from="stored result" if self.bracket.guards_stored else "runs",
         )
 
 
@@ -367,15 +381,15 @@ def largest_impulse(
         if timeout is not None and time.monotonic() - start > timeout:
             raise TimeoutError(f"search not done after {timeout:g} s ({len(search.bracket.outcomes)} pushes)")
     if cache is not None:
-        store_bracket(job, *search.final_bracket()[:2], cache)
+        search.store(cache)
     return search.result()
 
 
-def _begin(search: _Search, stored: tuple[float, float] | None, finished: dict) -> _Search:
-    """Start ``search`` from what is known: its ``stored`` bracket, else the final bracket of a
-    finished search of the same family (:func:`_family`), else the estimate."""
+def _begin(search: _Search, stored: StoredSearch | None, finished: dict) -> _Search:
+    """Start ``search`` from what is known: its ``stored`` bracket (and guards), else the final bracket
+    of a finished search of the same family (:func:`_family`), else the estimate."""
     if stored is not None:
-        search.begin(stored, "stored result")
+        search.begin((stored.low, stored.high), "stored result", stored.guards)
     elif _family(search.job) in finished:
         low, high, setting = finished[_family(search.job)]
         search.begin((low, high) if math.isfinite(high) else (low, low + search.job.step), setting)
@@ -447,7 +461,7 @@ def run_sweep(
                         setting = f"result on {config.contact} foot in {config.engine}"
                         finished[_family(search.job)] = (low, high, setting)
                     if cache is not None:
-                        store_bracket(search.job, *search.final_bracket()[:2], cache)
+                        search.store(cache)
                     if on_result is not None:
                         bar.clear()
                         on_result(index, search.result())
