@@ -161,13 +161,21 @@ def test_entry_point_refuses_a_zero_step_at_once(capsys):
         assert code == 2 and err == message
 
 
-def test_main_job_refuses_a_bad_search_option_in_one_line():
-    """The main job checks its search options before any search starts: one line, exit code 2."""
-    import subprocess
-    import sys
+def test_main_job_refuses_a_bad_search_option_in_one_line(monkeypatch, tmp_path, capsys):
+    """The main job checks its search options before any search starts: one line, exit code 2.
+
+    The script runs as ``__main__`` in this process (``runpy``), not in a new interpreter: the same
+    ``if __name__ == "__main__"`` block, without the 3-4 s of importing the package again.
+    """
+    import runpy
     from pathlib import Path
 
     script = Path(__file__).resolve().parents[1] / "examples" / "compare_vmc_qp.py"
-    result = subprocess.run([sys.executable, str(script), "--step", "nan"], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 2
-    assert result.stderr.strip().splitlines() == ["compare_vmc_qp.py: error: step must be finite and > 0 N s, got nan"]
+    monkeypatch.chdir(tmp_path)  # the script makes its output folder (compare_output) before the check
+    monkeypatch.setattr("sys.argv", [str(script), "--step", "nan"])
+    with pytest.raises(SystemExit) as exit_info:
+        runpy.run_path(str(script), run_name="__main__")
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "compare_vmc_qp.py: error: step must be finite and > 0 N s, got nan"
+    ]
