@@ -3,7 +3,8 @@
 A push run with the controller in the loop (default 6 N s at the ``push`` frame, 1.5 s) records
 the inputs of every plan (the predicted state, the observed push and the warm start); each plan is
 then solved again ``--repeat`` times with the same inputs and timed. Prints the median and the 99th
-percentile per plan (ms) against the re-planning period, the plan failures of the run, and the
+percentile per plan (ms) against the re-planning period, the longest plan at a push's detection
+against the time it has (the detection latency), the plan failures of the run, and the
 median / p99 of a 1 kHz step without its plan (the QP with the tracking task, us)::
 
     python benchmarks/bench_mpc.py [--models dipm tulip] [--impulse 6.0] [--repeat 3] [--json PATH]
@@ -32,10 +33,10 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
     inputs: list[tuple] = []
     solve = planner.solve
 
-    def recording(q, v, external, iterations):
+    def recording(q, v, external, iterations, foot=None, lead=None):
         guess = None if planner.guess is None else planner.guess.copy()
-        inputs.append((q.copy(), v.copy(), external.copy(), iterations, guess))
-        return solve(q, v, external, iterations)
+        inputs.append((q.copy(), v.copy(), external.copy(), iterations, foot, lead, guess))
+        return solve(q, v, external, iterations, foot, lead)
 
     planner.solve = recording
     simulator = Simulator(robot)
@@ -55,12 +56,15 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
     failures, count = controller.plan_failures, controller.plan_count
     planner.solve = solve
     plan_times = []
-    for q, v, external, iterations, guess in inputs:
+    event_times = []  # the plans at a push's detection, which have the detection latency to compute
+    for q, v, external, iterations, foot, lead, guess in inputs:
         for _ in range(repeat):
             planner.guess = None if guess is None else guess.copy()
             start = time.perf_counter()
-            planner.solve(q, v, external, iterations)
-            plan_times.append(time.perf_counter() - start)
+            planner.solve(q, v, external, iterations, foot, lead)
+            (plan_times if lead is None or lead >= controller.settings.plan.step else event_times).append(
+                time.perf_counter() - start
+            )
     plans = np.array(plan_times) * 1e3
     steps = np.array(step_times) * 1e6
     return {
@@ -75,6 +79,8 @@ def bench(model: str, hip_locked: bool, impulse: float, duration: float, repeat:
         "plan_median_ms": float(np.median(plans)),
         "plan_p99_ms": float(np.percentile(plans, 99)),
         "plan_max_ms": float(plans.max()),
+        "detection_latency_ms": 1e3 * controller.settings.detection_latency,
+        "detection_plan_max_ms": float(1e3 * max(event_times, default=float("nan"))),
         "step_median_us": float(np.median(steps)),
         "step_p99_us": float(np.percentile(steps, 99)),
     }
@@ -109,6 +115,7 @@ def main() -> None:
             print(
                 f"{model:6} {row['controller']:9} period {row['period_ms']:.0f} ms: plan median "
                 f"{row['plan_median_ms']:.2f} ms, p99 {row['plan_p99_ms']:.2f} ms, max {row['plan_max_ms']:.2f} ms; "
+                f"at the detection {row['detection_plan_max_ms']:.2f} ms of {row['detection_latency_ms']:.0f}; "
                 f"failed {row['plan_failures']}/{row['plans']}; 1 kHz step median {row['step_median_us']:.0f} us, "
                 f"p99 {row['step_p99_us']:.0f} us"
             )
