@@ -30,13 +30,14 @@ import argparse
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
 from tulip_qp.cli import add_search_options, search_cache
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
+from tulip_qp.optimal.cache import hip_mode
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.simulation import SimulationConfig, simulate
 from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
@@ -200,6 +201,58 @@ def playback_impulse(results, model: str) -> tuple[float, str]:
     return round(vmc + 0.05, 2), f"no push separates them: the QP ({qp:.2f}) does not beat the VMC ({vmc:.2f})"
 
 
+def playback(played, bars, args: argparse.Namespace, out: Path, contact: str) -> list[str]:
+    """The playback runs, plots, HTML and filmstrip (item 4 and 5 of the module docstring); returns
+    what to print.
+
+    ``played``: the search results of the playback's contact mode in Pinocchio (they choose the
+    pushes); ``bars``: the rows of the limit bar chart. Runs in a thread of its own while the
+    remaining searches go on, its runs in processes of their own.
+    """
+    from tulip_qp.viz.chromium import ChromiumError
+    from tulip_qp.viz.filmstrip import write_filmstrip
+    from tulip_qp.viz.meshcat_export import write_html
+    from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
+
+    lines = []
+    model = args.models[0]
+    impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(played, model)
+    pair = qp_mpc_impulse(played, model, contact)
+    runs = [(controller, impulse) for controller in args.controllers]
+    runs += [(controller, pair) for controller in ("qp", "mpc")] if pair is not None else []
+    # the playback runs are full length and independent: one process each, as the searches
+    with ProcessPoolExecutor(max_workers=args.workers or os.cpu_count() or 1) as pool:
+        futures = [pool.submit(playback_run, model, name, value, args, contact) for name, value in runs]
+        played_logs = [future.result() for future in futures]
+    logs = played_logs[: len(args.controllers)]
+    for controller, log in zip(args.controllers, logs, strict=True):
+        path = log.save(out / f"run_{model}_{controller}_{impulse:.2f}Ns.npz")
+        outcome = "recovered" if log.outcome.recovered else "fell"
+        lines.append(f"  {controller:<14} {impulse:.2f} N s: {outcome} ({log.outcome.reason}) -> {path}")
+    where = "free foot" if contact == "foot" else "fixed foot"
+    lines.append(f"playback push {impulse:.2f} N s on {model} ({where}, Pinocchio): {why}")
+    figures = plot_runs(logs, out) + plot_largest_impulse(bars, out)
+    html = out / "playback.html"
+    write_html(logs, html)
+    lines.append(
+        f"wrote {len(figures)} figure files and {html} ({html.stat().st_size / 1e6:.1f} MB); "
+        f"open it in a browser, or: tulip-qp view {out}/run_*.npz --serve"
+    )
+    try:
+        strip = write_filmstrip(logs, out / "filmstrip.png")
+        lines.append(f"wrote {strip['filmstrip']} ({strip['panels'][0]} runs x {strip['panels'][1]} key frames)")
+    except ChromiumError as error:
+        lines.append(f"no filmstrip ({error})")
+    if pair is None:
+        lines.append("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
+    else:
+        for controller, log in zip(("qp", "mpc"), played_logs[len(args.controllers) :], strict=True):
+            lines.append(f"  {controller:<14} {pair:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}")
+        write_html(played_logs[len(args.controllers) :], out / "playback_qp_mpc.html")
+        lines.append(f"wrote {out / 'playback_qp_mpc.html'}: qp and mpc side by side at {pair:.2f} N s")
+    return lines
+
+
 def main() -> None:
     args = parse_arguments()
     start = time.perf_counter()
@@ -224,11 +277,27 @@ def main() -> None:
         for model in args.models
         for controller in args.controllers
     ]
+    bounds = stored_bounds(args.models, args.push_frame, args.sigma)
+    # the playback's pushes come from its contact mode in Pinocchio, the bar chart from the fixed foot
+    contact = "foot" if "foot" in args.contacts else "fixed"
+    needed = {(contact, "pinocchio"), ("fixed", "pinocchio")} & set(settings)
     done: dict = {}
     printed: set = set()
+    threads = ThreadPoolExecutor(max_workers=1)
+    playing = []
+
+    def start_playback(results) -> None:
+        played = [r for r in results if r.contact == contact and r.engine == "pinocchio"] or results
+        bars = [
+            {**asdict(r), "bound_Ns": bounds.get(r.model, {}).get(hip_mode(r.controller), {}).get("bound_Ns")}
+            for r in results
+            if r.contact == "fixed" and r.engine == "pinocchio"
+        ]
+        playing.append(threads.submit(playback, played, bars or [asdict(r) for r in results], args, out, contact))
 
     def print_setting(index: int, result) -> None:
-        """Print a (contact, engine) column's table the moment its last search has ended."""
+        """Print a (contact, engine) column's table the moment its last search has ended; start the
+        playback once the columns it needs are in."""
         done[index] = result
         setting = (result.contact, result.engine)
         indices = [i for i, job in enumerate(jobs) if (job.config.contact, job.config.engine) == setting]
@@ -237,6 +306,8 @@ def main() -> None:
             where = f"{'fixed' if setting[0] == 'fixed' else 'free'} foot, {setting[1]}"
             print(f"\n[{time.perf_counter() - start:.0f} s] largest allowable impulse, {where}:")
             print(format_table([done[i] for i in indices]), flush=True)
+            if needed and needed <= printed and not playing and not args.no_playback:
+                start_playback([done[i] for i in sorted(done)])
 
     results = run_sweep(
         jobs,
@@ -259,7 +330,6 @@ def main() -> None:
         print("\nFailed plans (the QP ran on with the last plan), in recovered runs and in all runs")
         print(plans)
         checks += "\n\n" + plans
-    bounds = stored_bounds(args.models, args.push_frame, args.sigma)
     limits = limit_table(results, bounds)
     print("\nFixed-foot limits against the physical limit of any controller (tulip-qp bound, results/bounds)")
     print(limits)
@@ -267,58 +337,11 @@ def main() -> None:
     if args.json:
         write_json(results, args.json)
     (out / "largest_impulse.txt").write_text(table + "\n\n" + summary + "\n\n" + checks + "\n\n" + limits + "\n")
-
     if not args.no_playback:
-        from tulip_qp.optimal.cache import hip_mode
-        from tulip_qp.viz.chromium import ChromiumError
-        from tulip_qp.viz.filmstrip import write_filmstrip
-        from tulip_qp.viz.meshcat_export import write_html
-        from tulip_qp.viz.plots import plot_largest_impulse, plot_runs
-
-        model = args.models[0]
-        contact = "foot" if "foot" in args.contacts else "fixed"
-        played = [r for r in results if r.contact == contact and r.engine == "pinocchio"] or results
-        impulse, why = (args.impulse, "given") if args.impulse is not None else playback_impulse(played, model)
-        pair = qp_mpc_impulse(results, model, contact)
-        runs = [(controller, impulse) for controller in args.controllers]
-        runs += [(controller, pair) for controller in ("qp", "mpc")] if pair is not None else []
-        # the playback runs are full length and independent: one process each, as the searches
-        with ProcessPoolExecutor(max_workers=args.workers or os.cpu_count() or 1) as pool:
-            futures = [pool.submit(playback_run, model, name, value, args, contact) for name, value in runs]
-            played_logs = [future.result() for future in futures]
-        logs = played_logs[: len(args.controllers)]
-        for controller, log in zip(args.controllers, logs, strict=True):
-            path = log.save(out / f"run_{model}_{controller}_{impulse:.2f}Ns.npz")
-            print(
-                f"  {controller:<14} {impulse:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}"
-                f" ({log.outcome.reason}) -> {path}"
-            )
-        where = "free foot" if contact == "foot" else "fixed foot"
-        print(f"playback push {impulse:.2f} N s on {model} ({where}, Pinocchio): {why}")
-        bars = [
-            {**asdict(r), "bound_Ns": bounds.get(r.model, {}).get(hip_mode(r.controller), {}).get("bound_Ns")}
-            for r in results
-            if r.contact == "fixed" and r.engine == "pinocchio"
-        ]
-        figures = plot_runs(logs, out) + plot_largest_impulse(bars or [asdict(r) for r in results], out)
-        html = out / "playback.html"
-        write_html(logs, html)
-        print(
-            f"wrote {len(figures)} figure files and {html} ({html.stat().st_size / 1e6:.1f} MB); "
-            f"open it in a browser, or: tulip-qp view {out}/run_*.npz --serve"
-        )
-        try:
-            strip = write_filmstrip(logs, out / "filmstrip.png")
-            print(f"wrote {strip['filmstrip']} ({strip['panels'][0]} runs x {strip['panels'][1]} key frames)")
-        except ChromiumError as error:
-            print(f"no filmstrip ({error})")
-        if pair is None:
-            print("no qp/mpc playback: mpc does not beat qp by more than the search's tolerance here")
-        else:
-            for controller, log in zip(("qp", "mpc"), played_logs[len(args.controllers) :], strict=True):
-                print(f"  {controller:<14} {pair:.2f} N s: {'recovered' if log.outcome.recovered else 'fell'}")
-            write_html(played_logs[len(args.controllers) :], out / "playback_qp_mpc.html")
-            print(f"wrote {out / 'playback_qp_mpc.html'}: qp and mpc side by side at {pair:.2f} N s")
+        if not playing:  # the columns it needs were not searched: from what was
+            start_playback(results)
+        print("\n" + "\n".join(playing[0].result()))
+    threads.shutdown()
     print(f"done in {time.perf_counter() - start:.0f} s; outputs in {out}/")
 
 
