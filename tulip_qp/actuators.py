@@ -38,7 +38,6 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy.optimize import brentq
 
 ACTUATORS = ("ideal", "sea")
 ENCODER_COUNTS = 7500  # counts/rev of the joint encoder that reads the spring deflection (thesis section 2-3)
@@ -290,6 +289,8 @@ def bandwidth(parameters: SeaParameters, amplitude: float, effort: float = 24.0,
         low, high = high, high * 1.5
     else:
         raise RuntimeError(f"no frequency with gain below -3 dB found for amplitude {amplitude} N m")
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.9 s to import
+
     return float(brentq(excess, low, high, xtol=1e-6, rtol=1e-10))
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
 
 
 def kalman_gains(dt: float, measurement_noise: float, acceleration_noise: float) -> np.ndarray:
@@ -39,6 +38,8 @@ def kalman_gains(dt: float, measurement_noise: float, acceleration_noise: float)
     process = acceleration_noise**2 * input_map @ input_map.T
     observe = np.array([[1.0, 0.0]])
     # the filter's Riccati equation is the control one of the transposed system
+    from scipy.linalg import solve_discrete_are  # here: a slow import few runs need
+
     covariance = solve_discrete_are(transition.T, observe.T, process, np.array([[measurement_noise**2]]))
     innovation = observe @ covariance @ observe.T + measurement_noise**2
     return (covariance @ observe.T / innovation).ravel()

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import brentq, fsolve
 
 from tulip_qp.model import Robot
 
@@ -44,6 +43,8 @@ def place_com(robot: Robot, q: np.ndarray, target_x: float) -> np.ndarray:
         return com_x(robot, data, q) - target_x
 
     low, high = robot.lower[robot.ankle], robot.upper[robot.ankle]
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.9 s to import
+
     q[robot.ankle] = brentq(error, low, high, xtol=1e-14)
     return q
 
@@ -84,6 +85,8 @@ def equilibrium_posture(robot: Robot, controller, target_x: float | None = None,
             tau = tau + stop_torque(q, zero)
         gravity = pin.computeGeneralizedGravity(robot.model, data, q)
         return (tau - gravity)[others]
+
+    from scipy.optimize import fsolve
 
     solution, info, flag, message = fsolve(residual, q0[others], full_output=True, xtol=1e-13)
     controller.reset()

@@ -26,9 +26,6 @@ import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
-from scipy.optimize import minimize_scalar
-from scipy.special import ellipj, ellipk
-
 from tulip_qp.model import GRAVITY
 
 G = GRAVITY  # m/s^2
@@ -58,6 +55,8 @@ def fit_cable_length(
 
     def cost(length: float) -> float:
         return sum((impulse_of(length, distance) - impulse) ** 2 for distance, impulse in table.items())
+
+    from scipy.optimize import minimize_scalar  # here: scipy.optimize costs 0.9 s to import
 
     result = minimize_scalar(cost, bounds=bounds, method="bounded", options={"xatol": 1e-10})
     return float(result.x)
@@ -185,6 +184,8 @@ class DisturbanceRod:
         length = self.parameters.cable_length
         modulus = height / (2.0 * length)
         rate0 = math.sqrt(G / length)
+        from scipy.special import ellipj, ellipk  # here: a slow import few runs need
+
         quarter = float(ellipk(modulus)) / rate0
         if self.parameters.contact_time >= quarter:
             raise ValueError(

@@ -40,7 +40,6 @@ from __future__ import annotations
 from functools import partial
 
 import numpy as np
-from scipy.optimize import root
 
 from tulip_qp.dynamics import cross, foot_weight_wrench
 from tulip_qp.model import Robot
@@ -211,6 +210,8 @@ class MujocoFootContact(_MujocoPlant):
             return data.qacc[self.foot_dof[1:]].copy()
 
         # start inside the floor: at zero penetration MuJoCo's contact has no force and no gradient
+        from scipy.optimize import root  # here: scipy.optimize costs 0.9 s to import
+
         solution = root(residual, np.array([-1e-4, 0.0]), method="hybr", tol=1e-14)
         pose = solution.x
         if not solution.success:
