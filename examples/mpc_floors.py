@@ -4,8 +4,9 @@ Floors (generated, not picked): Pinocchio's rigid foot and its compliant contact
 stiffnesses, MuJoCo's default contact and two softer ``solref`` time constants, each at friction
 0.7 (the default) and 0.5. Each row is a largest-push search (``tulip_qp.sweep``, stored brackets
 off, so nothing is reused across code versions) and the counts the simulator measured over the
-recovered runs: slip and lift-off steps, and the recovered runs in which the foot tipped. Prints a
-table and writes it as JSON::
+recovered runs: slip and lift-off steps, and the recovered runs in which the foot tipped. The QP
+and the MPC are given the floor's friction coefficient (``mu``), as a user who chose the floor
+would give it. Prints a table and writes it as JSON::
 
     python examples/mpc_floors.py [--models dipm tulip] [--controllers mpc qp] [--json PATH]
 """
@@ -46,7 +47,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
             for label, options in FLOORS:
                 for friction in args.frictions if options else args.frictions[:1]:
                     config = SimulationConfig(friction=friction, **options)
-                    jobs.append(SweepJob(model, controller, config=config))
+                    # the controller is told the floor's friction, as a user who chose the floor would
+                    told = (("mu", friction),) if controller.startswith(("qp", "mpc")) else ()
+                    jobs.append(SweepJob(model, controller, config=config, controller_options=told))
                     labels.append((model, controller, label, friction))
     results = run_sweep(jobs, workers=args.workers, show_progress=False, cache=None)
     rows = []

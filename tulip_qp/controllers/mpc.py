@@ -50,7 +50,7 @@ per-step rows (CoP, friction, torque, joint range and viability) stay in charge.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -182,7 +182,9 @@ class MpcController:
         self.qp = QpController(robot, hip_locked, gains, solver, dt, strict, extra_tasks=tracking_task)
         self.icp_desired = self.qp.icp_desired
         nominal = nominal_posture(robot, self.icp_desired)
-        self.planner = BalancePlanner(robot, planned, torque_joints, nominal, settings.plan)
+        # the plan never counts on more friction than the QP may use (a floor's mu given in the gains)
+        plan = replace(settings.plan, friction=min(settings.plan.friction, gains.mu * gains.friction_margin))
+        self.planner = BalancePlanner(robot, planned, torque_joints, nominal, plan)
         self.record = record
         self.reset()
 
