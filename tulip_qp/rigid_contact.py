@@ -118,67 +118,6 @@ def mode_impulses(
     return False
 
 
-@njit(cache=True)
-def time_step(
-    inverse: np.ndarray,
-    jacobian: np.ndarray,
-    q: np.ndarray,
-    v: np.ndarray,
-    free_acceleration: np.ndarray,
-    gaps: np.ndarray,
-    h: float,
-    baumgarte: float,
-    mu: float,
-    delassus: np.ndarray,
-    free_velocity: np.ndarray,
-    c_min: np.ndarray,
-    impulses: np.ndarray,
-    mapped: np.ndarray,
-    q_next: np.ndarray,
-    v_next: np.ndarray,
-) -> bool:
-    """One step of the module docstring's scheme in place, given Pinocchio's ``M^-1`` (upper triangle),
-    the points' Jacobian ``J`` (4 x nv) and the free accelerations.
-
-    Fills ``G = J M^-1 J^T`` (``delassus``), ``c_free = J (v + h a_free)``, ``c_min``, and, when a mode
-    of :func:`mode_impulses` holds, the impulses and the next ``q, v``; returns False otherwise
-    (the caller's fallback then solves ``G, c_free, c_min``). Compiled (numba): the dozen small
-    numpy products around the modes cost as much as the modes did before they were compiled.
-    """
-    nv = len(v)
-    for i in range(nv):  # Pinocchio fills the upper triangle only
-        for j in range(i):
-            inverse[i, j] = inverse[j, i]
-    for i in range(nv):
-        v_next[i] = v[i] + h * free_acceleration[i]  # v_free until the impulses are known
-    for row in range(4):
-        for i in range(nv):
-            total = 0.0
-            for j in range(nv):
-                total += inverse[i, j] * jacobian[row, j]
-            mapped[i, row] = total
-    for row in range(4):
-        total = 0.0
-        for i in range(nv):
-            total += jacobian[row, i] * v_next[i]
-        free_velocity[row] = total
-        for column in range(4):
-            total = 0.0
-            for i in range(nv):
-                total += jacobian[row, i] * mapped[i, column]
-            delassus[row, column] = total
-    for point in range(2):
-        gap = gaps[point]
-        c_min[point] = -gap / h if gap > 0.0 else -baumgarte * gap / h
-    if not mode_impulses(delassus, free_velocity, c_min, mu, impulses):
-        return False
-    for i in range(nv):
-        for row in range(4):
-            v_next[i] += mapped[i, row] * impulses[row]
-        q_next[i] = q[i] + h * v_next[i]
-    return True
-
-
 class RigidContact:
     """The two-point contact impulses by mode enumeration, PGS as a fallback (module docstring).
 
@@ -202,32 +141,6 @@ class RigidContact:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.iterations = 0
-
-    def step(
-        self,
-        inverse: np.ndarray,
-        jacobian: np.ndarray,
-        q: np.ndarray,
-        v: np.ndarray,
-        free_acceleration: np.ndarray,
-        gaps: np.ndarray,
-        h: float,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """One step from ``(q, v)`` (module docstring): the next ``q, v``, the impulses (N s) and their
-        work (J), from ``M^-1`` (upper triangle; it is completed in place), the Jacobian ``J`` (4 x nv)
-        of heel and toe (x, z rows), the free accelerations and the gaps (m) of h's start."""
-        nv = len(v)
-        delassus, free_velocity, c_min = np.zeros((4, 4)), np.zeros(4), np.zeros(2)
-        impulses, mapped = np.zeros(4), np.zeros((nv, 4))
-        q_next, v_next = np.zeros(nv), np.zeros(nv)
-        arguments = (q, v, free_acceleration, gaps, h, self.baumgarte, self.friction, delassus, free_velocity)
-        if time_step(inverse, jacobian, *arguments, c_min, impulses, mapped, q_next, v_next):
-            self.iterations = 0
-        else:
-            impulses = self._gauss_seidel(delassus, free_velocity, c_min)
-            v_next = v + h * free_acceleration + mapped @ impulses
-            q_next = q + h * v_next
-        return q_next, v_next, impulses, self.work(impulses, free_velocity, jacobian @ v_next)
 
     def minimum_normal_velocity(self, gaps: np.ndarray, h: float) -> np.ndarray:
         """``c_min`` (m/s) of each point from its gap above the ground (m; < 0: sunk in)."""

@@ -58,6 +58,7 @@ class PinocchioFootContact:
         self.applicator: PushApplicator | None = None
         self._jacobian = np.zeros((4, self.model.nv))  # rows x, z of heel then toe
         self._points = np.zeros((2, 2))
+        self._lower = np.tril_indices(self.model.nv, -1)
 
     def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
         """Joint state (q, v), foot at its static equilibrium (module docstring)."""
@@ -172,10 +173,15 @@ class PinocchioFootContact:
             )[::2][:2]
             points[i] = pin.updateFramePlacement(model, data, frame).translation[::2]
         points = points.copy()
-        inverse = pin.computeMinverse(model, data, q)  # upper triangle; the step completes it
-        gaps = points[:, 1] - self.robot.sole_z
-        self.q, self.v, impulses, work = self.solver.step(inverse, jacobian, q, v, free_acceleration, gaps, h)
-        self.contact_work += work
+        inverse = pin.computeMinverse(model, data, q)
+        inverse[self._lower] = inverse.T[self._lower]  # Pinocchio fills the upper triangle only
+        mapped = inverse @ jacobian.T
+        v_free = v + h * free_acceleration
+        c_free = jacobian @ v_free
+        impulses = self.solver.solve(jacobian @ mapped, c_free, points[:, 1] - self.robot.sole_z, h)
+        self.v = v_free + mapped @ impulses
+        self.q = q + h * self.v
+        self.contact_work += self.solver.work(impulses, c_free, jacobian @ self.v)
         return points, impulses.reshape(2, 2) / h
 
     def energy(self) -> float:
