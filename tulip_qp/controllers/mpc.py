@@ -20,7 +20,8 @@ QP estimated at that step, and is **used one period later**: the plan computed a
 ``t + h`` from the state predicted there (the measured state carried on with the acceleration the
 QP is tracking over ``[t, t + h]``), as a plan computed on the robot would be. A push does not wait
 for the period's end: the step the momentum observer's horizontal push first reaches
-``detection_force``, a plan is computed at once and used ``detection_latency`` (5 ms) later, from
+``detection_force``, a plan is computed at once and used ``detection_latency`` (10 ms: the longest
+such plan measured, ``benchmarks/bench_mpc.py``, took 7.8 ms) later, from
 the state predicted there; the periods go on from that plan's start (re-armed when the observed
 push has faded below half the threshold). A plan whose QP has
 no solution is a failed plan, counted in :attr:`MpcController.plan_failures`; the QP then tracks
@@ -96,7 +97,7 @@ class MpcSettings:
     warm_iterations: int = 1
     acceleration_blend: float = 0.005
     detection_force: float = 10.0
-    detection_latency: float = 0.005
+    detection_latency: float = 0.01
 
     def __post_init__(self) -> None:
         for name in (
