@@ -14,7 +14,7 @@ from tulip_qp import sweep
 from tulip_qp.limit_cache import stored_bracket
 from tulip_qp.search import GUARDS, BracketSearch
 from tulip_qp.simulation import SimulationConfig
-from tulip_qp.sweep import SweepJob, largest_impulse, write_csv, write_json
+from tulip_qp.sweep import SweepJob, format_table, largest_impulse, write_csv, write_json
 
 
 class Threshold:
@@ -122,6 +122,21 @@ def test_never_falling_reports_infinity(monkeypatch):
     result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=1.0, maximum=8.0))
     assert result.max_impulse_Ns == 8.0 and result.first_fall_Ns == float("inf")
     assert "never fell" in result.fall_reason
+    # the table and the JSON say the limit is at least the maximum, not that it is the maximum
+    assert "at least" in result.caveat and ">=8.00 Ns" in format_table([result])
+
+
+def test_falling_at_every_push_says_the_limit_is_below_the_smallest(monkeypatch):
+    class Always(Threshold):
+        def __call__(self, impulse):
+            return False, "fell", {}
+
+    monkeypatch.setattr(sweep, "_Evaluator", Always)
+    result = largest_impulse(SweepJob("dipm", "vmc-ankle"))
+    assert result.max_impulse_Ns == 0.0 and 0.0 < result.first_fall_Ns <= 0.01
+    assert "fell at every push" in result.caveat and f"<{result.first_fall_Ns:.2f} Ns" in format_table([result])
+    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    assert largest_impulse(SweepJob("dipm", "vmc-ankle")).caveat == ""  # a closed bracket needs none
 
 
 def test_real_sweep_and_files(tmp_path):

@@ -136,6 +136,8 @@ class SweepResult:
     ``monotonic`` is False if a guard below the edge fell (:mod:`tulip_qp.search`): the outcome is not
     monotonic there, and the edge reported is the one below that fall. ``guards_from`` is
     ``"stored result"`` where the guards' outcomes came with the stored bracket instead of from runs.
+    ``caveat`` says when the bracket is open: the search never fell (the limit is at least
+    ``max_impulse_Ns``) or fell at every push (the limit is below ``first_fall_Ns``).
     """
 
     model: str
@@ -160,6 +162,7 @@ class SweepResult:
     start_from: str = ""
     monotonic: bool = True
     guards_from: str = "runs"
+    caveat: str = ""
 
 
 class _Evaluator:
@@ -309,7 +312,17 @@ class _Search:
             start_from=self.start_from,
             monotonic=not self.bracket.guard_fell,
             guards_from="stored result" if self.bracket.guards_stored else "runs",
+            caveat=_caveat(low, high, job.maximum),
         )
+
+
+def _caveat(low: float, high: float, maximum: float) -> str:
+    """What an open bracket means for the limit (:class:`SweepResult`'s ``caveat``)."""
+    if not math.isfinite(high):
+        return f"no fall up to the largest impulse tried ({maximum:g} N s): the limit is at least that"
+    if low <= 0.0:
+        return f"fell at every push tried, down to {high:.3g} N s: the limit is below that"
+    return ""
 
 
 def estimated_start(job: SweepJob) -> tuple[float, float]:
@@ -534,11 +547,21 @@ def format_table(results: list[SweepResult]) -> str:
         lines.append(
             f"{result.model:<8} {result.controller:<15} {result.contact:<7} {result.engine:<9} "
             f"{result.push_frame:<10} {result.push_model:<15} "
-            f"{result.max_impulse_Ns:>9.2f} Ns {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
+            f"{_limit_text(result):>12} {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
             f"{checks.get('solver_failed_steps', 0):>9} {result.runs:>4}  {result.fall_reason}"
             + ("" if result.monotonic else " (not monotonic: a smaller push fell, this is the edge below it)")
         )
     return "\n".join(lines)
+
+
+def _limit_text(result: SweepResult) -> str:
+    """The limit as the table shows it: ``>= max`` for a search that never fell, ``< first fall`` for
+    one that fell at every push."""
+    if not math.isfinite(result.first_fall_Ns):
+        return f">={result.max_impulse_Ns:.2f} Ns"
+    if result.max_impulse_Ns <= 0.0:
+        return f"<{result.first_fall_Ns:.2f} Ns"
+    return f"{result.max_impulse_Ns:.2f} Ns"
 
 
 def write_json(results: list[SweepResult], path: str | Path) -> None:
