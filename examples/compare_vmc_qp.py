@@ -47,7 +47,7 @@ SETTINGS = (("fixed", "pinocchio"), ("fixed", "mujoco"), ("foot", "pinocchio"), 
 
 
 def parse_arguments() -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], help="dipm, tulip or URDF paths")
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
     parser.add_argument("--solver", default="daqp", help="QP backend (daqp, proxqp, osqp, quadprog, clarabel)")

@@ -89,3 +89,17 @@ def test_simulate_an_experiment_grade_rod_hit_writes_log_and_json(tmp_path, caps
     assert data["log"] == str(out) and len(log.t) == data["steps"] and log.summary()["impulse_Ns"] == data["impulse_Ns"]
     printed = capsys.readouterr().out
     assert "(rod): recovered" in printed and f"log written to {out}" in printed
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["sweep", "--control", "qp"], ["atlas", "--out", "atlas_out", "--controller", "qp"], ["simulate", "--impul", "1"]],
+)
+def test_an_abbreviated_option_is_refused_not_guessed(argv, capsys):
+    """``--controller`` must not quietly stand for ``--controllers`` (argparse's abbreviations are off)."""
+    from tulip_qp.cli import build_parser
+
+    with pytest.raises(SystemExit) as stop:
+        build_parser().parse_args(argv)
+    assert stop.value.code == 2
+    assert "unrecognized arguments" in capsys.readouterr().err

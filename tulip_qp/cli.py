@@ -45,7 +45,13 @@ PLUGINS = (
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line, like every other error of the command line."""
+    """An argument parser whose usage errors are one line, like every other error of the command line.
+
+    Abbreviations are off: ``--controller`` must not quietly stand for ``--controllers``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
