@@ -58,6 +58,10 @@ CASES = {
     "simulate --cop-limit": ([*SIM, "--cop-limit", "mg"], ["--cop-limit", "'mg'"]),
     "simulate --substeps 0": ([*SIM, "--substeps", "0"], ["substeps", "0"]),
     "simulate --substeps 1.5": ([*SIM, "--substeps", "1.5"], ["--substeps", "'1.5'"]),
+    # finite but absurd: refused before the work, which would allocate or run for hours
+    "simulate --sigma 1e9": ([*SIM, "--sigma", "1e9"], ["sigma", "1000000000.0"]),
+    "simulate --substeps 1e7": ([*SIM, "--substeps", "10000000"], ["substeps", "10000000"]),
+    "sweep --step 1e-6": ([*SWEEP, "--step", "1e-6"], ["step", "1e-06"]),
     "simulate --contact": ([*SIM, "--contact", "ice"], ["--contact", "'ice'"]),
     "simulate --engine": ([*SIM, "--engine", "bullet"], ["--engine", "'bullet'"]),
     "simulate --contact-model": ([*SIM, "--contact-model", "soft"], ["--contact-model", "'soft'"]),

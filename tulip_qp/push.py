@@ -106,10 +106,16 @@ class GaussianPush:
         return self.direction * self.peak * math.exp(-((t - self.centre) ** 2) / (2.0 * self.sigma**2))
 
 
+#: Widest push (s): +-3 sigma = 6 s is a lean, not a push, and a run's length grows with it.
+MAX_SIGMA = 1.0
+
+
 def _check_sigma(sigma: float) -> None:
-    """Raise ``ValueError`` naming ``sigma`` unless it is a finite width > 0 s."""
+    """Raise ``ValueError`` naming ``sigma`` unless it is a finite width in (0, MAX_SIGMA] s."""
     if not (math.isfinite(sigma) and sigma > 0.0):
         raise ValueError(f"push sigma must be finite and > 0 s, got {sigma}")
+    if sigma > MAX_SIGMA:
+        raise ValueError(f"push sigma must be at most {MAX_SIGMA:g} s (a push, not a lean), got {sigma}")
 
 
 def push_height(frame: str | float) -> float | None:

@@ -72,6 +72,8 @@ from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
 TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
+#: Most physics steps per control step: a microsecond step at 1 kHz; more would run for hours.
+MAX_SUBSTEPS = 1000
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
@@ -187,6 +189,11 @@ class SimulationConfig:
             isinstance(substeps, numbers.Real) and math.isfinite(substeps) and int(substeps) == substeps >= 1
         ):
             raise ValueError(f"substeps must be a positive integer, got {substeps}")
+        if substeps > MAX_SUBSTEPS:
+            raise ValueError(
+                f"substeps must be at most {MAX_SUBSTEPS} (a {self.dt / MAX_SUBSTEPS * 1e6:.1f} us step), "
+                f"got {substeps}"
+            )
         for name in (
             "friction",
             "foot_pitch_limit",

@@ -108,6 +108,10 @@ class SweepJob:
             value = getattr(self, name)
             if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{label} must be finite and > 0 {unit}, got {value}")
+        if self.step < self.tolerance:
+            raise ValueError(
+                f"step {self.step} N s is below the tolerance {self.tolerance} N s: the start bracket must be wider"
+            )
         if self.maximum < self.step:
             raise ValueError(f"max impulse {self.maximum} N s is below the step {self.step} N s: nothing to search")
         if not isinstance(self.config, SimulationConfig):
