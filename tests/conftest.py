@@ -1,7 +1,9 @@
 """Shared fixtures: the packaged robots, loaded once per test session; and how ``pytest -n`` shares out tests.
 
 ``tulip_qp`` (and with it Pinocchio) is imported in the fixtures, not here: under ``pytest -n`` the
-controlling process loads this file too but runs no test, and need not wait for those imports.
+controlling process loads this file too but runs no test, and need not wait for those imports,
+except on a fresh clone, where it compiles the numba kernels once for every worker
+(:func:`pytest_configure`).
 
 Under ``pytest -n`` (pytest-xdist) each test goes to whichever worker is free, except the tests of
 the modules in :data:`SHARED_SETUP`: those share expensive set-up (module-scoped fixtures, or the
@@ -34,6 +36,33 @@ SHARED_SETUP = {
     ),
 }
 _GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module in modules}
+
+
+#: The numba kernels of ``tulip_qp`` cached on disk (``@njit(cache=True)``): state, observer, joint bounds,
+#: least squares, DAQP's two, the contact's modes.
+KERNELS = 7
+
+
+def pytest_configure(config):
+    """Under ``pytest -n``, compile the numba kernels once in the controlling process when their cache
+    is cold (a fresh clone), so that the workers load them instead of each compiling them at once
+    (17 s per worker)."""
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    from importlib.util import find_spec
+    from pathlib import Path
+
+    package = Path(find_spec("tulip_qp").submodule_search_locations[0])
+    if len(list(package.rglob("__pycache__/*.nbi"))) >= KERNELS:
+        return
+    from tulip_qp.controllers import make_controller
+    from tulip_qp.model import load_robot
+    from tulip_qp.push import GaussianPush
+    from tulip_qp.simulation import SimulationConfig, simulate
+
+    robot = load_robot("dipm")
+    push = GaussianPush.from_impulse(1.0)
+    simulate(robot, make_controller("qp", robot), push, SimulationConfig(contact="foot"), duration=0.002)
 
 
 @pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist: unknown, and unused, without it
