@@ -40,6 +40,7 @@ from __future__ import annotations
 from functools import partial
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.dynamics import cross, foot_weight_wrench
 from tulip_qp.model import Robot
@@ -56,6 +57,43 @@ except ImportError:  # only engine "mujoco" needs it; the plants say how to inst
 DEFAULT_SOLREF = (0.02, 1.0)
 DEFAULT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 MISSING = "engine 'mujoco' needs the mujoco package: install the mujoco extra: pip install -e '.[mujoco]'"
+
+
+@njit(cache=True)
+def contact_sums(
+    local: np.ndarray,
+    frames: np.ndarray,
+    positions: np.ndarray,
+    geoms: np.ndarray,
+    sole: int,
+    rotation: np.ndarray,
+    origin: np.ndarray,
+    middle_x: float,
+    wrench: np.ndarray,
+    forces: np.ndarray,
+) -> None:
+    """Add up the contacts' forces (``local``: ``mj_contactForce``'s, per contact) into the wrench
+    about the world origin and the heel's and toe's forces (:meth:`MujocoFootContact.contact_wrench`).
+
+    Compiled (numba): on four contacts the numpy version cost 80 us a control step.
+    """
+    for k in range(len(local)):
+        sign = 1.0 if geoms[k, 1] == sole else -1.0
+        force = np.zeros(3)
+        torque_y = 0.0
+        for i in range(3):  # frame^T f: the frame's rows are the contact's axes in the world
+            for j in range(3):
+                force[i] += sign * frames[k, 3 * j + i] * local[k, j]
+            torque_y += sign * frames[k, 3 * i + 1] * local[k, 3 + i]
+        wrench[0] += force[0]
+        wrench[1] += force[2]
+        wrench[2] += positions[k, 2] * force[0] - positions[k, 0] * force[2] + torque_y
+        along = 0.0  # x of the contact in the foot frame: rotation^T (p - origin), its first entry
+        for i in range(3):
+            along += rotation[3 * i] * (positions[k, i] - origin[i])
+        slot = 0 if along < middle_x else 2
+        forces[slot] += force[0]
+        forces[slot + 1] += force[2]
 
 
 class _MujocoPlant:
@@ -238,18 +276,28 @@ class MujocoFootContact(_MujocoPlant):
         geom2, then the tangents), so it is rotated to world by frame^T and negated if the sole is geom1.
         """
         model, data = self.model, self.data
-        rotation, origin = data.xmat[self._foot].reshape(3, 3), data.xpos[self._foot]
-        wrench, forces, local = np.zeros(3), np.zeros(4), np.zeros(6)
-        for index in range(data.ncon):
-            contact = data.contact[index]
-            mujoco.mj_contactForce(model, data, index, local)
-            frame = contact.frame.reshape(3, 3)
-            sign = 1.0 if contact.geom[1] == self._sole else -1.0
-            force, torque = sign * frame.T @ local[:3], sign * frame.T @ local[3:]
-            wrench += [force[0], force[2], contact.pos[2] * force[0] - contact.pos[0] * force[2] + torque[1]]
-            heel = (rotation.T @ (contact.pos - origin))[0] < self.robot.foot_middle_x
-            slot = 0 if heel else 2
-            forces[slot : slot + 2] += force[[0, 2]]
+        count = data.ncon
+        wrench, forces = np.zeros(3), np.zeros(4)
+        if count == 0:
+            return wrench, forces
+        # MuJoCo's force of each contact, then the sums in one kernel over the contact list's arrays
+        local = np.zeros((count, 6))
+        for index in range(count):
+            mujoco.mj_contactForce(model, data, index, local[index])
+        contacts = data.contact
+        rotation, origin = data.xmat[self._foot], data.xpos[self._foot]
+        contact_sums(
+            local,
+            contacts.frame[:count],
+            contacts.pos[:count],
+            contacts.geom[:count],
+            self._sole,
+            rotation,
+            origin,
+            self.robot.foot_middle_x,
+            wrench,
+            forces,
+        )
         return wrench, forces
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
