@@ -109,6 +109,9 @@ CASES = {
     "simple-models --json": (["simple-models", "--json", "DIR"], ["--json", "DIR"]),
     # view and plot (the options are checked before the logs are read)
     "view runs": (["view", "missing.npz"], ["missing.npz"]),
+    "view an empty file": (["view", "FILE"], ["FILE", "not a tulip_qp run log"]),
+    "bound --grid-ms 1e-9": (["bound", "--model", "dipm", "--grid-ms", "1e-9"], ["--grid-ms", "1e-09"]),
+    "bound --horizon 1e9": (["bound", "--model", "dipm", "--horizon", "1e9"], ["--horizon", "1e+09"]),
     "view --port 0": (["view", "missing.npz", "--port", "0"], ["--port", "0"]),
     "view --port 70000": (["view", "missing.npz", "--port", "70000"], ["--port", "70000"]),
     "view --fps": (["view", "missing.npz", "--fps", "0"], ["fps", "0.0"]),

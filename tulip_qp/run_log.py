@@ -7,6 +7,7 @@ a free foot, horizontal positions are relative to the foot's x.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -114,8 +115,8 @@ class RunLog:
             with np.load(path, allow_pickle=False) as archive:
                 fields = {name: archive[name] for name in archive.files if name != "meta"}
                 meta = json.loads(str(archive["meta"]))
-        except (OSError, KeyError, ValueError) as error:
-            raise ValueError(f"{path}: not a tulip_qp run log ({error})") from error
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as error:  # absent, empty, truncated
+            raise ValueError(f"{path}: not a tulip_qp run log ({error or type(error).__name__})") from error
         steps = len(fields.get("t", ()))
         for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
             fields.setdefault(name, np.zeros((steps, width)))

@@ -13,6 +13,9 @@ from pathlib import Path
 
 from tulip_qp.push import DEFAULT_SIGMA
 
+#: The trajectory grid's finest and coarsest steps (s) and the longest horizon (s) the bound accepts.
+MIN_GRID_S, MAX_GRID_S, MAX_HORIZON_S = 1e-3, 0.1, 10.0
+
 
 def cmd_bound(args: argparse.Namespace) -> int:
     """Compute one bound, print it, store it in the cache and optionally as JSON."""
@@ -27,9 +30,13 @@ def cmd_bound(args: argparse.Namespace) -> int:
         model=args.model, hip=args.hip, push_frame=args.push_frame, sigma=args.sigma, direction=args.direction
     )
     steps = tuple(step / 1e3 for step in args.grid_ms)
-    for step in steps:
-        if not step > 0.0:
-            raise ValueError(f"--grid-ms values must be positive, got {step * 1e3:g}")
+    for step in steps:  # a finer grid or a longer horizon allocates and solves for hours
+        if not MIN_GRID_S <= step <= MAX_GRID_S:
+            raise ValueError(
+                f"--grid-ms values must be between {MIN_GRID_S * 1e3:g} and {MAX_GRID_S * 1e3:g} ms, got {step * 1e3:g}"
+            )
+    if args.horizon is not None and not 0.0 < args.horizon <= MAX_HORIZON_S:
+        raise ValueError(f"--horizon must be in (0, {MAX_HORIZON_S:g}] s, got {args.horizon:g}")
 
     def report(line: str) -> None:
         if not args.quiet:
