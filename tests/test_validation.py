@@ -110,6 +110,12 @@ CASES = {
     # view and plot (the options are checked before the logs are read)
     "view runs": (["view", "missing.npz"], ["missing.npz"]),
     "view an empty file": (["view", "FILE"], ["FILE", "not a tulip_qp run log"]),
+    # empty output paths wrote nothing, or into the working directory
+    "simulate --out ''": ([*SIM, "--out", ""], ["--out is empty"]),
+    "bound --json ''": (["bound", "--model", "dipm", "--json", ""], ["--json is empty"]),
+    "bound --json under a file": (["bound", "--model", "dipm", "--json", "UNDER_FILE"], ["--json", "UNDER_FILE"]),
+    "bound --cache-dir a file": (["bound", "--model", "dipm", "--cache-dir", "FILE"], ["--cache-dir", "FILE"]),
+    "simple-models --out ''": (["simple-models", "--out", ""], ["--out is empty"]),
     "bound --grid-ms 1e-9": (["bound", "--model", "dipm", "--grid-ms", "1e-9"], ["--grid-ms", "1e-09"]),
     "bound --horizon 1e9": (["bound", "--model", "dipm", "--horizon", "1e9"], ["--horizon", "1e+09"]),
     "view --port 0": (["view", "missing.npz", "--port", "0"], ["--port", "0"]),

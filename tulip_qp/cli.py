@@ -12,6 +12,7 @@ import argparse
 import importlib
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -73,6 +74,8 @@ def check_output(path: str | None, option: str, directory: bool = False) -> None
     """
     if path is None or path == "-":
         return
+    if not str(path).strip():  # '' would write nothing, or into the working directory
+        raise ValueError(f"{option} is empty: give a {'folder' if directory else 'file'} name")
     target = Path(path)
     if directory and target.exists() and not target.is_dir():
         raise ValueError(f"{option} {path}: is a file, not a directory")
@@ -81,6 +84,8 @@ def check_output(path: str | None, option: str, directory: bool = False) -> None
     ancestor = next(parent for parent in target.absolute().parents if parent.exists())
     if not ancestor.is_dir():
         raise ValueError(f"{option} {path}: {ancestor} is a file, not a directory")
+    if not os.access(ancestor, os.W_OK):
+        raise ValueError(f"{option} {path}: {ancestor} is not writable")
 
 
 def _write_text(path: str, text: str) -> None:
@@ -230,7 +235,8 @@ def _config(args: argparse.Namespace) -> SimulationConfig:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one push and save its log."""
-    # np.savez adds the suffix, and the check is on the file it writes
+    # np.savez adds the suffix, and the check is on the file it writes ('' is refused before it)
+    check_output(args.out, "--out")
     out = args.out if args.out is None or args.out.endswith(".npz") else f"{args.out}.npz"
     check_output(out, "--out")
     check_output(args.json, "--json")

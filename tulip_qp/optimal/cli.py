@@ -19,8 +19,12 @@ MIN_GRID_S, MAX_GRID_S, MAX_HORIZON_S = 1e-3, 0.1, 10.0
 
 def cmd_bound(args: argparse.Namespace) -> int:
     """Compute one bound, print it, store it in the cache and optionally as JSON."""
+    from tulip_qp.cli import check_output
     from tulip_qp.optimal.backend import require_ipopt
 
+    check_output(args.json, "--json")
+    if not args.no_cache:
+        check_output(args.cache_dir, "--cache-dir", directory=True)
     require_ipopt()
     from tulip_qp.optimal.bound import compute_bound
     from tulip_qp.optimal.cache import store_bound
