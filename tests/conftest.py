@@ -39,8 +39,8 @@ _GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module
 
 
 #: The numba kernels of ``tulip_qp`` cached on disk (``@njit(cache=True)``): state, observer, joint bounds,
-#: least squares, DAQP's two, the contact's modes.
-KERNELS = 7
+#: least squares, DAQP's two, the rigid contact's modes, MuJoCo's contact sums.
+KERNELS = 8
 
 
 def pytest_configure(config):
@@ -62,7 +62,9 @@ def pytest_configure(config):
 
     robot = load_robot("dipm")
     push = GaussianPush.from_impulse(1.0)
-    simulate(robot, make_controller("qp", robot), push, SimulationConfig(contact="foot"), duration=0.002)
+    for engine in ("pinocchio", "mujoco"):
+        config = SimulationConfig(contact="foot", engine=engine)
+        simulate(robot, make_controller("qp", robot), push, config, duration=0.002)
 
 
 @pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist: unknown, and unused, without it
