@@ -103,3 +103,27 @@ def test_an_abbreviated_option_is_refused_not_guessed(argv, capsys):
         build_parser().parse_args(argv)
     assert stop.value.code == 2
     assert "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_sweep_json_dash_is_standard_output(monkeypatch, capsys, tmp_path):
+    """``sweep --json -`` prints the JSON on standard output (the table on standard error), no file ``-``."""
+    import json
+
+    from tulip_qp import sweep
+    from tulip_qp.cli import main
+
+    class Threshold:
+        def __init__(self, job, full_length=False):
+            pass
+
+        def __call__(self, impulse):
+            return impulse <= 5.0, "fell" if impulse > 5.0 else "ok", {}
+
+    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.chdir(tmp_path)
+    argv = ["sweep", "--model", "dipm", "--controller", "vmc-ankle", "--quiet", "--workers", "1", "--json", "-"]
+    assert main([*argv, "--no-cache"]) == 0
+    out, err = capsys.readouterr()
+    rows = json.loads(out)
+    assert rows[0]["max_impulse_Ns"] == 5.0 and "max impulse" in err
+    assert not (tmp_path / "-").exists()

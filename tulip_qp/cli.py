@@ -318,7 +318,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         cache=search_cache(args),
         full_length=args.full_length,
     )
-    print(format_table(results))
+    # with --json - the JSON is standard output, so the table goes to standard error
+    print(format_table(results), file=sys.stderr if args.json == "-" else sys.stdout)
     if args.json:
         write_json(results, args.json)
     if args.csv:
@@ -391,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-impulse", type=float, default=None, help="largest impulse tried in N s (default 20, rod 10)"
     )
     sweep_parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    sweep_parser.add_argument("--json", default=None, help="write results as a JSON list")
+    sweep_parser.add_argument("--json", default=None, help="write results as a JSON list (- for stdout)")
     sweep_parser.add_argument("--csv", default=None, help="write results as CSV")
     sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep_parser.set_defaults(func=cmd_sweep)

@@ -569,9 +569,14 @@ def _limit_text(result: SweepResult) -> str:
 
 
 def write_json(results: list[SweepResult], path: str | Path) -> None:
-    """Write results as a JSON list, one object per (model, controller, push); creates the folder."""
+    """Write results as a JSON list, one object per (model, controller, push); creates the folder.
+    ``path`` ``"-"`` writes to standard output."""
+    text = json.dumps([asdict(result) for result in results], indent=2, default=str)
+    if str(path) == "-":
+        print(text)
+        return
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps([asdict(result) for result in results], indent=2, default=str))
+    Path(path).write_text(text)
 
 
 def write_csv(results: list[SweepResult], path: str | Path) -> None:
