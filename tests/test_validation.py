@@ -121,6 +121,8 @@ CASES = {
     "view --port 0": (["view", "missing.npz", "--port", "0"], ["--port", "0"]),
     "view --port 70000": (["view", "missing.npz", "--port", "70000"], ["--port", "70000"]),
     "view --fps": (["view", "missing.npz", "--fps", "0"], ["fps", "0.0"]),
+    "view --fps 1e9": (["view", "missing.npz", "--fps", "1e9"], ["fps", "1000000000.0"]),
+    "view --duration 1e9": (["view", "missing.npz", "--duration", "1e9"], ["duration", "1000000000.0"]),
     "view --speed": (["view", "missing.npz", "--speed", "nan"], ["speed", "nan"]),
     "view --duration": (["view", "missing.npz", "--duration", "-2"], ["duration", "-2.0"]),
     "view --fall-time": (["view", "missing.npz", "--fall-time", "-1"], ["fall_time", "-1.0"]),

@@ -97,6 +97,11 @@ BACKGROUND = ((0.97, 0.97, 0.99), (0.80, 0.84, 0.90))
 FADE_TO = tuple(0.3 * top + 0.7 * bottom for top, bottom in zip(*BACKGROUND, strict=True))
 
 
+#: Largest frame rate (a log holds one state per 1 ms control step), playback speed and durations (s) a
+#: playback takes: beyond them the frames sampled offline would fill the memory.
+MAX_FPS, MAX_SPEED, MAX_DURATION = 1000.0, 100.0, 60.0
+
+
 @dataclass(frozen=True)
 class PlaybackOptions:
     """How the runs are played back.
@@ -132,10 +137,14 @@ class PlaybackOptions:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be > 0, got {value}")
-        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0.0):
-            raise ValueError(f"duration must be > 0 s, got {self.duration}")
-        if not (math.isfinite(self.fall_time) and self.fall_time >= 0.0):
-            raise ValueError(f"fall_time must be >= 0 s, got {self.fall_time}")
+        if self.fps > MAX_FPS:
+            raise ValueError(f"fps must be at most {MAX_FPS:g} (the logs hold one state per ms), got {self.fps}")
+        if self.speed > MAX_SPEED:
+            raise ValueError(f"speed must be at most {MAX_SPEED:g}, got {self.speed}")
+        if self.duration is not None and not (math.isfinite(self.duration) and 0.0 < self.duration <= MAX_DURATION):
+            raise ValueError(f"duration must be in (0, {MAX_DURATION:g}] s, got {self.duration}")
+        if not (math.isfinite(self.fall_time) and 0.0 <= self.fall_time <= MAX_DURATION):
+            raise ValueError(f"fall_time must be in [0, {MAX_DURATION:g}] s, got {self.fall_time}")
         if self.spacing is not None and not (math.isfinite(self.spacing) and self.spacing > 0.0):
             raise ValueError(f"spacing must be > 0 m, got {self.spacing}")
 
