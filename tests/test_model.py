@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tulip_qp.model import ModelError, load_robot
+from tulip_qp.model import ModelError, load_robot, resolve_urdf
 
 
 def body_inertia(robot, joint_name):
@@ -113,3 +113,17 @@ def test_packaged_urdf_copied_elsewhere_still_loads(tmp_path):
     target = tmp_path / "copy.urdf"
     shutil.copy(load_robot("tulip").path, target)
     assert load_robot(target).knee is not None
+
+
+@pytest.mark.parametrize("attribute", ['xyz="nan 0 0"', 'rpy="0 inf 0"'])
+def test_a_pose_that_is_not_finite_is_named_before_pinocchio_parses_it(tmp_path, capfd, attribute):
+    """urdfdom printed six ``Error:`` lines of its own on stderr before the one-line error."""
+    text = resolve_urdf("dipm").read_text()
+    key = attribute.split("=")[0]
+    start = text.index(f'{key}="')
+    end = text.index('"', start + len(key) + 2)
+    broken = tmp_path / "broken.urdf"
+    broken.write_text(text[:start] + attribute + text[end + 1 :])
+    with pytest.raises(ModelError, match=f"<origin {key}>.*not finite"):
+        load_robot(broken)
+    assert "Error:" not in capfd.readouterr().err

@@ -183,6 +183,15 @@ def _check_xml(path: Path) -> ET.Element:
         raise ModelError(f"{path}: malformed XML ({error})") from error
     if root.tag != "robot":
         raise ModelError(f"{path}: root element is <{root.tag}>, expected <robot>")
+    # every pose and axis a finite vector: urdfdom prints its own errors on stderr before failing
+    for owner in root:
+        for node in owner.iter():
+            for key in ("xyz", "rpy"):
+                text = node.get(key)
+                if text is not None:
+                    element = f"{owner.tag} '{owner.get('name')}'"
+                    for part in text.split():
+                        _number(path, element, f"<{node.tag} {key}>", part)
     for link in root.findall("link"):
         mass = link.find("inertial/mass")
         if mass is None:
