@@ -110,6 +110,7 @@ CASES = {
     # view and plot (the options are checked before the logs are read)
     "view runs": (["view", "missing.npz"], ["missing.npz"]),
     "view an empty file": (["view", "FILE"], ["FILE", "not a tulip_qp run log"]),
+    "plot with nothing to plot": (["plot", "--out", "DIR"], ["nothing to plot"]),
     # empty output paths wrote nothing, or into the working directory
     "simulate --out ''": ([*SIM, "--out", ""], ["--out is empty"]),
     "bound --json ''": (["bound", "--model", "dipm", "--json", ""], ["--json is empty"]),

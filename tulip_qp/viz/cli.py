@@ -163,6 +163,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
     try:
         check_output(args.out, "--out", directory=True)
         check_output(args.json, "--json")
+        if not args.runs and not args.results:
+            raise ValueError("nothing to plot: give run logs (.npz) or --results")
         logs = _load_logs(args.runs)
         results = _load_results(args.results) if args.results else None
     except ValueError as error:
