@@ -111,6 +111,10 @@ CASES = {
     "view runs": (["view", "missing.npz"], ["missing.npz"]),
     "view an empty file": (["view", "FILE"], ["FILE", "not a tulip_qp run log"]),
     "plot with nothing to plot": (["plot", "--out", "DIR"], ["nothing to plot"]),
+    "atlas --bound-dir missing": (
+        ["atlas", "--out", "DIR", "--bound-dir", "no_such_bounds"],
+        ["--bound-dir", "no_such_bounds"],
+    ),
     # empty output paths wrote nothing, or into the working directory
     "simulate --out ''": ([*SIM, "--out", ""], ["--out is empty"]),
     "bound --json ''": (["bound", "--model", "dipm", "--json", ""], ["--json is empty"]),

@@ -82,6 +82,8 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
     if args.bound:
         import tulip_qp.atlas.bound  # noqa: F401 - here, before any search, if tulip_qp.optimal is missing
+    if args.bound_dir is not None and not Path(args.bound_dir).is_dir():
+        raise ValueError(f"--bound-dir {args.bound_dir}: no such folder of stored bounds (tulip-qp bound --cache-dir)")
     jobs = _grid(args)
     cache = Path(args.out) / "cache"
     try:
