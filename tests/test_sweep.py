@@ -6,6 +6,7 @@ import random
 from concurrent.futures import Future
 from dataclasses import asdict
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -226,3 +227,18 @@ def test_sweep_json_is_the_same_for_any_worker_count(tmp_path):
     (row,) = json.loads(texts[0])
     assert row["max_impulse_Ns"] < row["first_fall_Ns"] <= row["max_impulse_Ns"] + 1.0
     assert row["runs"] == 5  # the start (6.0, 8.0): 6.0 falls, 4.0 recovers, then 5.0; guards 1 and 2 (4.0 ran)
+
+
+def test_an_edge_on_its_own_cone_is_counted_per_point():
+    """The heel on its cone while the toe holds: counted per point, though the total force is inside."""
+    from tulip_qp.sweep import edge_at_cone
+
+    forces = np.array(
+        [
+            [7.0, 10.0, 0.0, 90.0],  # heel at mu f_z (mu 0.7), total 7 <= 0.7 * 100: the foot holds
+            [1.0, 10.0, 1.0, 90.0],  # both inside their cones
+            [0.5, 0.0, 1.0, 90.0],  # an unloaded heel cannot be on its cone
+            [0.0, 50.0, -63.0, 90.0],  # the toe on its cone, pulling back
+        ]
+    )
+    assert edge_at_cone(forces, 0.7).tolist() == [True, False, False, True]

@@ -226,11 +226,22 @@ class _Evaluator:
             checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0
         checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf
         if self.simulator.plant.free_foot:
+            checks["edge_at_cone_steps"] = int(edge_at_cone(log.contact_forces, self.job.config.friction).sum())
+            checks["edge_at_cone_steps_recovered"] = checks["edge_at_cone_steps"] if recovered else 0
             lift = float(max(0.0, log.sole_height.max()))
             checks["max_foot_pitch_recovered_rad"] = float(np.abs(log.foot_q[:, 2]).max()) if recovered else 0.0
             checks["max_sole_lift_recovered_m"] = lift if recovered else 0.0
             checks["tipped_recovered_runs"] = int(recovered and lift > TIP_HEIGHT)
         return log.outcome.recovered, log.outcome.reason, checks
+
+
+def edge_at_cone(contact_forces: np.ndarray, mu: float) -> np.ndarray:
+    """Steps (rows of ``[f_x_heel, f_z_heel, f_x_toe, f_z_toe]``, N) where a loaded edge's force sits
+    on its own friction cone, ``|f_x| >= mu f_z``: the other edge may still hold the foot (the
+    slip count is the total force's)."""
+    forces = np.asarray(contact_forces, dtype=float).reshape(-1, 2, 2)
+    cone = mu * np.maximum(forces[:, :, 1], 0.0) * (1.0 - 1e-9)
+    return ((np.abs(forces[:, :, 0]) >= cone) & (forces[:, :, 1] > 0.0)).any(axis=1)
 
 
 class _Search:
