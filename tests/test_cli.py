@@ -127,3 +127,22 @@ def test_sweep_json_dash_is_standard_output(monkeypatch, capsys, tmp_path):
     rows = json.loads(out)
     assert rows[0]["max_impulse_Ns"] == 5.0 and "max impulse" in err
     assert not (tmp_path / "-").exists()
+
+
+def test_an_option_no_chosen_controller_takes_is_named_as_ignored(capsys):
+    """``--body-point`` is the VMC's, ``--solver`` the QP's: said on stderr when nothing takes them."""
+    from tulip_qp.cli import build_parser, warn_unused_options
+
+    def warnings(*argv: str) -> str:
+        args = build_parser().parse_args(["simulate", "--model", "dipm", *argv])
+        warn_unused_options(args, [args.controller], "simulate")
+        return capsys.readouterr().err
+
+    assert "--body-point applies to the VMC controllers only; ignored" in warnings(
+        "--controller", "qp", "--body-point", "0.2"
+    )
+    assert "--solver applies to the QP and MPC controllers only; ignored" in warnings(
+        "--controller", "vmc-ankle", "--solver", "proxqp"
+    )
+    assert warnings("--controller", "qp", "--solver", "proxqp") == ""
+    assert warnings("--controller", "vmc-hip-ankle", "--body-point", "0.2") == ""

@@ -120,6 +120,21 @@ def _controller_options(args: argparse.Namespace, controller: str) -> dict:
     return {"solver": args.solver}
 
 
+def warn_unused_options(args: argparse.Namespace, controllers: list[str], command: str) -> None:
+    """Say on standard error which given controller options no chosen controller takes (they are ignored)."""
+    vmc = [name.startswith("vmc") for name in controllers]
+    unused = []
+    if not any(vmc):
+        given = [("--gains", args.gains != "table-7-2"), ("--body-point", args.body_point is not None)]
+        given.append(("--transition-time", args.transition_time is not None))
+        unused += [name for name, set_ in given if set_]
+    if all(vmc) and args.solver != "daqp":
+        unused.append("--solver")
+    for name in unused:
+        kind = "VMC" if name != "--solver" else "QP and MPC"
+        print(f"tulip-qp {command}: warning: {name} applies to the {kind} controllers only; ignored", file=sys.stderr)
+
+
 def add_search_options(parser: argparse.ArgumentParser) -> None:
     """The largest-push search's options, the same in every subcommand that searches (:mod:`tulip_qp.search`)."""
     parser.add_argument(
@@ -241,6 +256,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_output(out, "--out")
     check_output(args.json, "--json")
     robot = load_robot(args.model)
+    warn_unused_options(args, [args.controller], "simulate")
     controller = make_controller(args.controller, robot, **_controller_options(args, args.controller))
     if args.disturbance == "rod":
         from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse
@@ -287,6 +303,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Largest allowable impulse for each (model, controller)."""
     check_output(args.json, "--json")
     check_output(args.csv, "--csv")
+    warn_unused_options(args, list(args.controller), "sweep")
     jobs = []
     for model in args.model_list:
         # fail here with a clear message, not in a worker process once the searches have started
