@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import asdict
 
+from tulip_qp.cli import check_output
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 
@@ -34,13 +36,14 @@ FRICTIONS = (0.7, 0.5)
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"])
     parser.add_argument("--controllers", nargs="+", default=["mpc", "qp"])
     parser.add_argument("--frictions", nargs="+", type=float, default=list(FRICTIONS))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", default=None, help="write the rows here")
     args = parser.parse_args(argv)
+    check_output(args.json, "--json")
     jobs, labels = [], []
     for model in args.models:
         for controller in args.controllers:
@@ -90,4 +93,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except ValueError as error:  # a bad option, named with its value where it enters
+        print(f"mpc_floors.py: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
