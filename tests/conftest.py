@@ -38,8 +38,9 @@ SHARED_SETUP = {
 _GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module in modules}
 
 
-#: The numba kernels of ``tulip_qp`` cached on disk (``@njit(cache=True)``): state, observer, joint bounds,
-#: least squares, DAQP's two, the rigid contact's modes, MuJoCo's contact sums.
+#: The numba kernels a QP run on the free foot compiles and caches on disk (``@njit(cache=True)``): state,
+#: observer, joint bounds, least squares, DAQP's two, the rigid contact's modes, MuJoCo's contact sums (the
+#: simple models' three are compiled by the one worker that runs their tests).
 KERNELS = 8
 
 

@@ -15,7 +15,7 @@ foot frame (x forward, z up, origin at the ankle on the sole), SI units:
   x_CoP_des = x_ICP - K_p,ICP (x_ICP_des - x_ICP), tau_a = m g x_CoP_des, clipped
   to m g [l_r, l_f].
 - IPFM (section 5-2-2): the IPM whose point mass is the flywheel, with the
-  bang-bang flywheel torque of eq. 5-13 (see :class:`FlywheelSwitch`).
+  bang-bang flywheel torque of eq. 5-13 (see :func:`_flywheel_torque`).
 
 Equations of motion of the nonlinear models (theta: rod angle from the vertical,
 positive forward so that x_G = l sin(theta), z_G = l cos(theta); phi: absolute
@@ -62,6 +62,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
 
@@ -300,8 +301,9 @@ class SimpleTrajectory:
     model: str
 
 
-class FlywheelSwitch:
-    """Bang-bang flywheel torque of section 5-2-2 (eq. 5-13) for a batch of runs.
+@njit(cache=True)
+def _flywheel_torque(state, icp, phi, heel_x, toe_x, icp_desired, theta_max, inertia, tau_max, step):
+    """Bang-bang flywheel torque of section 5-2-2 (eq. 5-13) of one run; advances its switch by one step.
 
     Idle until the ICP leaves the foot; then full torque tau_max pushing the
     CoM back towards the foot (tau_f = -tau_max beyond the toe, +tau_max behind
@@ -312,61 +314,112 @@ class FlywheelSwitch:
     tau_max) for a flywheel at rest at phi turning in direction s, rounded down
     to whole steps, so that the flywheel stops at |phi| <= theta_max (T_max of
     eq. 5-17 for the first bang-bang from phi = 0).
+
+    ``state`` holds [phase, sign, allowed steps, steps counted] (phase: _IDLE, _ACCELERATE, _DECELERATE).
+    Returns tau_f (N m).
     """
-
-    def __init__(self, params: SimpleModelParams, size: int, step: float) -> None:
-        self.params = params
-        self.step = step
-        self.phase = np.full(size, _IDLE)
-        self.sign = np.zeros(size)
-        self.allowed = np.zeros(size, dtype=int)
-        self.count = np.zeros(size, dtype=int)
-
-    def __call__(self, icp: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        """Flywheel torque tau_f (N m) for this step; advances the switching state by one step."""
-        p = self.params
-        idle = self.phase == _IDLE
-        ahead, behind = idle & (icp > p.toe_x), idle & (icp < p.heel_x)
-        start = ahead | behind
-        if np.any(start):
-            sign = np.where(ahead, -1.0, 1.0)
-            budget = np.maximum(p.theta_max + sign * phi, 0.0)  # phi turns by -sign
-            allowed = np.floor(np.sqrt(p.flywheel_inertia * budget / p.tau_max) / self.step + 1e-9).astype(int)
-            go = start & (allowed >= 1)
-            self.phase[go] = _ACCELERATE
-            self.sign[go] = sign[go]
-            self.allowed[go] = allowed[go]
-            self.count[go] = 0
-        accelerating = self.phase == _ACCELERATE
-        back = np.where(self.sign < 0, icp <= p.icp_desired, icp >= p.icp_desired)
-        release = accelerating & ((self.count >= self.allowed) | back)
-        self.phase[release] = _DECELERATE
-        decelerating = self.phase == _DECELERATE
-        done = decelerating & (self.count <= 0)
-        self.phase[done] = _IDLE
-        accelerating = self.phase == _ACCELERATE
-        decelerating = self.phase == _DECELERATE
-        torque = p.tau_max * self.sign * (accelerating.astype(float) - decelerating.astype(float))
-        self.count[accelerating] += 1
-        self.count[decelerating] -= 1
-        return torque
-
-    @property
-    def idle(self) -> np.ndarray:
-        """True where no bang-bang is in progress."""
-        return self.phase == _IDLE
+    if state[0] == _IDLE and (icp > toe_x or icp < heel_x):
+        sign = -1.0 if icp > toe_x else 1.0
+        budget = max(theta_max + sign * phi, 0.0)  # phi turns by -sign
+        allowed = math.floor(math.sqrt(inertia * budget / tau_max) / step + 1e-9)
+        if allowed >= 1:
+            state[0], state[1], state[2], state[3] = _ACCELERATE, sign, allowed, 0.0
+    if state[0] == _ACCELERATE:
+        back = icp <= icp_desired if state[1] < 0 else icp >= icp_desired
+        if state[3] >= state[2] or back:
+            state[0] = _DECELERATE
+    if state[0] == _DECELERATE and state[3] <= 0:
+        state[0] = _IDLE
+    if state[0] == _ACCELERATE:
+        state[3] += 1.0
+        return tau_max * state[1]
+    if state[0] == _DECELERATE:
+        state[3] -= 1.0
+        return -tau_max * state[1]
+    return 0.0
 
 
-def ankle_torque(params: SimpleModelParams, icp: np.ndarray) -> np.ndarray:
-    """ICP control (eqs. 5-8 to 5-10): tau_a = m g x_CoP_des (N m), x_CoP_des clipped to [l_r, l_f]."""
-    cop = icp - params.icp_gain * (params.icp_desired - icp)
-    return params.mass * params.gravity * np.clip(cop, params.heel_x, params.toe_x)
-
-
-def _accelerations(params: SimpleModelParams, theta, tau_a, tau_f, force):
+@njit(cache=True)
+def _accelerations(theta, tau_a, tau_f, force, mass, gravity, length):
     """theta'' (rad/s^2) of the rod; see module docstring."""
-    m, g, length = params.mass, params.gravity, params.com_height
-    return (m * g * length * np.sin(theta) - tau_a + tau_f + force * length * np.cos(theta)) / (m * length**2)
+    return (mass * gravity * length * math.sin(theta) - tau_a + tau_f + force * length * math.cos(theta)) / (
+        mass * length**2
+    )
+
+
+@njit(cache=True)
+def _run_batch(theta, dtheta, peak, push, params, flywheel, n_steps, step, fall_angle, record):
+    """The batch's runs, stepped together until every one has fallen or settled (after the push).
+
+    ``push`` is (centre, sigma, end time) of the unit Gaussian (s); ``params`` is (m, g, l, omega_0,
+    K_p,ICP, x_ICP_des, l_r, l_f, I_Gy, theta_max, tau_max). Writes the trajectories into ``record``
+    (fields x steps x runs, or 0 steps) and returns (fell, settled, max |phi|, last step).
+    """
+    mass, gravity, length, omega0, icp_gain, icp_desired, heel_x, toe_x, inertia, theta_max, tau_max = params
+    centre, sigma, end_push = push
+    size = theta.size
+    phi, dphi = np.zeros(size), np.zeros(size)
+    tau_a, tau_f = np.zeros(size), np.zeros(size)
+    fell = np.zeros(size, dtype=np.bool_)
+    settled = np.zeros(size, dtype=np.bool_)
+    max_phi = np.zeros(size)
+    switches = np.zeros((size, 4))
+    recording = record.shape[1] > 0
+    last = 0
+    for k in range(n_steps + 1):
+        t = k * step
+        last = k
+        done = True
+        unit_force = math.exp(-((t - centre) ** 2) / (2.0 * sigma**2))
+        for j in range(size):
+            x, xd = length * math.sin(theta[j]), length * math.cos(theta[j]) * dtheta[j]
+            icp = x + xd / omega0
+            fell[j] = fell[j] or abs(theta[j]) >= fall_angle
+            cop = icp - icp_gain * (icp_desired - icp)  # ICP law, eqs. 5-8 to 5-10
+            tau_a[j] = mass * gravity * min(max(cop, heel_x), toe_x)
+            idle = True
+            if flywheel:
+                tau_f[j] = _flywheel_torque(
+                    switches[j], icp, phi[j], heel_x, toe_x, icp_desired, theta_max, inertia, tau_max, step
+                )
+                idle = switches[j, 0] == _IDLE
+            settled[j] = (
+                not fell[j]
+                and abs(icp - icp_desired) < SETTLED_ICP
+                and abs(xd) < SETTLED_SPEED
+                and idle
+                and abs(dphi[j]) < 1e-9
+            )
+            done = done and (fell[j] or settled[j])
+            if recording:
+                for field, value in enumerate(
+                    (t, x, xd, icp, tau_a[j] / (mass * gravity), phi[j], dphi[j], tau_f[j], tau_a[j])
+                ):
+                    record[field, k, j] = value
+                record[9, k, j] = peak[j] * unit_force
+        if k == n_steps or (t > end_push and not recording and done):
+            break
+        forces = [math.exp(-((t + c * step - centre) ** 2) / (2.0 * sigma**2)) for c in (0.0, 0.5, 1.0)]
+        for j in range(size):
+            th, dth, ta, tf = theta[j], dtheta[j], tau_a[j], tau_f[j]
+            k1v = _accelerations(th, ta, tf, peak[j] * forces[0], mass, gravity, length)
+            k1x = dth
+            k2x = dth + 0.5 * step * k1v
+            k2v = _accelerations(th + 0.5 * step * k1x, ta, tf, peak[j] * forces[1], mass, gravity, length)
+            k3x = dth + 0.5 * step * k2v
+            k3v = _accelerations(th + 0.5 * step * k2x, ta, tf, peak[j] * forces[1], mass, gravity, length)
+            k4x = dth + step * k3v
+            k4v = _accelerations(th + step * k3x, ta, tf, peak[j] * forces[2], mass, gravity, length)
+            theta[j] = th + step / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+            dtheta[j] = dth + step / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            ddphi = -tf / inertia  # constant over the step: RK4 is exact here
+            phi[j] = phi[j] + step * dphi[j] + 0.5 * step**2 * ddphi
+            dphi[j] = dphi[j] + step * ddphi
+            max_phi[j] = max(max_phi[j], abs(phi[j]))
+            if fell[j]:  # frozen runs that fell: keep them from overflowing
+                theta[j] = math.copysign(fall_angle, theta[j]) if theta[j] != 0.0 else 0.0
+                dtheta[j] = 0.0
+    return fell, settled, max_phi, last
 
 
 def _check_positive(**values: tuple[float, str]) -> None:
@@ -429,77 +482,31 @@ def simulate_batch(
         *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (com_x0, com_velocity0, impulse))
     )
     size = x0.size
-    length, omega0 = p.com_height, p.omega
+    length = p.com_height
     theta = np.arcsin(np.clip(x0 / length, -1.0, 1.0)).astype(float)
     dtheta = xd0 / (length * np.cos(theta))
-    phi, dphi = np.zeros(size), np.zeros(size)
-    shape = GaussianPush(peak=1.0, centre=centre, sigma=sigma)
     peak = impulse / (sigma * math.sqrt(2.0 * math.pi))
-    switch = FlywheelSwitch(p, size, step) if model == "ipfm" else None
-    end_push = shape.end_time if np.any(impulse != 0.0) else 0.0
+    end_push = GaussianPush(peak=1.0, centre=centre, sigma=sigma).end_time if np.any(impulse != 0.0) else 0.0
     n_steps = int(round((end_push + settle_time) / step))
-    fell = np.zeros(size, dtype=bool)
-    max_phi = np.zeros(size)
-    keys = TRAJECTORY_FIELDS
-    log = {key: [] for key in keys} if record else None
-    settled = np.zeros(size, dtype=bool)
-    k = 0
-    for k in range(n_steps + 1):
-        t = k * step
-        x, xd = length * np.sin(theta), length * np.cos(theta) * dtheta
-        icp = x + xd / omega0
-        fell |= np.abs(theta) >= fall_angle
-        tau_a = ankle_torque(p, icp)
-        tau_f = switch(icp, phi) if switch is not None else np.zeros(size)
-        idle = switch.idle if switch is not None else np.ones(size, dtype=bool)
-        settled = (
-            (~fell)
-            & (np.abs(icp - p.icp_desired) < SETTLED_ICP)
-            & (np.abs(xd) < SETTLED_SPEED)
-            & idle
-            & (np.abs(dphi) < 1e-9)
-        )
-        if record:
-            for key, value in zip(
-                keys,
-                (
-                    np.full(size, t),
-                    x,
-                    xd,
-                    icp,
-                    tau_a / (p.mass * p.gravity),
-                    phi,
-                    dphi,
-                    tau_f,
-                    tau_a,
-                    peak * shape.force(t),
-                ),
-                strict=True,
-            ):
-                log[key].append(np.array(value))
-        if k == n_steps or (t > end_push and not record and np.all(fell | settled)):
-            break
-        forces = [peak * shape.force(t + c * step) for c in (0.0, 0.5, 1.0)]
-        k1v = _accelerations(p, theta, tau_a, tau_f, forces[0])
-        k1x = dtheta
-        k2x = dtheta + 0.5 * step * k1v
-        k2v = _accelerations(p, theta + 0.5 * step * k1x, tau_a, tau_f, forces[1])
-        k3x = dtheta + 0.5 * step * k2v
-        k3v = _accelerations(p, theta + 0.5 * step * k2x, tau_a, tau_f, forces[1])
-        k4x = dtheta + step * k3v
-        k4v = _accelerations(p, theta + step * k3x, tau_a, tau_f, forces[2])
-        theta = theta + step / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-        dtheta = dtheta + step / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-        ddphi = -tau_f / p.flywheel_inertia  # constant over the step: RK4 is exact here
-        phi = phi + step * dphi + 0.5 * step**2 * ddphi
-        dphi = dphi + step * ddphi
-        max_phi = np.maximum(max_phi, np.abs(phi))
-        # frozen runs that fell: keep them from overflowing
-        theta = np.where(fell, np.sign(theta) * fall_angle, theta)
-        dtheta = np.where(fell, 0.0, dtheta)
+    record_steps = n_steps + 1 if record else 0
+    trajectories = np.zeros((len(TRAJECTORY_FIELDS), record_steps, size))
+    constants = (p.mass, p.gravity, length, p.omega, p.icp_gain, p.icp_desired, p.heel_x, p.toe_x)
+    constants += (p.flywheel_inertia, p.theta_max, p.tau_max)
+    fell, settled, max_phi, last = _run_batch(
+        theta,
+        dtheta,
+        peak,
+        (centre, sigma, end_push),
+        constants,
+        model == "ipfm",
+        n_steps,
+        step,
+        fall_angle,
+        trajectories,
+    )
     result = {"recovered": settled & ~fell, "fell": fell, "max_flywheel_angle": max_phi}
     if record:
-        result.update({key: np.array(values) for key, values in log.items()})
+        result.update(dict(zip(TRAJECTORY_FIELDS, trajectories[:, : last + 1], strict=True)))
     return result
 
 
@@ -550,9 +557,12 @@ def largest_impulse(
 ) -> float:
     """Largest forward push impulse (N s) at the CoM that the model recovers from, to ``resolution``.
 
-    A vectorised scan 0, scan_step, ... finds the first failure; bisection
-    between the last success and it narrows the bracket to ``resolution``;
-    the lower end (a recovered impulse) is returned.
+    Two vectorised batches: a scan 0, scan_step, ... finds the first failure; then every point a
+    bisection between the last success and it could visit (2^k - 1 points, k halvings to reach
+    ``resolution``) runs in one batch, and the point below the first failure among them (a
+    recovered impulse) is returned: a bisection's answer where the outcome is monotonic, the
+    lowest edge where it is not. One batch costs about what one run costs (the time goes into
+    numpy's per-step overhead), so this replaces k serial runs.
     """
     _check_positive(
         sigma=(sigma, "s"), resolution=(resolution, "N s"), scan_step=(scan_step, "N s"), upper=(upper, "N s")
@@ -564,13 +574,14 @@ def largest_impulse(
         raise ValueError(f"{model}: every impulse up to {upper} N s was recovered")
     high = float(scan[failed[0]])
     low = float(scan[failed[0] - 1]) if failed[0] > 0 else 0.0
-    while high - low > resolution:
-        middle = 0.5 * (low + high)
-        if simulate_batch(params, model, params.icp_desired, 0.0, middle, sigma)["recovered"][0]:
-            low = middle
-        else:
-            high = middle
-    return low
+    halvings = max(0, math.ceil(math.log2((high - low) / resolution)))
+    if halvings == 0:
+        return low
+    grid = low + (high - low) * np.arange(1, 2**halvings) / 2**halvings
+    failed = np.flatnonzero(~simulate_batch(params, model, params.icp_desired, 0.0, grid, sigma)["recovered"])
+    if failed.size == 0:
+        return float(grid[-1])
+    return float(grid[failed[0] - 1]) if failed[0] > 0 else low
 
 
 def largest_impulse_ipm(params: SimpleModelParams, sigma: float = DEFAULT_SIGMA) -> float:
