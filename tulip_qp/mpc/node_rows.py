@@ -102,9 +102,7 @@ class NodeRows:
         self._velocity = np.zeros((nodes, model.nv))
         self._acceleration = np.zeros((nodes, model.nv))
         self._force = np.zeros((nodes, model.nv))
-        self._dq = np.zeros((nodes, model.nv, len(planned)))
-        self._dv = np.zeros_like(self._dq)
-        self._da = np.zeros_like(self._dq)
+        self._derivatives = np.zeros((3, nodes, model.nv, model.nv))  # dtau/dq, dtau/dv, dtau/da per node
         self.set_foot(np.zeros(FOOT))
 
     def set_foot(self, foot: np.ndarray) -> None:
@@ -137,13 +135,14 @@ class NodeRows:
         nodes = len(q)
         self._configuration[:nodes, FOOT:], self._velocity[:nodes, FOOT:], self._acceleration[:nodes, FOOT:] = q, v, a
         model, data, planned = self.model, self.data, self.planned
-        force, dq, dv, da = self._force[:nodes], self._dq[:nodes], self._dv[:nodes], self._da[:nodes]
+        force, derivatives = self._force[:nodes], self._derivatives[:, :nodes]
         for k in range(nodes):
-            derivatives = pin.computeRNEADerivatives(
+            derivatives[:, k] = pin.computeRNEADerivatives(
                 model, data, self._configuration[k], self._velocity[k], self._acceleration[k]
             )
             force[k] = data.tau
-            dq[k], dv[k], da[k] = (derivative[:, planned] for derivative in derivatives)
+        # the planned columns once for all nodes: per node, three fancy-indexed copies cost more than RNEA
+        dq, dv, da = derivatives[..., planned]
         rows = self.wrench_map
         return (force - external) @ rows.T, rows @ dq, rows @ dv, rows @ da
 

@@ -65,6 +65,7 @@ from dataclasses import dataclass, fields
 
 import daqp
 import numpy as np
+from numba import njit
 
 from tulip_qp.model import Robot
 from tulip_qp.mpc.node_rows import NodeRows
@@ -72,6 +73,26 @@ from tulip_qp.mpc.terminal import TerminalIcp
 
 #: Terminal slacks in the decision vector: the ICP's (m) and the trunk's rate's (rad/s).
 SLACKS = 2
+
+
+@njit(cache=True)
+def node_sensitivities(point_C, point_D, Gq, Gv, Ga, accelerations, A):
+    """The node rows' block of the condensed QP in place: ``A[p m + r, j n + c] = C_pj Gq[p, r, c] + D_pj
+    Gv[p, r, c]`` (+ ``Ga[p, r, c]`` where ``j`` is point p's interval), since dq_p = C_p du, dv_p = D_p du.
+
+    Compiled (numba): as two einsums and a reshape this took a sixth of a plan.
+    """
+    points, rows, planned = Gq.shape
+    intervals = point_C.shape[1]
+    for p in range(points):
+        for r in range(rows):
+            row = p * rows + r
+            for j in range(intervals):
+                c_pj, d_pj = point_C[p, j], point_D[p, j]
+                for c in range(planned):
+                    A[row, j * planned + c] = c_pj * Gq[p, r, c] + d_pj * Gv[p, r, c]
+            for c in range(planned):
+                A[row, accelerations[p] * planned + c] += Ga[p, r, c]
 
 
 @dataclass(frozen=True)
@@ -273,7 +294,6 @@ class BalancePlanner:
         # the points of the node rows: state index and acceleration index of each
         self._point_state = np.concatenate([np.arange(N), np.arange(1, N + 1)])
         self._point_acceleration = np.concatenate([np.arange(N), np.arange(N)])
-        self._points = np.arange(2 * N)
         self._point_C = self.C[self._point_state]
         self._point_D = self.D[self._point_state]
         # the push is held over each interval, as its acceleration is; the plan starts one step after
@@ -356,10 +376,8 @@ class BalancePlanner:
             q_bar[states], v_bar[states], a_full[accelerations], self._decay[:, None] * external
         )
         # d row = Gq dq + Gv dv + Ga da with dq = C_k du, dv = D_k du
-        sensitivity = np.einsum("pj,pmn->pmjn", self._point_C, Gq) + np.einsum("pj,pmn->pmjn", self._point_D, Gv)
-        sensitivity[self._points, :, accelerations, :] += Ga
+        node_sensitivities(self._point_C, self._point_D, Gq, Gv, Ga, accelerations, A)
         rows = 2 * N * m
-        A[:rows, : N * n] = sensitivity.reshape(rows, N * n)
         rows_lower[:rows] = (node_lower - g).ravel()
         rows_upper[:rows] = (node_upper - g).ravel()
         planned_bar = q_bar[1:, self.planned].ravel()
