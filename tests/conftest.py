@@ -38,34 +38,52 @@ SHARED_SETUP = {
 _GROUP_OF = {module: group for group, modules in SHARED_SETUP.items() for module in modules}
 
 
-#: The numba kernels a QP run on the free foot compiles and caches on disk (``@njit(cache=True)``): state,
-#: observer, joint bounds, least squares, DAQP's two, the rigid contact's modes, MuJoCo's contact sums (the
-#: simple models' three are compiled by the one worker that runs their tests).
-KERNELS = 8
+#: Short runs that compile every numba kernel of the runs the tests make and cache it on disk
+#: (``@njit(cache=True)``), in two groups that share no kernel and take about as long: the QP's (state,
+#: observer, joint bounds, least squares, DAQP's two), the plan's, the compliant contact's and MuJoCo's;
+#: the rigid contact's (its mode enumeration alone, with numba's least squares, takes 15 s). The simple
+#: models' three are compiled by the one worker that runs their tests.
+WARM_UP = (
+    (
+        ("qp", {}),
+        ("mpc", {}),
+        ("vmc-ankle", {"contact": "foot", "contact_model": "compliant"}),
+        ("vmc-ankle", {"contact": "foot", "engine": "mujoco"}),
+    ),
+    (("vmc-ankle", {"contact": "foot"}),),
+)
+#: The kernels :data:`WARM_UP` compiles.
+KERNELS = 13
 
 
-def pytest_configure(config):
-    """Under ``pytest -n``, compile the numba kernels once in the controlling process when their cache
-    is cold (a fresh clone), so that the workers load them instead of each compiling them at once
-    (17 s per worker)."""
-    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
-        return
-    from importlib.util import find_spec
-    from pathlib import Path
-
-    package = Path(find_spec("tulip_qp").submodule_search_locations[0])
-    if len(list(package.rglob("__pycache__/*.nbi"))) >= KERNELS:
-        return
+def _warm_up(runs: tuple) -> None:
+    """Simulate 2 ms of each (controller, config options) of ``runs`` on dipm."""
     from tulip_qp.controllers import make_controller
     from tulip_qp.model import load_robot
     from tulip_qp.push import GaussianPush
     from tulip_qp.simulation import SimulationConfig, simulate
 
     robot = load_robot("dipm")
-    push = GaussianPush.from_impulse(1.0)
-    for engine in ("pinocchio", "mujoco"):
-        config = SimulationConfig(contact="foot", engine=engine)
-        simulate(robot, make_controller("qp", robot), push, config, duration=0.002)
+    for controller, options in runs:
+        config = SimulationConfig(**options)
+        simulate(robot, make_controller(controller, robot), GaussianPush.from_impulse(1.0), config, duration=0.002)
+
+
+def pytest_configure(config):
+    """Under ``pytest -n``, compile the numba kernels once, before the workers start, when their cache
+    is cold (a fresh clone): in two processes, one per group of :data:`WARM_UP` (25 s in one, 19 s in two), so that
+    the workers load them instead of each compiling them at once."""
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    from concurrent.futures import ProcessPoolExecutor
+    from importlib.util import find_spec
+    from pathlib import Path
+
+    package = Path(find_spec("tulip_qp").submodule_search_locations[0])
+    if len(list(package.rglob("__pycache__/*.nbi"))) >= KERNELS:
+        return
+    with ProcessPoolExecutor(len(WARM_UP)) as pool:
+        list(pool.map(_warm_up, WARM_UP))
 
 
 @pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist: unknown, and unused, without it

@@ -153,3 +153,28 @@ def test_tipping_time_agrees_with_mujoco():
     times = {engine: tipping_time(toe_run(engine)) for engine in ("pinocchio", "mujoco")}
     assert np.isfinite(times["pinocchio"])
     assert times["mujoco"] == pytest.approx(times["pinocchio"], rel=0.05)
+
+
+def test_heel_and_toe_states_and_ground_wrench_are_pinocchio_s(tulip):
+    """The compliant contact's compiled kinematics and wrench give what Pinocchio's frame calls give."""
+    from tulip_qp.plants.foot_contact import local_wrench
+
+    plant = PinocchioFootContact(tulip, SimulationConfig(contact="foot", contact_model="compliant"))
+    model, data = plant.model, plant.model.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q, v = rng.normal(size=model.nq), rng.normal(size=model.nv)
+        points, velocities = plant.point_states(q, v)
+        pin.forwardKinematics(model, data, q, v)
+        world = pin.Force.Zero()
+        forces = rng.normal(size=(2, 2))
+        for i, frame in enumerate(plant.points):
+            placement = pin.updateFramePlacement(model, data, frame)
+            velocity = pin.getFrameVelocity(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            assert points[i] == pytest.approx(placement.translation[[0, 2]], abs=1e-14)
+            assert velocities[i] == pytest.approx(velocity.linear[[0, 2]], abs=1e-13)
+            force = np.array([forces[i, 0], 0.0, forces[i, 1]])
+            world += pin.Force(force, np.cross(placement.translation, force))
+        wrench = np.empty(6)
+        local_wrench(data.oMi[plant.foot_joint].rotation, plant._offsets, forces, wrench)
+        assert wrench == pytest.approx(data.oMi[plant.foot_joint].actInv(world).vector, abs=1e-12)

@@ -28,6 +28,29 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def point_forces(points, velocities, anchors, ground_z, stiffness, damping, tangential_stiffness,
+                 tangential_damping, friction, forces, sliding):  # fmt: skip
+    """The module docstring's forces of each point into ``forces`` (N) and ``sliding``; NaN anchor: none yet.
+
+    Compiled (numba): in Python this was a third of a compliant free-foot step, four times a step.
+    """
+    for i in range(2):
+        depth = ground_z - points[i, 1]
+        if depth <= 0.0:
+            continue
+        normal = max(0.0, stiffness * depth - damping * velocities[i, 1])
+        anchor = points[i, 0] if np.isnan(anchors[i]) else anchors[i]
+        tangential = -tangential_stiffness * (points[i, 0] - anchor) - tangential_damping * velocities[i, 0]
+        limit = friction * normal
+        if abs(tangential) > limit:
+            tangential = limit if tangential > 0.0 else -limit
+            sliding[i] = True
+        forces[i, 0] = tangential
+        forces[i, 1] = normal
 
 
 @dataclass(frozen=True)
@@ -66,18 +89,11 @@ class CompliantContact:
         """
         p = self.parameters
         forces = np.zeros((2, 2))
-        sliding = np.zeros(2, dtype=bool)
-        for i in range(2):
-            depth = self.ground_z - points[i, 1]
-            if depth <= 0.0:
-                continue
-            normal = max(0.0, p.stiffness * depth - p.damping * velocities[i, 1])
-            anchor = points[i, 0] if np.isnan(self.anchors[i]) else self.anchors[i]
-            tangential = -p.tangential_stiffness * (points[i, 0] - anchor) - p.tangential_damping * velocities[i, 0]
-            limit = p.friction * normal
-            if abs(tangential) > limit:
-                tangential, sliding[i] = float(np.sign(tangential)) * limit, True
-            forces[i] = tangential, normal
+        sliding = np.zeros(2, dtype=np.bool_)
+        point_forces(
+            points, velocities, self.anchors, self.ground_z, p.stiffness, p.damping,
+            p.tangential_stiffness, p.tangential_damping, p.friction, forces, sliding,
+        )  # fmt: skip
         return forces, sliding
 
     def stored_energy(self, points: np.ndarray) -> float:

@@ -118,6 +118,36 @@ def mode_impulses(
     return False
 
 
+@njit(cache=True)
+def contact_step(inverse, jacobian, q, v, free_acceleration, h, gaps, mu, baumgarte, impulses, q_next, v_next):
+    """One semi-implicit Euler step with the contact impulses (module docstring), all in place.
+
+    ``inverse`` is M^-1 with its upper triangle filled (as Pinocchio leaves it), ``jacobian`` the
+    heel's and toe's rows x, z (4 x nv), ``gaps`` their heights above the ground (m). Writes the
+    impulses (N s), ``q_next = q + h v_next`` and ``v_next = v_free + M^-1 J^T lambda``; returns the
+    impulses' work (J), or NaN if no contact mode holds (then only the Delassus data are valid:
+    the caller solves by :meth:`RigidContact.solve` instead). Compiled (numba): as numpy products
+    of these 4 x 5 matrices the step cost three times Pinocchio's calls around it.
+    """
+    nv = v.size
+    for i in range(nv):  # Pinocchio fills the upper triangle only
+        for j in range(i):
+            inverse[i, j] = inverse[j, i]
+    mapped = inverse @ jacobian.T
+    v_free = v + h * free_acceleration
+    c_free = jacobian @ v_free
+    delassus = jacobian @ mapped
+    c_min = np.empty(2)
+    for point in range(2):
+        c_min[point] = -gaps[point] / h if gaps[point] > 0.0 else -baumgarte * gaps[point] / h
+    if not mode_impulses(delassus, c_free, c_min, mu, impulses):
+        return np.nan
+    v_next[:] = v_free + mapped @ impulses
+    q_next[:] = q + h * v_next
+    c_next = jacobian @ v_next
+    return impulses @ (c_free + c_next) / 2.0
+
+
 class RigidContact:
     """The two-point contact impulses by mode enumeration, PGS as a fallback (module docstring).
 

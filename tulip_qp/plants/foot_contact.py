@@ -23,17 +23,62 @@ laws (``config.contact_model``), ``config.substeps`` steps per control step
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from tulip_qp.contact import CompliantContact
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, rk4_step
 from tulip_qp.push import GaussianPush, PushApplicator
-from tulip_qp.rigid_contact import RigidContact
+from tulip_qp.rigid_contact import RigidContact, contact_step
 from tulip_qp.stops import MechanicalStops
 
 BASE = 3  # foot coordinates ahead of the joints
+
+
+@njit(cache=True)
+def rigid_points(rotation, translation, linear, angular, offsets, points, velocities) -> None:
+    """World ``[x, z]`` and ``[x', z']`` of points fixed at ``offsets`` (rows, m) in a body of placement
+    ``(rotation, translation)`` and velocity ``(linear, angular)`` in its own frame (m/s, rad/s).
+
+    Compiled (numba): as numpy on 2 x 3 arrays this cost three times Pinocchio's frame calls.
+    """
+    for i in range(offsets.shape[0]):
+        r = offsets[i]
+        swept = (
+            linear[0] + angular[1] * r[2] - angular[2] * r[1],
+            linear[1] + angular[2] * r[0] - angular[0] * r[2],
+            linear[2] + angular[0] * r[1] - angular[1] * r[0],
+        )
+        for column, axis in enumerate((0, 2)):
+            position, velocity = translation[axis], 0.0
+            for k in range(3):
+                position += rotation[axis, k] * r[k]
+                velocity += rotation[axis, k] * swept[k]
+            points[i, column] = position
+            velocities[i, column] = velocity
+
+
+@njit(cache=True)
+def local_wrench(rotation, offsets, forces, wrench) -> None:
+    """``[f, r x f]`` (N, N m; 6) in a body's frame of world forces ``forces`` (rows ``[f_x, f_z]``)
+    acting at points fixed at ``offsets`` (rows, m) in that body of world orientation ``rotation``."""
+    wrench[:] = 0.0
+    for i in range(offsets.shape[0]):
+        r = offsets[i]
+        f = (
+            rotation[0, 0] * forces[i, 0] + rotation[2, 0] * forces[i, 1],
+            rotation[0, 1] * forces[i, 0] + rotation[2, 1] * forces[i, 1],
+            rotation[0, 2] * forces[i, 0] + rotation[2, 2] * forces[i, 1],
+        )  # R^T [f_x, 0, f_z]
+        for k in range(3):
+            wrench[k] += f[k]
+        wrench[3] += r[1] * f[2] - r[2] * f[1]
+        wrench[4] += r[2] * f[0] - r[0] * f[2]
+        wrench[5] += r[0] * f[1] - r[1] * f[0]
 
 
 class PinocchioFootContact:
@@ -53,6 +98,11 @@ class PinocchioFootContact:
         self.contact_work = 0.0  # J, work of the rigid contact's impulses since reset (never positive)
         self.points = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
         self.foot_joint = 1
+        # heel and toe in the foot joint's frame (the free foot is the floating model's first body)
+        self._offsets = np.array([self.model.frames[frame].placement.translation for frame in self.points])
+        if any(self.model.frames[frame].parentJoint != self.foot_joint for frame in self.points):
+            raise ValueError("the heel and toe frames must be on the foot")
+        self._zero_forces = [pin.Force.Zero() for _ in range(self.model.njoints)]
         self.q = np.zeros(self.model.nq)
         self.v = np.zeros(self.model.nv)
         self.applicator: PushApplicator | None = None
@@ -101,15 +151,18 @@ class PinocchioFootContact:
         return self.q[:BASE].copy(), self.v[:BASE].copy()
 
     def point_states(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World ``[[x, z], ...]`` positions (m) and velocities (m/s) of heel and toe."""
-        model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v)
+        """World ``[[x, z], ...]`` positions (m) and velocities (m/s) of heel and toe.
+
+        Both are fixed in the foot's joint frame at offsets ``r``: ``p = t + R r`` and
+        ``p' = R (v + w x r)`` from the joint's placement ``(R, t)`` and its velocity ``(v, w)`` in
+        its own frame, one forward-kinematics pass (the frame calls cost more than the arithmetic).
+        """
+        pin.forwardKinematics(self.model, self.data, q, v)
+        placement, motion = self.data.oMi[self.foot_joint], self.data.v[self.foot_joint]
         points, velocities = np.empty((2, 2)), np.empty((2, 2))
-        for i, frame in enumerate(self.points):
-            placement = pin.updateFramePlacement(model, data, frame)
-            velocity = pin.getFrameVelocity(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
-            points[i] = placement.translation[[0, 2]]
-            velocities[i] = velocity[[0, 2]]
+        rigid_points(
+            placement.rotation, placement.translation, motion.linear, motion.angular, self._offsets, points, velocities
+        )
         return points, velocities
 
     def _acceleration(
@@ -128,15 +181,14 @@ class PinocchioFootContact:
             forces = self.contact.forces(points, velocities)[0]
         else:  # the push needs the placements only
             pin.forwardKinematics(model, data, q)
-        fext = [pin.Force.Zero() for _ in range(model.njoints)]
-        if force_x != 0.0:
-            fext = self.applicator.floating_external_forces(data, force_x)
+        fext = self._zero_forces if force_x == 0.0 else self.applicator.floating_external_forces(data, force_x)
         if contact:
-            # planar forces (f_x, 0, f_z) at (x, 0, z): moment (0, z f_x - x f_z, 0) about the world origin
-            linear = np.array([forces[:, 0].sum(), 0.0, forces[:, 1].sum()])
-            moment = float(points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1])
-            total = pin.Force(linear, np.array([0.0, moment, 0.0]))
-            fext[self.foot_joint] = fext[self.foot_joint] + data.oMi[self.foot_joint].actInv(total)
+            # the ground's forces on heel and toe as one wrench in the foot joint's frame
+            local = np.empty(6)
+            local_wrench(data.oMi[self.foot_joint].rotation, self._offsets, forces, local)
+            ground = pin.Force(local)
+            # the zero list's foot entry is overwritten each time; a push's list is the push's own
+            fext[self.foot_joint] = ground if fext is self._zero_forces else fext[self.foot_joint] + ground
         return np.array(pin.aba(model, data, q, v, generalised, fext))
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
@@ -174,14 +226,23 @@ class PinocchioFootContact:
             points[i] = pin.updateFramePlacement(model, data, frame).translation[::2]
         points = points.copy()
         inverse = pin.computeMinverse(model, data, q)
-        inverse[self._lower] = inverse.T[self._lower]  # Pinocchio fills the upper triangle only
-        mapped = inverse @ jacobian.T
-        v_free = v + h * free_acceleration
-        c_free = jacobian @ v_free
-        impulses = self.solver.solve(jacobian @ mapped, c_free, points[:, 1] - self.robot.sole_z, h)
-        self.v = v_free + mapped @ impulses
-        self.q = q + h * self.v
-        self.contact_work += self.solver.work(impulses, c_free, jacobian @ self.v)
+        gaps = points[:, 1] - self.robot.sole_z
+        impulses, q_next, v_next = np.empty(4), np.empty_like(q), np.empty_like(v)
+        work = contact_step(
+            inverse, jacobian, q, v, free_acceleration, h, gaps, self.solver.friction, self.solver.baumgarte,
+            impulses, q_next, v_next,
+        )  # fmt: skip
+        if math.isnan(work):  # no contact mode holds (never seen): projected Gauss-Seidel
+            inverse[self._lower] = inverse.T[self._lower]
+            mapped = inverse @ jacobian.T
+            v_free = v + h * free_acceleration
+            c_free = jacobian @ v_free
+            impulses = self.solver.solve(jacobian @ mapped, c_free, gaps, h)
+            v_next = v_free + mapped @ impulses
+            q_next = q + h * v_next
+            work = self.solver.work(impulses, c_free, jacobian @ v_next)
+        self.q, self.v = q_next, v_next
+        self.contact_work += work
         return points, impulses.reshape(2, 2) / h
 
     def energy(self) -> float:
