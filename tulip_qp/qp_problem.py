@@ -205,6 +205,16 @@ class QpProblem(_RowViews):
             if getattr(bound, "constant", False):
                 self.x_lower[bound.variables], self.x_upper[bound.variables] = bound.compute(None)
         self._varying_bounds = [b for b in self.bounds if not getattr(b, "constant", False)]
+        # each entry of lower_all / upper_all named by side (tulip_qp.active_constraints), "" if unnamed
+        self.labels = [("", "")] * (nx + constraint_rows)
+        for bound in self.bounds:
+            for variable, pair in zip(bound.variables.tolist(), getattr(bound, "labels", ()), strict=False):
+                self.labels[variable] = pair
+        start = nx
+        for constraint in self.constraints:
+            rows = len(constraint.lower)
+            self.labels[start : start + rows] = getattr(constraint, "labels", [("", "")] * rows)
+            start += rows
         self.H = np.zeros((nx, nx))
         self.g = np.zeros(nx)
         self._penalty_rows = self.A[self._penalty]

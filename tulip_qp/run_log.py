@@ -44,8 +44,10 @@ class RunLog:
     ``sole_height`` of heel and toe above the ground (m; > 0: lifted, < 0: the
     compliant ground's sinking). With a free foot, ``com``, ``icp``, ``cop``,
     ``cop_desired`` and ``push_point`` x are relative to the foot's x, as the
-    thesis measures them from the ankle. ``meta`` holds model, controller,
-    push, configuration and outcome.
+    thesis measures them from the ankle. ``active``: per step the bit mask of the
+    controller's constraints that were active (names in ``meta["constraint_names"]``,
+    :mod:`tulip_qp.active_constraints`; zeros in logs of older versions). ``meta``
+    holds model, controller, push, configuration and outcome.
     """
 
     t: np.ndarray
@@ -71,6 +73,7 @@ class RunLog:
     foot_v: np.ndarray
     contact_forces: np.ndarray
     sole_height: np.ndarray
+    active: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @property
@@ -120,6 +123,7 @@ class RunLog:
         steps = len(fields.get("t", ()))
         for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
             fields.setdefault(name, np.zeros((steps, width)))
+        fields.setdefault("active", np.zeros(steps, dtype=np.int64))  # logs written before the active sets
         missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
         if missing:
             raise ValueError(f"{path}: run log lacks {sorted(missing)}")
@@ -149,6 +153,7 @@ def empty_log(steps: int, nq: int) -> dict:
         "lift_off": np.zeros(steps, dtype=bool),
         "slipping": np.zeros(steps, dtype=bool),
         "solver_failed": np.zeros(steps, dtype=bool),
+        "active": np.zeros(steps, dtype=np.int64),
     }
     log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
     return log

@@ -359,6 +359,7 @@ class Simulator:
             log["cop_desired"][k] = status.desired_cop if status is not None else math.nan
             log["mode"][k] = MODES.index(status.mode) if status is not None and status.mode in MODES else 0
             log["solver_failed"][k] |= bool(status.solver_failed) if status is not None else False
+            log["active"][k] = getattr(status, "active", 0)
             log["push_force"][k] = push.force(t)
             log["push_point"][k] = push_point[0] - origin, push_point[1]
             log["ankle_saturated"][k] = report.ankle_saturated
@@ -407,6 +408,7 @@ class Simulator:
             "toe_x": robot.toe_x,
             "heel_x": robot.heel_x,
             "icp_desired": float(icp_desired),
+            "constraint_names": list(getattr(controller, "constraint_names", ())),
         }
         return RunLog(meta=meta, **trimmed)
 

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from tulip_qp.active_constraints import describe, intervals, limited_by
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
@@ -142,6 +143,9 @@ class SweepResult:
     ``"stored result"`` where the guards' outcomes came with the stored bracket instead of from runs.
     ``caveat`` says when the bracket is open: the search never fell (the limit is at least
     ``max_impulse_Ns``) or fell at every push (the limit is below ``first_fall_Ns``).
+    ``limited_by`` names the constraints that bound the limit, from the controller's active sets in the
+    first fallen and the last recovered run (:func:`tulip_qp.active_constraints.limited_by`): a list of
+    ``{constraint, t_start_s, t_end_s, active_s}``, empty if no push fell.
     """
 
     model: str
@@ -167,6 +171,7 @@ class SweepResult:
     monotonic: bool = True
     guards_from: str = "runs"
     caveat: str = ""
+    limited_by: list = field(default_factory=list)
 
 
 class _Evaluator:
@@ -197,6 +202,7 @@ class _Evaluator:
         log = self.simulator.run(self.controller, push, self.q0, decisive=self.decisive)
         checks = {
             "delivered_impulse_Ns": float(push.impulse),
+            "active_intervals": intervals(log.t, log.active, log.meta["constraint_names"]),
             "ankle_saturated_steps": int(log.ankle_saturated.sum()),
             "torque_saturated_steps": int(log.torque_saturated.sum()),
             "slipping_steps": int(log.slipping.sum()),
@@ -292,9 +298,11 @@ class _Search:
         path = self.bracket.walk()[0]
         checks: dict = {}
         delivered = {0.0: 0.0}
+        activity: dict[float, dict] = {}
         for impulse in path:
             point_checks = dict(self.bracket.outcomes[impulse][2])
             delivered[impulse] = point_checks.pop("delivered_impulse_Ns", impulse)
+            activity[impulse] = point_checks.pop("active_intervals", {})
             for key, value in point_checks.items():
                 if key.startswith("min_"):
                     checks[key] = min(checks.get(key, math.inf), value)
@@ -328,6 +336,7 @@ class _Search:
             monotonic=not self.bracket.guard_fell,
             guards_from="stored result" if self.bracket.guards_stored else "runs",
             caveat=_caveat(low, high, job.maximum),
+            limited_by=limited_by(activity[high], activity.get(low)) if high in activity else [],
         )
 
 
@@ -553,7 +562,8 @@ def format_table(results: list[SweepResult]) -> str:
     """
     header = (
         f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'push':<10} {'push model':<15}"
-        f" {'max impulse':>12} {'thesis':>7} {'CoP sat.':>9} {'fallbacks':>9} {'runs':>4}  first fall"
+        f" {'max impulse':>12} {'thesis':>7} {'CoP sat.':>9} {'fallbacks':>9} {'runs':>4}  {'limited by':<36}"
+        f" first fall"
     )
     lines = [header]
     for result in results:
@@ -563,10 +573,18 @@ def format_table(results: list[SweepResult]) -> str:
             f"{result.model:<8} {result.controller:<15} {result.contact:<7} {result.engine:<9} "
             f"{result.push_frame:<10} {result.push_model:<15} "
             f"{_limit_text(result):>12} {thesis:>7} {checks.get('ankle_saturated_steps', 0):>9} "
-            f"{checks.get('solver_failed_steps', 0):>9} {result.runs:>4}  {result.fall_reason}"
+            f"{checks.get('solver_failed_steps', 0):>9} {result.runs:>4}  {_limited_text(result):<36} "
+            f"{result.fall_reason}"
             + ("" if result.monotonic else " (not monotonic: a smaller push fell, this is the edge below it)")
         )
     return "\n".join(lines)
+
+
+def _limited_text(result: SweepResult) -> str:
+    """The first constraint that bound the limit and how many more there are (all in the JSON)."""
+    entries = result.limited_by
+    more = f" +{len(entries) - 1}" if len(entries) > 1 else ""
+    return describe(entries, most=1) + more
 
 
 def _limit_text(result: SweepResult) -> str:
@@ -599,4 +617,5 @@ def write_csv(results: list[SweepResult], path: str | Path) -> None:
         writer.writeheader()
         for row in rows:
             row["options"] = json.dumps(row["options"])
+            row["limited_by"] = json.dumps(row["limited_by"])
             writer.writerow(row)

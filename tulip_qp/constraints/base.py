@@ -16,7 +16,8 @@ class Constraint(Protocol):
     allocated when the constraint is built; a :class:`tulip_qp.qp_problem.QpProblem` replaces them
     by views of its stacked arrays, so that :meth:`compute` writes the step's values in place. A
     row that does not apply this step has infinite bounds (or, for a variable forced to a value,
-    equal ones).
+    equal ones). ``labels`` (optional) names each row's lower and upper side in the vocabulary of
+    :mod:`tulip_qp.active_constraints` (``""``: a row whose activity says nothing, e.g. an equality).
     """
 
     name: str
@@ -24,16 +25,19 @@ class Constraint(Protocol):
     C: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    labels: list[tuple[str, str]]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Write this step's rows and return ``(C, lower, upper)``."""
 
 
 class VariableBounds(Protocol):
-    """Bounds ``lower <= x[variables] <= upper`` built from the current :class:`StepState`."""
+    """Bounds ``lower <= x[variables] <= upper`` built from the current :class:`StepState`; ``labels`` as
+    for :class:`Constraint`, one pair per variable."""
 
     name: str
     variables: np.ndarray
+    labels: list[tuple[str, str]]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """This step's ``(lower, upper)``."""

@@ -33,6 +33,8 @@ class ContactForceConstraint:
         self.variables = np.array([layout.force(0, 1), layout.force(1, 1)])
         self.lower = np.full(2, minimum / layout.force_unit)
         self.upper = np.full(2, np.inf)
+        # the heel's normal force at its minimum puts the CoP at the toe, and the other way round
+        self.labels = [("cop at toe", ""), ("cop at heel", "")]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """Constant bounds."""

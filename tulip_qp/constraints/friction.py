@@ -29,6 +29,7 @@ class FrictionConstraint:
             self.C[2 * point + 1, [tangential, normal]] = -unit, -mu_used * unit
         self.lower = np.full(4, -np.inf)
         self.upper = np.zeros(4)
+        self.labels = [("", "friction heel")] * 2 + [("", "friction toe")] * 2
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Constant rows."""

@@ -292,6 +292,7 @@ class JointLimitConstraint:
         self._base = robot.base_dofs  # the state's gravity torques are the floating model's: foot first
         self._lower, self._upper = np.zeros(robot.nq), np.zeros(robot.nq)
         self.variables = np.arange(robot.nq)  # the accelerations lead x
+        self.labels = [(f"{name} range lower", f"{name} range upper") for name in robot.joint_names]
 
     def bounds(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """Per-joint (lower, upper) acceleration bounds (rad/s^2) from the state's q, v, ``M_jj`` and gravity.

@@ -39,12 +39,21 @@ class MechanicalStopConstraint:
         ``lambda_min`` (N m): how hard the stop must at least be pressed.
     damping
         ``d`` (1/s).
+    joint_names
+        The robot's joint names, for the rows' labels (:mod:`tulip_qp.active_constraints`).
     """
 
     name = "knee_stop"
     equality = False
 
-    def __init__(self, layout: QpLayout, joints: tuple[int, ...], minimum_torque: float, damping: float) -> None:
+    def __init__(
+        self,
+        layout: QpLayout,
+        joints: tuple[int, ...],
+        minimum_torque: float,
+        damping: float,
+        joint_names: tuple[str, ...] = (),
+    ) -> None:
         self.joints = tuple(joints)
         self.minimum_torque = minimum_torque
         self.damping = damping
@@ -55,6 +64,9 @@ class MechanicalStopConstraint:
             self.C[2 * index + 1, layout.nq + index] = 1.0
         self.lower = np.zeros(2 * count)
         self.upper = np.zeros(2 * count)
+        # the acceleration row is an equality exactly while the joint rests on its stop
+        names = [joint_names[joint] if joint < len(joint_names) else f"joint {joint}" for joint in self.joints]
+        self.labels = [pair for name in names for pair in ((f"{name} stop", f"{name} stop"), ("", ""))]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Bounds of this step (rows are constant)."""

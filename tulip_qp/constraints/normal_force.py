@@ -20,6 +20,7 @@ class NormalForceConstraint:
         self.C[0, [layout.force(0, 1), layout.force(1, 1)]] = layout.force_unit
         self.lower = np.array([minimum])
         self.upper = np.array([np.inf])
+        self.labels = [("normal force", "")]
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Constant row."""

@@ -41,6 +41,7 @@ class TorqueLimitConstraint:
         torque_columns(layout, stop_joints, self.C)
         self.lower = np.zeros(layout.nq)
         self.upper = np.zeros(layout.nq)
+        self.labels = [(f"{name} torque min", f"{name} torque max") for name in robot.joint_names]
         self.bind()
 
     def bind(self) -> None:

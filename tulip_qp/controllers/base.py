@@ -26,12 +26,16 @@ class ControllerStatus:
         The ICP the controller estimated (m).
     solver_failed : bool
         True when an optimisation failed and a fallback action was used.
+    active : int
+        Bit mask of the controller's ``constraint_names`` active this step (bit i: name i;
+        :mod:`tulip_qp.active_constraints`); 0 on a failed step.
     """
 
     mode: str = "ankle"
     desired_cop: float = math.nan
     icp: float = math.nan
     solver_failed: bool = False
+    active: int = 0
 
 
 class Controller(Protocol):
@@ -46,6 +50,8 @@ class Controller(Protocol):
 
     name: str
     status: ControllerStatus
+    #: The names behind ``status.active``'s bits (:mod:`tulip_qp.active_constraints`).
+    constraint_names: tuple[str, ...]
 
     def reset(self) -> None:
         """Forget internal state (mode, clocks, warm starts) before a new run."""

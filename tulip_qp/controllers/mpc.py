@@ -181,6 +181,7 @@ class MpcController:
             return [self.tracking]
 
         self.qp = QpController(robot, hip_locked, gains, solver, dt, strict, extra_tasks=tracking_task)
+        self.constraint_names = self.qp.constraint_names  # the 1 kHz QP's rows carry the status
         self.icp_desired = self.qp.icp_desired
         nominal = nominal_posture(robot, self.icp_desired)
         # the plan never counts on more friction than the QP may use (a floor's mu given in the gains)

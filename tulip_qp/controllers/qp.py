@@ -58,6 +58,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from tulip_qp.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.capture import cop_from_wrench
 from tulip_qp.constraints import (
     ContactForceConstraint,
@@ -198,12 +199,16 @@ class QpController:
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = [
             FootDynamics(layout),
-            MechanicalStopConstraint(layout, stops, gains.stop_torque_minimum, gains.stop_damping),
+            MechanicalStopConstraint(
+                layout, stops, gains.stop_torque_minimum, gains.stop_damping, tuple(robot.joint_names)
+            ),
             NormalForceConstraint(layout, gains.min_normal_force),
             FrictionConstraint(layout, gains.mu, gains.friction_margin),
             TorqueLimitConstraint(robot, layout, stops, reach=self.torque_rate),
         ]
         self.problem = QpProblem(layout, tasks, constraints, [self.contact_forces, self.joint_limits])
+        self.constraint_names = names_of(self.problem.labels)
+        self._label_bits = label_bits(self.problem.labels, self.constraint_names)
         self._force_columns = layout.forces
         self.reset()
 
@@ -275,8 +280,9 @@ class QpController:
         self.previous_tau = tau
         if self.observer is not None and self.observer.pending:
             self.observer.commit(tau)
+        active = 0 if failed or solution.active is None else active_mask(solution.active, *self._label_bits)
         self.status = ControllerStatus(
-            mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp), solver_failed=failed
+            mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp), solver_failed=failed, active=active
         )
         return tau
 

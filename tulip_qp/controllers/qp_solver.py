@@ -84,6 +84,27 @@ def daqp_active_set(multipliers: np.ndarray, active: np.ndarray) -> None:
             active[row] = DAQP_FREE
 
 
+@njit(cache=True)
+def multiplier_sides(multipliers: np.ndarray, sides: np.ndarray) -> None:
+    """Each row's active side from its multiplier: +1 upper (``lambda > 0``), -1 lower (``< 0``), 0 free
+    (a NaN multiplier too)."""
+    for row in range(len(multipliers)):
+        value = multipliers[row]
+        sides[row] = 1 if value > 0.0 else (-1 if value < 0.0 else 0)
+
+
+def bound_sides(problem, x: np.ndarray, tolerance: float = 1e-7) -> np.ndarray:
+    """Each entry of ``[x; C x]``'s active side from the primal solution alone (backends that return no
+    DAQP-ordered multipliers): +1 at its upper bound, -1 at its lower one (within ``tolerance``,
+    relative above 1), 0 inside; an entry with equal bounds counts as at its upper bound."""
+    values = np.concatenate([x, problem.C @ x])
+    upper, lower = problem.upper_all, problem.lower_all
+    slack = tolerance * np.maximum(1.0, np.abs(values))  # of the finite values: an infinite bound is never hit
+    at_upper = values >= upper - slack
+    at_lower = values <= lower + slack
+    return np.where(at_upper, 1, np.where(at_lower, -1, 0)).astype(np.int8)
+
+
 def available_backends() -> list[str]:
     """Installed backends this module can use (``daqp`` first)."""
     installed = list(qpsolvers.available_solvers)
@@ -93,11 +114,19 @@ def available_backends() -> list[str]:
 
 @dataclass
 class QpSolution:
-    """Result of one solve: ``x`` (None unless ``status`` is ``"solved"`` or ``"retried"``) and the backend used."""
+    """Result of one solve: ``x`` (None unless ``status`` is ``"solved"`` or ``"retried"``) and the backend used.
+
+    ``active`` gives, per entry of the problem's ``lower_all`` / ``upper_all`` (the variable bounds,
+    then the rows), the side it is active on: +1 upper, -1 lower, 0 free. ``multipliers`` are DAQP's
+    (``lambda > 0`` on an upper bound, ``< 0`` on a lower one), None for the other backends, whose
+    active sets come from the rows at their bounds (:func:`bound_sides`).
+    """
 
     x: np.ndarray | None
     status: str
     backend: str
+    active: np.ndarray | None = None
+    multipliers: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
@@ -131,22 +160,32 @@ class QpSolver:
         self._sense: np.ndarray | None = None
         self._warm = False
         self._certified_infeasible = False
+        self._multipliers: np.ndarray | None = None
         self.retries = 0
 
     def solve(self, problem, retry: bool = True) -> QpSolution:
         """Solve; on failure try the other exact backends if ``retry`` (module docstring)."""
         self._certified_infeasible = False
+        self._multipliers = None
         x = self._solve(self.backend, problem, warm=True)
         if x is not None:
-            return QpSolution(x, "solved", self.backend)
+            return self._solution(x, "solved", self.backend, problem)
         if retry and not self._certified_infeasible:
             for backend in RETRY_ORDER:
                 if backend != self.backend and backend in available_backends():
                     x = self._solve(backend, problem, warm=False)
                     if x is not None:
                         self.retries += 1
-                        return QpSolution(x, "retried", backend)
+                        return self._solution(x, "retried", backend, problem)
         return QpSolution(None, "failed", self.backend)
+
+    def _solution(self, x: np.ndarray, status: str, backend: str, problem) -> QpSolution:
+        """The solution with its active set: DAQP's multipliers' signs, else the rows at their bounds."""
+        if backend == "daqp" and self._multipliers is not None:
+            sides = np.empty(len(self._multipliers), dtype=np.int8)
+            multiplier_sides(self._multipliers, sides)
+            return QpSolution(x, status, backend, sides, self._multipliers)
+        return QpSolution(x, status, backend, bound_sides(problem, x))
 
     def _solve(self, backend: str, problem, warm: bool) -> np.ndarray | None:
         try:
@@ -183,6 +222,7 @@ class QpSolver:
             self._warm = False
             self._certified_infeasible = exitflag == DAQP_INFEASIBLE
             return None
+        self._multipliers = info["lam"]
         if warm:
             daqp_active_set(info["lam"], self._active)
             self._warm = True

@@ -88,6 +88,10 @@ class VmcController:
             self.knee_desired = robot.pitch_sign(robot.knee) * knee_desired
         self.body_point = robot.trunk_com_offset if body_point is None else np.asarray(body_point, float)
         self.data = robot.data()
+        # its saturations in the QP's vocabulary: the desired CoP clipped at a sole edge (eq. 6-4), a
+        # torque beyond the URDF effort (clipped by the actuators, not by the controller)
+        torque_names = [(f"{name} torque min", f"{name} torque max") for name in robot.joint_names]
+        self.constraint_names = ("cop at toe", "cop at heel", *(name for pair in torque_names for name in pair))
         self.reset()
 
     def reset(self) -> None:
@@ -165,7 +169,10 @@ class VmcController:
                 gains.knee_stiffness * (self.knee_desired - q[robot.knee]) - gains.knee_damping * v[robot.knee]
             )
         self.last_wrench = wrench
-        self.status = ControllerStatus(mode=self.mode, desired_cop=cop_des, icp=icp_x)
+        active = (cop_des >= robot.toe_x) | (cop_des <= robot.heel_x) << 1
+        for joint, (torque, effort) in enumerate(zip(tau.tolist(), robot.effort_limit.tolist(), strict=True)):
+            active |= (torque < -effort) << (2 + 2 * joint) | (torque > effort) << (3 + 2 * joint)
+        self.status = ControllerStatus(mode=self.mode, desired_cop=cop_des, icp=icp_x, active=int(active))
         return tau
 
     def body_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -181,13 +181,16 @@ class Plan:
     """One plan: joint trajectories on the grid, from the state it starts from.
 
     ``q`` and ``v`` (N + 1, nq) at the nodes, ``a`` (N, nq) over the intervals, ``times`` (N + 1,)
-    the nodes' times from the plan's start (s).
+    the nodes' times from the plan's start (s). ``multipliers`` are DAQP's of the plan's last QP (the
+    acceleration bounds, then the rows: node rows, ranges, speeds, terminal), ``lambda > 0`` on an
+    upper bound and ``< 0`` on a lower one.
     """
 
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
     times: np.ndarray
+    multipliers: np.ndarray | None = None
 
     def reference(self, elapsed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, v, a)`` of the plan ``elapsed`` seconds after its start; at rest at its end after the horizon."""
@@ -408,7 +411,7 @@ class BalancePlanner:
             + s.acceleration_weight * self._interval_weight * u_bar
         )
         self.sense[:] = 0
-        x, _, status, _ = daqp.solve(self.H, gradient, A, upper, lower, self.sense)
+        x, _, status, info = daqp.solve(self.H, gradient, A, upper, lower, self.sense)
         self.last_status = int(status)
         if status < 1 or not np.all(np.isfinite(x)):
             return None
@@ -417,4 +420,4 @@ class BalancePlanner:
         q, v = self.rollout(q0, v0, accelerations)
         a = np.zeros((N, len(q0)))
         a[:, self.planned] = accelerations
-        return Plan(q=q, v=v, a=a, times=self.times)
+        return Plan(q=q, v=v, a=a, times=self.times, multipliers=info["lam"])
