@@ -151,3 +151,46 @@ def _robot(name):
     from tulip_qp.model import load_robot
 
     return load_robot(name)
+
+
+def test_the_optimum_s_constraints_are_read_in_the_same_vocabulary(dipm):
+    """A synthetic optimum: a torque at its effort, the CoP at the toe and the hip at its range end are
+    named as the QP names them, for the steps they hold."""
+    from tulip_qp.explain import optimum_activity
+    from tulip_qp.optimal.trajectory import Trajectory
+
+    t = np.arange(0.0, 0.101, 0.001)
+    steps = len(t) - 1
+    tau = np.zeros((steps, dipm.nq))
+    tau[10:30, dipm.ankle] = dipm.effort_limit[dipm.ankle]
+    q = np.zeros((len(t), dipm.nq))
+    q[50:60, dipm.hip] = dipm.lower[dipm.hip]
+    wrench = np.tile([0.0, 100.0, 0.0], (steps, 1))
+    cop = np.full(steps, dipm.foot_middle_x)
+    cop[20:40] = dipm.toe_x
+    trajectory = Trajectory(t, q, np.zeros_like(q), tau, 5.0, np.zeros_like(tau), wrench, np.zeros(len(t)), cop)
+    activity = optimum_activity(dipm, trajectory, friction=0.7, min_normal_force=1.0)
+    ankle, hip = dipm.joint_names[dipm.ankle], dipm.joint_names[dipm.hip]
+    assert activity == {
+        f"{ankle} torque max": [[0.01, 0.03]],
+        "cop at toe": [[0.02, 0.04]],
+        f"{hip} range lower": [[0.05, 0.06]],
+    }
+
+
+def test_explain_sets_the_controller_beside_the_optimum(capsys):
+    """``tulip-qp explain`` on the stored dipm bound: the qp run falls at the bound's impulse, and the
+    comparison covers only the time until its fall; a missing bound is one line and exit code 2."""
+    from tulip_qp.cli import main
+    from tulip_qp.explain import explain
+
+    result = explain("dipm", "qp")
+    fall = float(result["outcome"].rsplit("t = ", 1)[1].split(" s")[0])
+    assert result["impulse_Ns"] == pytest.approx(result["bound_Ns"], abs=0.01)
+    assert "cop at toe" in result["optimum"] and "cop at toe" in result["controller_activity"]
+    for spans in result["optimum"].values():
+        assert spans[-1][1] <= fall + 0.002
+    assert result["differences"]
+    assert main(["explain", "--bound-dir", "/nonexistent/bounds"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "tulip-qp bound --model dipm" in error[0]

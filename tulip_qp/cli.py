@@ -42,6 +42,7 @@ PLUGINS = (
     "tulip_qp.experiment",
     "tulip_qp.optimal.cli",
     "tulip_qp.atlas.cli",
+    "tulip_qp.explain_cli",
 )
 
 
