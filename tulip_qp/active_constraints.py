@@ -19,6 +19,8 @@ Axehill 2022), or the rows at their bounds for the other backends.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -84,24 +86,28 @@ def intervals(t: np.ndarray, masks: np.ndarray, names: list[str] | tuple[str, ..
     return result
 
 
-def active_time(spans: list[list[float]]) -> float:
-    """Total length (s) of intervals."""
-    return sum(end - start for start, end in spans)
+def active_time(spans: list[list[float]], until: float = math.inf) -> float:
+    """Total length (s) of intervals, up to time ``until`` (s)."""
+    return sum(max(0.0, min(end, until) - start) for start, end in spans)
 
 
-def limited_by(fallen: dict[str, list[list[float]]], recovered: dict[str, list[list[float]]] | None) -> list[dict]:
+def limited_by(
+    fallen: dict[str, list[list[float]]], recovered: dict[str, list[list[float]]] | None, window: float = math.inf
+) -> list[dict]:
     """The constraints that bound a limit: active at least :data:`LONGER_BY` longer in the first fallen run
     (``fallen``, :func:`intervals` of its log) than in the last recovered one (``recovered``; None if no
-    push was recovered), at most :data:`MOST`, the longest first; where none is, the fallen run's
-    longest active constraints. Each is ``{constraint, t_start_s, t_end_s, active_s}``: its first
-    start, its last end and its total active time in the fallen run.
+    push was recovered), both counted up to ``window`` (s; the shorter run's end, so that a constraint
+    active all along does not count for the longer run), at most :data:`MOST`, the longest first; where
+    none is, the fallen run's longest active constraints. Ranked by how much longer they were active
+    in the fallen run; each is ``{constraint, t_start_s, t_end_s, active_s}``: its first start, its
+    last end and its total active time in the fallen run.
     """
     recovered = recovered or {}
-    longer = {
-        name: active_time(spans)
+    excess = {
+        name: active_time(spans, window) - active_time(recovered.get(name, []), window)
         for name, spans in fallen.items()
-        if active_time(spans) >= active_time(recovered.get(name, [])) + LONGER_BY
     }
+    longer = {name: value for name, value in excess.items() if value >= LONGER_BY}
     chosen = longer or {name: active_time(spans) for name, spans in fallen.items()}
     ranked = sorted(chosen, key=lambda name: (-chosen[name], name))[:MOST]
     return [
@@ -109,7 +115,7 @@ def limited_by(fallen: dict[str, list[list[float]]], recovered: dict[str, list[l
             "constraint": name,
             "t_start_s": fallen[name][0][0],
             "t_end_s": fallen[name][-1][1],
-            "active_s": round(chosen[name], 4),
+            "active_s": round(active_time(fallen[name]), 4),
         }
         for name in ranked
     ]

@@ -203,6 +203,7 @@ class _Evaluator:
         checks = {
             "delivered_impulse_Ns": float(push.impulse),
             "active_intervals": intervals(log.t, log.active, log.meta["constraint_names"]),
+            "active_until_s": float(log.t[-1]),
             "ankle_saturated_steps": int(log.ankle_saturated.sum()),
             "torque_saturated_steps": int(log.torque_saturated.sum()),
             "slipping_steps": int(log.slipping.sum()),
@@ -291,6 +292,17 @@ class _Search:
             raise RuntimeError("the search has not ended")
         return bracket
 
+    @staticmethod
+    def _limited_by(activity: dict, low: float, high: float) -> list[dict]:
+        """:func:`tulip_qp.active_constraints.limited_by` of the first fall and the last recovered push."""
+        if high not in activity:
+            return []
+        fallen, fallen_until = activity[high]
+        if low not in activity:
+            return limited_by(fallen, None)
+        recovered, recovered_until = activity[low]
+        return limited_by(fallen, recovered, min(fallen_until, recovered_until))
+
     def result(self) -> SweepResult:
         """The result of the ended sequence, its checks added up over its own points only."""
         job = self.job
@@ -302,7 +314,7 @@ class _Search:
         for impulse in path:
             point_checks = dict(self.bracket.outcomes[impulse][2])
             delivered[impulse] = point_checks.pop("delivered_impulse_Ns", impulse)
-            activity[impulse] = point_checks.pop("active_intervals", {})
+            activity[impulse] = point_checks.pop("active_intervals", {}), point_checks.pop("active_until_s", 0.0)
             for key, value in point_checks.items():
                 if key.startswith("min_"):
                     checks[key] = min(checks.get(key, math.inf), value)
@@ -336,7 +348,7 @@ class _Search:
             monotonic=not self.bracket.guard_fell,
             guards_from="stored result" if self.bracket.guards_stored else "runs",
             caveat=_caveat(low, high, job.maximum),
-            limited_by=limited_by(activity[high], activity.get(low)) if high in activity else [],
+            limited_by=self._limited_by(activity, low, high),
         )
 
 
