@@ -197,5 +197,5 @@ def test_main_job_refuses_a_bad_search_option_in_one_line(monkeypatch, tmp_path,
         runpy.run_path(str(script), run_name="__main__")
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.strip().splitlines() == [
-        "compare_vmc_qp.py: error: step must be finite and > 0 N s, got nan"
+        "tulip-qp compare: error: step must be finite and > 0 N s, got nan"
     ]

@@ -43,6 +43,7 @@ PLUGINS = (
     "tulip_qp.optimal.cli",
     "tulip_qp.atlas.cli",
     "tulip_qp.explain_cli",
+    "tulip_qp.compare",
 )
 
 
