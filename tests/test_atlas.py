@@ -128,7 +128,7 @@ BAD = {
     "--models": (["--models", "nowhere.urdf"], ["--models nowhere.urdf"]),
     "--controllers": (["--controllers", "pid"], ["--controllers", "'pid'"]),
     "--directions": (["--directions", "up"], ["--directions", "'up'"]),
-    "--gains": (["--gains", "table-1"], ["--gains", "'table-1'"]),
+    "--gain-sets": (["--gain-sets", "table-1"], ["--gain-sets", "'table-1'"]),
     "--solver": (["--controllers", "qp", "--solver", "nosuch"], ["--solver nosuch"]),
     "--step": (["--step", "0"], ["step", "0.0"]),
     "--max-impulse": (["--max-impulse", "nan"], ["max impulse", "nan"]),
@@ -276,4 +276,4 @@ def test_bound_columns_read_the_stored_bounds(tmp_path):
         "bound_note": "",
     }
     assert missing["bound_hip"] == "free" and missing["bound_Ns"] is None
-    assert "tulip-qp bound --model dipm --hip free --push-frame 0.2 --direction -1" in missing["bound_note"]
+    assert "tulip-qp bound --model dipm --hip free --push-frame 0.2 --direction backward" in missing["bound_note"]

@@ -68,7 +68,7 @@ def test_simulate_on_a_free_foot_reports_the_foot(tmp_path, capsys):
 
 def test_python_dash_m_entry_point():
     result = subprocess.run(
-        [sys.executable, "-m", "tulip_qp", "info", "--model", "tulip", "--json"],
+        [sys.executable, "-m", "tulip_qp", "info", "--model", "tulip", "--json", "-"],
         capture_output=True,
         text=True,
         check=True,
@@ -81,7 +81,7 @@ def test_simulate_an_experiment_grade_rod_hit_writes_log_and_json(tmp_path, caps
     out, summary = tmp_path / "run.npz", tmp_path / "run.json"
     argv = ["simulate", "--model", "tulip", "--controller", "vmc-ankle", "--gains", "table-9-1", "--impulse", "3"]
     argv += ["--disturbance", "rod", "--contact", "foot", "--actuator", "sea", "--sensing", "thesis"]
-    assert main([*argv, "--out", str(out), "--json", str(summary)]) == 0
+    assert main([*argv, "--log", str(out), "--json", str(summary)]) == 0
     data = json.loads(summary.read_text())
     # the rod delivers more than its eq. 8-6 impulse: it does not stop dead on the robot
     assert data["recovered"] is True and 3.1 < data["impulse_Ns"] < 3.6
@@ -121,7 +121,7 @@ def test_sweep_json_dash_is_standard_output(monkeypatch, capsys, tmp_path):
 
     monkeypatch.setattr(sweep, "_Evaluator", Threshold)
     monkeypatch.chdir(tmp_path)
-    argv = ["sweep", "--model", "dipm", "--controller", "vmc-ankle", "--quiet", "--workers", "1", "--json", "-"]
+    argv = ["sweep", "--models", "dipm", "--controllers", "vmc-ankle", "--quiet", "--workers", "1", "--json", "-"]
     assert main([*argv, "--no-cache"]) == 0
     out, err = capsys.readouterr()
     rows = json.loads(out)

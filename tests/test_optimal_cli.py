@@ -23,7 +23,7 @@ def test_bound_json_and_cache_round_trip(tmp_path):
     pytest.importorskip("casadi")
     for hip in ("free", "locked"):
         out = tmp_path / f"{hip}.json"
-        argv = ["bound", "--model", "dipm", "--hip", hip, "--json", str(out), "--cache-dir", str(tmp_path), *COARSE]
+        argv = ["bound", "--model", "dipm", "--hip", hip, "--json", str(out), "--bound-dir", str(tmp_path), *COARSE]
         assert main(argv) == 0
         record = json.loads(out.read_text())
         for key in ("model", "hip", "push_frame", "sigma_s", "bound_Ns", "certified_Ns", "grid", "solver_status"):

@@ -38,7 +38,7 @@ def paths(tmp_path_factory):
 
 
 SIM = ["simulate", "--model", "dipm", "--controller", "vmc-ankle"]
-SWEEP = ["sweep", "--model", "dipm", "--controller", "vmc-ankle", "--quiet", "--workers", "1"]
+SWEEP = ["sweep", "--models", "dipm", "--controllers", "vmc-ankle", "--quiet", "--workers", "1"]
 
 # (argv, words the one-line message must contain: the option's name and the bad value)
 CASES = {
@@ -50,7 +50,7 @@ CASES = {
     "simulate --sigma nan": ([*SIM, "--sigma", "nan"], ["sigma", "nan"]),
     "simulate --sigma nan --peak": ([*SIM, "--peak", "10", "--sigma", "nan"], ["sigma", "nan"]),
     "simulate --sigma text": ([*SIM, "--sigma", "wide"], ["--sigma", "'wide'"]),
-    "simulate --direction": ([*SIM, "--direction", "2"], ["--direction", "2"]),
+    "simulate --direction": ([*SIM, "--direction", "2"], ["--direction", "'2'"]),
     "simulate --gains": ([*SIM, "--gains", "table-1"], ["--gains", "'table-1'"]),
     "simulate --body-point": ([*SIM, "--body-point", "nan"], ["--body-point", "nan"]),
     "simulate --transition-time": ([*SIM, "--transition-time", "-1"], ["--transition-time", "-1.0"]),
@@ -79,7 +79,7 @@ CASES = {
     "simulate --peak": ([*SIM, "--peak", "-5"], ["peak", "-5.0"]),
     "simulate --impulse --peak": ([*SIM, "--impulse", "1", "--peak", "5"], ["--peak", "--impulse"]),
     "simulate rod --impulse": ([*SIM, "--disturbance", "rod", "--impulse", "30"], ["rod impulse", "30.0"]),
-    "simulate --out": ([*SIM, "--out", "UNDER_FILE"], ["--out", "UNDER_FILE"]),
+    "simulate --log": ([*SIM, "--log", "UNDER_FILE"], ["--log", "UNDER_FILE"]),
     "simulate --json": ([*SIM, "--json", "DIR"], ["--json", "DIR"]),
     # sweep
     "sweep --models": (["sweep", "--models", "dipm", "nowhere.urdf"], ["nowhere.urdf"]),
@@ -87,7 +87,7 @@ CASES = {
     "sweep --sigma": ([*SWEEP, "--sigma", "0"], ["sigma", "0.0"]),
     "sweep --friction": ([*SWEEP, "--friction", "-1"], ["friction", "-1.0"]),
     "sweep --substeps": ([*SWEEP, "--substeps", "0"], ["substeps", "0"]),
-    "sweep --controller": (["sweep", "--controller", "vmc-ankle", "pid"], ["--controller", "'pid'"]),
+    "sweep --controllers": (["sweep", "--controllers", "vmc-ankle", "pid"], ["--controllers", "'pid'"]),
     "sweep --step 0": ([*SWEEP, "--step", "0"], ["step", "0.0"]),
     "sweep --step nan": ([*SWEEP, "--step", "nan"], ["step", "nan"]),
     "sweep --step -1": ([*SWEEP, "--step", "-1"], ["step", "-1.0"]),
@@ -116,10 +116,10 @@ CASES = {
         ["--bound-dir", "no_such_bounds"],
     ),
     # empty output paths wrote nothing, or into the working directory
-    "simulate --out ''": ([*SIM, "--out", ""], ["--out is empty"]),
+    "simulate --log ''": ([*SIM, "--log", ""], ["--log is empty"]),
     "bound --json ''": (["bound", "--model", "dipm", "--json", ""], ["--json is empty"]),
     "bound --json under a file": (["bound", "--model", "dipm", "--json", "UNDER_FILE"], ["--json", "UNDER_FILE"]),
-    "bound --cache-dir a file": (["bound", "--model", "dipm", "--cache-dir", "FILE"], ["--cache-dir", "FILE"]),
+    "bound --bound-dir a file": (["bound", "--model", "dipm", "--bound-dir", "FILE"], ["--bound-dir", "FILE"]),
     "simple-models --out ''": (["simple-models", "--out", ""], ["--out is empty"]),
     "bound --grid-ms 1e-9": (["bound", "--model", "dipm", "--grid-ms", "1e-9"], ["--grid-ms", "1e-09"]),
     "bound --horizon 1e9": (["bound", "--model", "dipm", "--horizon", "1e9"], ["--horizon", "1e+09"]),

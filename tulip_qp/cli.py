@@ -17,16 +17,15 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+from tulip_qp.cli_options import add
 from tulip_qp.controllers import CONTROLLERS, make_controller
-from tulip_qp.controllers.gains import PRESETS, preset
+from tulip_qp.controllers.gains import preset
 from tulip_qp.model import ModelError, load_robot
-from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush, PushApplicator
+from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.simulation import (
     ACTUATORS,
     CONTACT_MODELS,
-    CONTACTS,
     COP_LIMITS,
-    ENGINES,
     SENSINGS,
     SimulationConfig,
     simulate,
@@ -137,27 +136,15 @@ def warn_unused_options(args: argparse.Namespace, controllers: list[str], comman
         print(f"tulip-qp {command}: warning: {name} applies to the {kind} controllers only; ignored", file=sys.stderr)
 
 
-def add_search_options(parser: argparse.ArgumentParser) -> None:
+def add_search_options(parser: argparse.ArgumentParser, command: str) -> None:
     """The largest-push search's options, the same in every subcommand that searches (:mod:`tulip_qp.search`)."""
-    parser.add_argument(
-        "--step", type=float, default=0.16, help="width of the start bracket from the estimate in N s (default 0.16)"
-    )
-    add_cache_options(parser)
+    add(parser, command, "--step")
+    add_cache_options(parser, command)
 
 
-def add_cache_options(parser: argparse.ArgumentParser) -> None:
+def add_cache_options(parser: argparse.ArgumentParser, command: str) -> None:
     """Where searches start from (``--cache``, ``--no-cache``) and how long their runs are (``--full-length``)."""
-    from tulip_qp.limit_cache import LIMITS_DIR
-
-    parser.add_argument(
-        "--cache",
-        default=str(LIMITS_DIR),
-        help="folder of stored search results to start from and to update (default: the repository's results/limits)",
-    )
-    parser.add_argument("--no-cache", action="store_true", help="start every search from the estimate; store nothing")
-    parser.add_argument(
-        "--full-length", action="store_true", help="run every push to its end, not only until its outcome is decided"
-    )
+    add(parser, command, "--cache", "--no-cache", "--full-length")
 
 
 def search_cache(args: argparse.Namespace) -> str | None:
@@ -168,18 +155,8 @@ def search_cache(args: argparse.Namespace) -> str | None:
     return args.cache
 
 
-def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", default="dipm", help="dipm, tulip (packaged URDFs) or a URDF path (default: dipm)")
-    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
-    parser.add_argument(
-        "--push-model",
-        default="force",
-        choices=PUSH_MODELS,
-        help="force: correct physics; thesis-printed: Appendix B-7d as printed (default: force)",
-    )
-    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
-    parser.add_argument("--direction", type=int, default=1, choices=(1, -1), help="+1 forward, -1 backward push")
-    parser.add_argument("--gains", default="table-7-2", choices=sorted(PRESETS), help="VMC gain preset")
+def _add_common(parser: argparse.ArgumentParser, command: str) -> None:
+    add(parser, command, "--push-frame", "--push-model", "--sigma", "--direction", "--gains")
     parser.add_argument(
         "--body-point",
         type=float,
@@ -189,30 +166,22 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--transition-time", type=float, default=None, help="VMC lunge-to-lock transition in s (default 0.5)"
     )
-    parser.add_argument("--solver", default="daqp", help="QP backend for qp controllers (default: daqp)")
+    add(parser, command, "--solver")
     parser.add_argument(
         "--cop-limit",
         default="true-fz",
         choices=COP_LIMITS,
-        help="true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g",
+        help="true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g (default true-fz)",
     )
     parser.add_argument(
         "--substeps", type=int, default=None, help="physics steps per 1 ms control step (default 1, free foot 4)"
     )
-    parser.add_argument(
-        "--contact",
-        default="fixed",
-        choices=CONTACTS,
-        help="fixed: the foot welded to the ground; foot: a free foot that can tip, slide or lift (default fixed)",
-    )
-    parser.add_argument(
-        "--engine", default="pinocchio", choices=ENGINES, help="physics engine (mujoco: pip install -e '.[mujoco]')"
-    )
+    add(parser, command, "--contact", "--engine")
     parser.add_argument(
         "--contact-model",
         default="rigid",
         choices=CONTACT_MODELS,
-        help="Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers)",
+        help="Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers) (default rigid)",
     )
     parser.add_argument("--friction", type=float, default=0.7, help="Coulomb friction coefficient (default 0.7)")
     parser.add_argument(
@@ -227,12 +196,12 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         choices=SENSINGS,
         help="ideal: the true state; thesis: encoders, filtered velocity, CoM drift (default ideal)",
     )
-    parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
+    add(parser, command, "--sensing-seed")
     parser.add_argument(
         "--disturbance",
         default="gaussian",
         choices=DISTURBANCES,
-        help="gaussian: eq. 4-3 push; rod: the thesis's disturbance rod, sized by its eq. 8-6 impulse",
+        help="gaussian: eq. 4-3 push; rod: the thesis's rod, sized by its eq. 8-6 impulse (default gaussian)",
     )
 
 
@@ -253,9 +222,9 @@ def _config(args: argparse.Namespace) -> SimulationConfig:
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run one push and save its log."""
     # np.savez adds the suffix, and the check is on the file it writes ('' is refused before it)
-    check_output(args.out, "--out")
-    out = args.out if args.out is None or args.out.endswith(".npz") else f"{args.out}.npz"
-    check_output(out, "--out")
+    check_output(args.log, "--log")
+    out = args.log if args.log is None or args.log.endswith(".npz") else f"{args.log}.npz"
+    check_output(out, "--log")
     check_output(args.json, "--json")
     robot = load_robot(args.model)
     warn_unused_options(args, [args.controller], "simulate")
@@ -277,7 +246,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     log = simulate(robot, controller, push, _config(args))
     summary = log.summary()
-    if args.out:
+    if args.log:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         summary["log"] = str(log.save(out))
     if args.json:
@@ -296,7 +265,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         f"{summary['torque_saturated_steps']}, solver fallbacks {summary['solver_failed_steps']}, "
         f"hip range {summary['hip_range_rad'][0]:.3f} .. {summary['hip_range_rad'][1]:.3f} rad"
     )
-    if args.out:
+    if args.log:
         print(f"  log written to {summary['log']}")
     return 0
 
@@ -305,13 +274,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Largest allowable impulse for each (model, controller)."""
     check_output(args.json, "--json")
     check_output(args.csv, "--csv")
-    warn_unused_options(args, list(args.controller), "sweep")
+    warn_unused_options(args, list(args.controllers), "sweep")
     jobs = []
-    for model in args.model_list:
+    for model in args.models:
         # fail here with a clear message, not in a worker process once the searches have started
         robot = load_robot(model)
         PushApplicator(robot, GaussianPush(0.0, frame=args.push_frame))
-        for controller in args.controller:
+        for controller in args.controllers:
             make_controller(controller, robot, **_controller_options(args, controller))
             jobs.append(
                 SweepJob(
@@ -351,6 +320,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     from tulip_qp.holding import holding_sides
     from tulip_qp.posture import nominal_posture
 
+    check_output(args.json, "--json")
     robot = load_robot(args.model)
     data = robot.data()
     import pinocchio as pin
@@ -374,8 +344,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     # can each joint hold the robot at its range limits within its effort (tulip_qp.holding)?
     holding = holding_sides(robot)
     if args.json:
-        print(json.dumps({**info, "holding": [side.to_dict() for side in holding]}, indent=2))
-    else:
+        text = json.dumps({**info, "holding": [side.to_dict() for side in holding]}, indent=2)
+        if args.json == "-":
+            print(text)
+        else:
+            _write_text(args.json, text)
+    if args.json != "-":
         for key, value in info.items():
             print(f"{key:>16}: {value}")
         print(f"{'holding':>16}: gravity at the range limits against the effort (tulip_qp.holding)")
@@ -390,35 +364,29 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True)
 
     simulate_parser = subparsers.add_parser("simulate", help="simulate one push and save its log")
-    _add_common(simulate_parser)
-    simulate_parser.add_argument("--controller", default="vmc-hip-ankle", choices=CONTROLLERS)
+    add(simulate_parser, "simulate", "--model")
+    _add_common(simulate_parser, "simulate")
+    simulate_parser.add_argument(
+        "--controller", default="vmc-hip-ankle", choices=CONTROLLERS, help="(default: vmc-hip-ankle)"
+    )
     size = simulate_parser.add_mutually_exclusive_group()
     size.add_argument("--impulse", type=float, default=None, help="push impulse in N s (default 5)")
     size.add_argument("--peak", type=float, default=None, help="push peak force in N")
-    simulate_parser.add_argument("--out", default=None, help="write the run log to this .npz file")
-    simulate_parser.add_argument("--json", default=None, help="write the run summary as JSON (- for stdout)")
+    simulate_parser.add_argument("--log", default=None, help="write the run log to this .npz file")
+    add(simulate_parser, "simulate", "--json", json="write the run summary as JSON (- for standard output)")
     simulate_parser.set_defaults(func=cmd_simulate)
 
     sweep_parser = subparsers.add_parser("sweep", help="largest allowable push per controller")
-    _add_common(sweep_parser)
-    sweep_parser.set_defaults(model=None)
-    sweep_parser.add_argument(
-        "--models", dest="model_list", nargs="+", default=None, help="several models (default: the --model value)"
-    )
-    sweep_parser.add_argument("--controller", nargs="+", default=["vmc-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
-    add_search_options(sweep_parser)
-    sweep_parser.add_argument(
-        "--max-impulse", type=float, default=None, help="largest impulse tried in N s (default 20, rod 10)"
-    )
-    sweep_parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    sweep_parser.add_argument("--json", default=None, help="write results as a JSON list (- for stdout)")
+    add(sweep_parser, "sweep", "--models", "--controllers")
+    _add_common(sweep_parser, "sweep")
+    add_search_options(sweep_parser, "sweep")
+    add(sweep_parser, "sweep", "--max-impulse", "--workers", "--json")
     sweep_parser.add_argument("--csv", default=None, help="write results as CSV")
-    sweep_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add(sweep_parser, "sweep", "--quiet")
     sweep_parser.set_defaults(func=cmd_sweep)
 
     info_parser = subparsers.add_parser("info", help="what the URDF gives (masses, limits, foot)")
-    info_parser.add_argument("--model", default="dipm", help="dipm, tulip or a URDF path")
-    info_parser.add_argument("--json", action="store_true", help="print JSON")
+    add(info_parser, "info", "--model", "--json")
     info_parser.set_defaults(func=cmd_info)
 
     for name in PLUGINS:
@@ -437,8 +405,6 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; bad input ends with a one-line error and exit code 2."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command == "sweep":
-        args.model_list = args.model_list or [args.model or "dipm"]
     if args.command == "simulate" and args.impulse is None and args.peak is None:
         args.impulse = 5.0
     try:

@@ -35,10 +35,11 @@ from dataclasses import asdict
 from pathlib import Path
 
 from tulip_qp.cli import add_search_options, search_cache
+from tulip_qp.cli_options import add
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.optimal.cache import hip_mode
-from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.push import GaussianPush
 from tulip_qp.simulation import SimulationConfig, simulate
 from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
 
@@ -53,37 +54,17 @@ def register(subparsers) -> argparse.ArgumentParser:
         help="the main job: every controller's largest push on both robots, fixed and free foot, both engines",
         description=__doc__.split("\n")[0],
     )
-    parser.add_argument(
-        "--models", nargs="+", default=["dipm", "tulip"], help="dipm, tulip or URDF paths (default: both)"
-    )
-    parser.add_argument(
-        "--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS, help="(default: all six)"
-    )
-    parser.add_argument("--solver", default="daqp", help="QP backend (daqp, proxqp, osqp, quadprog, clarabel)")
-    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
-    parser.add_argument("--push-model", default="force", choices=PUSH_MODELS, help="(default: force)")
-    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
+    add(parser, "compare", "--models", "--controllers", "--solver", "--push-frame", "--push-model", "--sigma")
     parser.add_argument(
         "--impulse",
         type=float,
         default=None,
         help="impulse of the played-back push (default: between the VMC's and the QP's limits)",
     )
-    add_search_options(parser)
-    parser.add_argument("--out", default="compare_output", help="output folder (default: compare_output)")
-    parser.add_argument("--json", default=None, help="write the table as JSON (the sweep's format)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    add_search_options(parser, "compare")
+    add(parser, "compare", "--out", "--json", "--workers", out="output folder (default: compare_output)")
     parser.add_argument("--no-playback", action="store_true", help="skip the playback runs, plots and HTML")
-    parser.add_argument(
-        "--engines",
-        nargs="+",
-        default=["pinocchio", "mujoco"],
-        choices=["pinocchio", "mujoco"],
-        help="(default: both, MuJoCo where installed)",
-    )
-    parser.add_argument(
-        "--contacts", nargs="+", default=["fixed", "foot"], choices=["fixed", "foot"], help="(default: both)"
-    )
+    add(parser, "compare", "--engines", "--contacts")
     parser.set_defaults(func=cmd_compare)
     return parser
 

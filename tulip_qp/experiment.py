@@ -337,6 +337,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``experiment`` subcommand."""
     from tulip_qp.cli import add_cache_options
+    from tulip_qp.cli_options import add
 
     parser = subparsers.add_parser(
         "experiment",
@@ -344,22 +345,21 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Largest allowable rod impulse with every effect of the real robot on, one effect at a time, "
         "and the QP in the same simulation, beside Table 9-3.",
     )
-    parser.add_argument("--model", default="tulip", help="tulip (default), dipm or a URDF path")
-    parser.add_argument(
-        "--engines",
-        nargs="+",
-        default=["pinocchio", "mujoco"],
-        choices=("pinocchio", "mujoco"),
-        help="engines of the QP table (default both)",
-    )
+    add(parser, "experiment", "--model", model="tulip (default: the thesis's experiment is on it), dipm or a URDF path")
+    add(parser, "experiment", "--engines", engines="engines of the QP table (default: both)")
     parser.add_argument(
         "--tables", nargs="+", default=list(TABLES), choices=TABLES, help="tables to run (default all four)"
     )
-    parser.add_argument("--sensing-seed", type=int, default=0, help="seed of the sensing noise (default 0)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    add_cache_options(parser)
-    parser.add_argument("--json", default=None, help="write every search as JSON (the sweep's format plus effects)")
-    parser.add_argument("--out", default=None, help="directory for Figs. 9-2, 9-4 and 9-6 (PNG and PDF)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add(parser, "experiment", "--sensing-seed", "--workers")
+    add_cache_options(parser, "experiment")
+    add(
+        parser,
+        "experiment",
+        "--json",
+        "--out",
+        "--quiet",
+        json="write every search as JSON (the sweep's format plus effects)",
+        out="folder for Figs. 9-2, 9-4 and 9-6 (PNG and PDF)",
+    )
     parser.set_defaults(func=cmd_experiment)
     return parser

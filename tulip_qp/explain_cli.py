@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from tulip_qp.controllers import CONTROLLERS
+from tulip_qp.cli_options import add
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
@@ -55,14 +55,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Run each controller at its stored bound's impulse (the hip-locked bound for *-ankle) and set "
         "the constraints it had active, step by step, beside those of the optimal motion, up to its fall.",
     )
-    parser.add_argument("--models", nargs="+", default=["dipm"], help="dipm, tulip or URDF paths (default: dipm)")
-    parser.add_argument(
-        "--controllers", nargs="+", default=["qp"], choices=CONTROLLERS, help="controllers (default: qp)"
-    )
-    parser.add_argument(
-        "--bound-dir", type=Path, default=None, help="where the bounds are stored (default: results/bounds)"
-    )
-    parser.add_argument("--json", default=None, help="write the results as JSON (- for stdout)")
-    parser.add_argument("--out", default=None, help="folder for one timeline figure per (model, controller)")
+    add(parser, "explain", "--models", "--controllers", "--bound-dir", "--json")
+    add(parser, "explain", "--out", out="folder for one timeline figure per (model, controller)")
     parser.set_defaults(func=cmd_explain)
     return parser

@@ -106,6 +106,9 @@ class GaussianPush:
         return self.direction * self.peak * math.exp(-((t - self.centre) ** 2) / (2.0 * self.sigma**2))
 
 
+#: Push directions by name: forward towards the toe (+1), backward towards the heel (-1).
+DIRECTIONS = {"forward": 1, "backward": -1}
+
 #: Widest push (s): +-3 sigma = 6 s is a lean, not a push, and a run's length grows with it.
 MAX_SIGMA = 1.0
 

@@ -91,24 +91,24 @@ def cmd_simple_models(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``simple-models`` subcommand to an argparse subparsers object."""
+    from tulip_qp.cli_options import add
+
     parser = subparsers.add_parser(
         "simple-models",
         help="thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
         description="Largest forward push at the CoM of the IPM (ankle strategy) and IPFM (bang-bang flywheel), "
         "the LIPFM band and the locked-joint bound (eq. A-6), beside the thesis's Table 5-5.",
     )
-    parser.add_argument(
+    add(
+        parser,
+        "simple-models",
         "--model",
-        default="thesis",
-        help="thesis (Tables 5-1..5-4, default), dipm, tulip or a URDF path (parameters from the URDF)",
-    )
-    parser.add_argument(
         "--sigma",
-        type=float,
-        default=DEFAULT_SIGMA,
-        help="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)",
+        "--out",
+        "--json",
+        model="thesis (Tables 5-1..5-4, default), dipm, tulip or a URDF path (parameters from the URDF)",
+        sigma="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)",
+        out="folder for figures 5-2, 5-8, 5-9 (PNG and PDF)",
     )
-    parser.add_argument("--out", default=None, help="directory for figures 5-2, 5-8, 5-9 (PNG and PDF)")
-    parser.add_argument("--json", default=None, help="write the results as JSON to this path")
     parser.set_defaults(func=cmd_simple_models)
     return parser

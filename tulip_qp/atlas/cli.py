@@ -11,11 +11,9 @@ import json
 import sys
 from pathlib import Path
 
-from tulip_qp.atlas.grid import DIRECTIONS, build_grid
-from tulip_qp.controllers import CONTROLLERS
+from tulip_qp.atlas.grid import build_grid
+from tulip_qp.cli_options import add
 from tulip_qp.controllers.gains import PRESETS
-from tulip_qp.push import DEFAULT_SIGMA
-from tulip_qp.simulation import CONTACTS, ENGINES
 
 
 def _grid(args: argparse.Namespace) -> list:
@@ -25,11 +23,11 @@ def _grid(args: argparse.Namespace) -> list:
         args.controllers,
         args.push_heights,
         args.directions,
-        args.gains,
+        args.gain_sets,
         solver=args.solver,
         sigma=args.sigma,
         step=args.step,
-        maximum=args.max_impulse,
+        maximum=20.0 if args.max_impulse is None else args.max_impulse,
         tolerance=args.tolerance,
         contact=args.contact,
         engine=args.engine,
@@ -83,7 +81,7 @@ def cmd_atlas(args: argparse.Namespace) -> int:
     if args.bound:
         import tulip_qp.atlas.bound  # noqa: F401 - here, before any search, if tulip_qp.optimal is missing
     if args.bound_dir is not None and not Path(args.bound_dir).is_dir():
-        raise ValueError(f"--bound-dir {args.bound_dir}: no such folder of stored bounds (tulip-qp bound --cache-dir)")
+        raise ValueError(f"--bound-dir {args.bound_dir}: no such folder of stored bounds (tulip-qp bound --bound-dir)")
     jobs = _grid(args)
     cache = Path(args.out) / "cache"
     try:
@@ -119,37 +117,30 @@ def register(subparsers) -> argparse.ArgumentParser:
         "OUT/atlas.csv (one row per combination), OUT/ranking.md, OUT/run.json and the figures. "
         "Needs Dask: pip install -e '.[atlas]'.",
     )
-    parser.add_argument("--models", nargs="+", default=["dipm"], help="dipm, tulip or URDF paths (default: dipm)")
-    parser.add_argument(
-        "--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS, help="(default: all)"
-    )
+    add(parser, "atlas", "--models", "--controllers")
     parser.add_argument(
         "--push-heights",
         nargs="+",
         default=["push"],
         help="push points: heights above the hip in m on the trunk, or frames on the trunk (default: push)",
     )
+    add(parser, "atlas", "--directions")
     parser.add_argument(
-        "--directions", nargs="+", default=list(DIRECTIONS), choices=tuple(DIRECTIONS), help="(default: both)"
-    )
-    parser.add_argument(
-        "--gains",
+        "--gain-sets",
         nargs="+",
         default=["table-7-2"],
         choices=sorted(PRESETS),
-        help="VMC gain presets (default table-7-2)",
+        help="VMC gain presets, several (default table-7-2)",
     )
-    parser.add_argument("--solver", default="daqp", help="QP backend of the qp controllers (default: daqp)")
-    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
-    parser.add_argument(
-        "--step", type=float, default=0.16, help="width of the start bracket from the estimate in N s (default 0.16)"
-    )
-    parser.add_argument("--max-impulse", type=float, default=20.0, help="largest impulse tried in N s (default 20)")
+    add(parser, "atlas", "--solver", "--sigma", "--step", "--max-impulse")
     parser.add_argument("--tolerance", type=float, default=0.01, help="bisection tolerance in N s (default 0.01)")
-    parser.add_argument("--contact", default="fixed", choices=CONTACTS, help="fixed or foot (default fixed)")
-    parser.add_argument("--engine", default="pinocchio", choices=ENGINES, help="physics engine (default pinocchio)")
-    parser.add_argument(
-        "--workers", type=int, default=None, help="worker processes of the local cluster (default: the core count)"
+    add(
+        parser,
+        "atlas",
+        "--contact",
+        "--engine",
+        "--workers",
+        workers="worker processes of the local cluster (default: all cores)",
     )
     parser.add_argument(
         "--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://host:8786 (default: local)"
@@ -160,12 +151,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     parser.add_argument(
         "--bound", action="store_true", help="add the stored bounds of tulip-qp bound (fixed foot) to each row"
     )
-    parser.add_argument(
-        "--bound-dir", type=Path, default=None, help="where tulip-qp bound stored them (default: results/bounds)"
-    )
+    add(parser, "atlas", "--bound-dir")
     parser.add_argument("--out", required=True, help="folder of atlas.csv, ranking.md, run.json and cache/")
     parser.add_argument("--figures", default=None, help="folder of the figures (default: --out)")
-    parser.add_argument("--json", default=None, help="also write the rows as a JSON list to this file")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add(parser, "atlas", "--json", "--quiet", json="also write the rows as a JSON list to this file")
     parser.set_defaults(func=cmd_atlas)
     return parser

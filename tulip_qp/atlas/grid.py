@@ -16,13 +16,11 @@ import numpy as np
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import PRESETS
 from tulip_qp.model import ModelError, Robot, load_robot, resolve_urdf
-from tulip_qp.push import DEFAULT_SIGMA, GaussianPush, PushApplicator, push_height
+from tulip_qp.push import DEFAULT_SIGMA, DIRECTIONS, GaussianPush, PushApplicator, push_height
 from tulip_qp.simulation import CONTACTS, ENGINES, SimulationConfig
 from tulip_qp.sweep import SweepJob
 
-#: Push directions by name: +1 towards the toe (+x), -1 towards the heel.
-DIRECTIONS = {"forward": 1, "backward": -1}
-#: Controllers that take a VMC gain preset (``--gains``); the others run once per grid cell.
+#: Controllers that take a VMC gain preset (``--gain-sets``); the others run once per grid cell.
 VMC_CONTROLLERS = ("vmc-ankle", "vmc-hip-ankle")
 
 
@@ -163,7 +161,7 @@ def build_grid(
     models, controllers, push_points, directions, gains
         The values of ``--models``, ``--controllers``, ``--push-heights`` (heights above the hip
         in m, as floats or strings, or frame names on the trunk), ``--directions`` (``forward``,
-        ``backward``) and ``--gains`` (VMC presets).
+        ``backward``) and ``--gain-sets`` (VMC presets).
     solver
         QP backend of the QP controllers.
     sigma
@@ -181,7 +179,7 @@ def build_grid(
     _unique("--models", models)
     _unique("--controllers", controllers, CONTROLLERS)
     _unique("--directions", directions, tuple(DIRECTIONS))
-    _unique("--gains", gains, tuple(PRESETS))
+    _unique("--gain-sets", gains, tuple(PRESETS))
     _unique("--contact", [contact], CONTACTS)
     _unique("--engine", [engine], ENGINES)
     points = [parse_push_point(token) for token in push_points]

@@ -65,7 +65,7 @@ def load_bound(settings: BoundSettings, directory: Path | None = None) -> dict:
     if not path.is_file():
         frame = "" if settings.push_frame == "push" else f" --push-frame {settings.push_frame}"
         sigma = "" if settings.sigma == DEFAULT_SIGMA else f" --sigma {settings.sigma}"
-        direction = "" if settings.direction == 1 else f" --direction {settings.direction}"
+        direction = "" if settings.direction == 1 else " --direction backward"
         raise BoundNotCachedError(
             f"no stored bound for {settings.model} (hip {settings.hip}) with these push settings in {path.parent}: "
             f"run tulip-qp bound --model {settings.model} --hip {settings.hip}{frame}{sigma}{direction}"

@@ -11,8 +11,6 @@ import json
 import sys
 from pathlib import Path
 
-from tulip_qp.push import DEFAULT_SIGMA
-
 #: The trajectory grid's finest and coarsest steps (s) and the longest horizon (s) the bound accepts.
 MIN_GRID_S, MAX_GRID_S, MAX_HORIZON_S = 1e-3, 0.1, 10.0
 
@@ -24,7 +22,7 @@ def cmd_bound(args: argparse.Namespace) -> int:
 
     check_output(args.json, "--json")
     if not args.no_cache:
-        check_output(args.cache_dir, "--cache-dir", directory=True)
+        check_output(args.bound_dir, "--bound-dir", directory=True)
     require_ipopt()
     from tulip_qp.optimal.bound import compute_bound
     from tulip_qp.optimal.cache import store_bound
@@ -57,7 +55,7 @@ def cmd_bound(args: argparse.Namespace) -> int:
     )
     record = result.to_json()
     if not args.no_cache:
-        record["cache_file"] = str(store_bound(record, trajectory, settings, args.cache_dir))
+        record["cache_file"] = str(store_bound(record, trajectory, settings, args.bound_dir))
     if args.json:
         text = json.dumps(record, indent=2)
         if args.json == "-":
@@ -85,6 +83,8 @@ def cmd_bound(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``bound`` subcommand to an argparse subparsers object."""
+    from tulip_qp.cli_options import add
+
     parser = subparsers.add_parser(
         "bound",
         help="largest push any torque history within the limits recovers from (trajectory optimisation)",
@@ -92,13 +92,14 @@ def register(subparsers) -> argparse.ArgumentParser:
         "fixed foot (CasADi + IPOPT, direct multiple shooting on the simulator's RK4), refine the grid, and "
         "certify the optimum by replaying it in the simulator. Needs CasADi: pip install -e '.[bound]'.",
     )
-    parser.add_argument("--model", default="dipm", help="dipm, tulip (packaged URDFs) or a URDF path (default: dipm)")
+    add(parser, "bound", "--model")
     parser.add_argument(
-        "--hip", default="free", choices=("free", "locked"), help="free: hip-ankle strategy; locked: ankle strategy"
+        "--hip",
+        default="free",
+        choices=("free", "locked"),
+        help="free: hip-ankle strategy; locked: ankle strategy (default free)",
     )
-    parser.add_argument("--push-frame", default="push", help="frame the push acts at, or trunk_com (default: push)")
-    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="Gaussian push width in s (default 0.08/6)")
-    parser.add_argument("--direction", type=int, default=1, choices=(1, -1), help="+1 forward, -1 backward push")
+    add(parser, "bound", "--push-frame", "--sigma", "--direction")
     parser.add_argument(
         "--grid-ms",
         type=float,
@@ -111,14 +112,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-certify", action="store_true", help="skip the replay in the simulator")
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the onset-sensitivity solves")
-    parser.add_argument(
-        "--cache-dir",
-        type=Path,
-        default=None,
-        help="where bounds are stored (default: the repository's results/bounds)",
-    )
-    parser.add_argument("--no-cache", action="store_true", help="do not store the bound")
-    parser.add_argument("--json", default=None, help="write the result as JSON to this path (- for stdout)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    add(parser, "bound", "--bound-dir", bound_dir="where to store the bound (default: the repository's results/bounds)")
+    add(parser, "bound", "--no-cache", no_cache="do not store the bound")
+    add(parser, "bound", "--json", "--quiet")
     parser.set_defaults(func=cmd_bound)
     return parser

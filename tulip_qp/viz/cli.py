@@ -188,6 +188,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``view`` and ``plot`` subcommands to an argparse ``subparsers`` object."""
+    from tulip_qp.cli_options import add
+
     view = subparsers.add_parser("view", help="side-by-side meshcat playback of run logs (HTML file or live server)")
     view.add_argument("runs", nargs="+", help="run logs (.npz) written by 'tulip-qp simulate' or RunLog.save")
     view.add_argument(
@@ -198,7 +200,9 @@ def register(subparsers) -> None:
     view.add_argument("--fps", type=float, default=50.0, help="animation frames per second (default 50)")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)")
     view.add_argument("--duration", type=float, default=None, help="simulated seconds shown (default: longest run)")
-    view.add_argument("--fall-time", type=float, default=2.0, help="seconds a fallen robot is shown tipping over")
+    view.add_argument(
+        "--fall-time", type=float, default=2.0, help="seconds a fallen robot is shown tipping over (default 2)"
+    )
     view.add_argument("--once", action="store_true", help="the page's loop switch starts off")
     view.add_argument(
         "--autoplay", action="store_true", help="start playing (once) on load; else the page opens paused at t = 0"
@@ -209,14 +213,14 @@ def register(subparsers) -> None:
     view.add_argument("--screenshot", default=None, metavar="PNG", help="the page as --window shows it at --at s")
     view.add_argument("--window", default="1400x800", help="window size of --screenshot (default 1400x800)")
     view.add_argument("--at", type=float, default=1.0, help="simulated time of --screenshot in s (default 1)")
-    view.add_argument("--json", default=None, metavar="PATH", help="machine-readable summary to PATH ('-' = stdout)")
+    add(view, "view", "--json", json="machine-readable summary to this file (- for standard output)")
     view.set_defaults(func=cmd_view)
 
     plot = subparsers.add_parser("plot", help="thesis-style figures (PNG and PDF) of run logs")
     plot.add_argument("runs", nargs="*", help="run logs (.npz)")
     plot.add_argument("--out", required=True, help="output folder")
     plot.add_argument("--results", default=None, help="sweep JSON (list of {model, controller, max_impulse_Ns, ...})")
-    plot.add_argument("--json", default=None, metavar="PATH", help="machine-readable summary to PATH ('-' = stdout)")
+    add(plot, "plot", "--json", json="machine-readable summary to this file (- for standard output)")
     plot.set_defaults(func=cmd_plot)
 
 
