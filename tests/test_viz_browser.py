@@ -165,8 +165,8 @@ def test_picture_changes_between_0_and_1_s(page):
     assert colour_mask(early, (51, 102, 204), 40).sum() > 500
     changed = np.any(np.abs(early - late) > 40, axis=2).sum()
     assert changed > 1000, f"only {changed} pixels changed between t = 0 and 1 s"
-    # the two fallen robots' trunks turn red after their falls (0.59 and 0.61 s; the ICP markers and the
-    # labels' "fell at" are red at both times)
+    # the two fallen robots' trunks turn red after their falls (0.59 and 0.61 s; the labels' "fell at" are
+    # red at both times; the ICP markers are dark grey, not red)
     red = hex_to_rgb(FALLEN_COLOUR)
     assert colour_mask(late, red, 30).sum() - colour_mask(early, red, 30).sum() > 1500
 
@@ -244,12 +244,14 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-def test_key_frames_are_push_start_and_end_largest_lean_and_end():
+def test_key_frames_are_push_start_peak_and_end_largest_lean_and_end():
     log = run("dipm", "vmc-ankle", 5.0)
     fps, frames = 50.0, 151
-    start, end, lean, last = key_times(log, fps, frames)
+    start, strongest, end, lean, last = key_times(log, fps, frames)
     steps = lambda t: int(round(t / log.meta["config"]["dt"]))  # noqa: E731
     peak = np.abs(log.push_force).max()
+    shown = np.abs(log.push_force[[steps(k / fps) for k in range(frames) if k / fps <= log.t[-1]]])
+    assert abs(log.push_force[steps(strongest)]) == shown.max() >= 0.9 * peak  # the frame of the longest arrow
     assert abs(log.push_force[steps(start)]) >= 0.1 * peak > abs(log.push_force[steps(start - 1 / fps)])
     assert abs(log.push_force[steps(end)]) >= 0.1 * peak > abs(log.push_force[steps(end + 1 / fps)])
     assert start < 0.1 < end  # around the push's centre
@@ -270,8 +272,8 @@ def test_filmstrip_has_a_panel_per_run_and_key_frame(browser, tmp_path):
     panels = 0
     for top, bottom in rows:
         panels += len(_runs(shaded[top:bottom].mean(axis=0) > 0.9))
-    assert panels == len(logs) * len(KEY_FRAMES) == 8
-    assert summary["panels"] == [2, 4]
+    assert panels == len(logs) * len(KEY_FRAMES) == 10
+    assert summary["panels"] == [2, 5]
 
 
 @needs_chromium

@@ -31,7 +31,7 @@ FALLEN_COLOUR = "#e0102f"
 #: push, and a free foot's sole edge (heel or toe) while it carries normal force and once it has lifted.
 MARKER_COLOURS: dict[str, str] = {
     "com": "#f5b800",
-    "icp": "#e0102f",
+    "icp": "#222222",  # not the fallen trunk's red: the two must not be confused
     "cop": "#1750d0",
     "cop_desired": "#19b5c8",
     "support": "#3cb44b",

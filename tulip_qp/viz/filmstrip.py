@@ -8,7 +8,8 @@ The filmstrip (:func:`write_filmstrip`) is one PNG with a row per robot and
 a column per key frame (:data:`KEY_FRAMES`, :func:`key_times`):
 
 - **push start** and **push end**: the first and last frame in which the push
-  force is above :data:`PUSH_FRACTION` of its peak;
+  force is above :data:`PUSH_FRACTION` of its peak; **push peak**: the frame of
+  its largest force;
 - **largest lean**: the frame in which the robot's CoM is farthest along x
   from where it started (while its log lasts: a fall ends it);
 - **end**: the playback's last frame (a fallen robot lying on the ground).
@@ -42,7 +43,7 @@ from tulip_qp.viz.meshcat_playback import PlaybackOptions
 from tulip_qp.viz.sole_markers import free_foot
 
 #: The filmstrip's columns.
-KEY_FRAMES = ("push start", "push end", "largest lean", "end")
+KEY_FRAMES = ("push start", "push peak", "push end", "largest lean", "end")
 
 #: Share of the peak force above which the push counts as acting (its start and end).
 PUSH_FRACTION = 0.1
@@ -62,7 +63,8 @@ TEXT, GREY = (40, 40, 40), (150, 150, 150)
 def key_times(log: RunLog, fps: float, frames: int) -> list[float]:
     """Times (s) of the :data:`KEY_FRAMES` of one run, each at one of the playback's ``frames`` (``fps``).
 
-    Without a push, push start and end are 0 s.
+    Without a push, push start, peak and end are 0 s. The peak is the frame of the largest force (the
+    push's arrow at its longest).
     """
     times = np.arange(frames) / fps
     steps = np.minimum(np.round(times / log.meta["config"]["dt"]).astype(int), len(log.t) - 1)
@@ -73,7 +75,14 @@ def key_times(log: RunLog, fps: float, frames: int) -> list[float]:
     origin = log.foot_q[steps, 0] if free_foot(log) else 0.0
     com_x = log.com[steps, 0] + origin
     lean = int(np.argmax(np.abs(com_x - com_x[0]) * logged))
-    return [float(times[acting[0]]), float(times[acting[-1]]), float(times[lean]), float(times[-1])]
+    strongest = int(np.argmax(force)) if peak > 0.0 else 0
+    return [
+        float(times[acting[0]]),
+        float(times[strongest]),
+        float(times[acting[-1]]),
+        float(times[lean]),
+        float(times[-1]),
+    ]
 
 
 def _render_page(logs: Sequence[RunLog], options: PlaybackOptions | None, browser: HeadlessChromium | None, work):

@@ -53,6 +53,7 @@ def legend_lines(sole_edges: bool = False) -> list[tuple[str, str]]:
     if sole_edges:
         lines += [("\u25cf heel / toe on the ground", MARKER_COLOURS["edge_carrying"])]
         lines += [("\u25cf heel / toe lifted", MARKER_COLOURS["edge_lifted"])]
+    lines += [("\u25cb trunk in its URDF colour: ankle", "#999999")]
     lines += [(f"\u25cf trunk: {mode}", colour) for mode, colour in MODE_COLOURS.items() if colour is not None]
     lines += [("\u25cf trunk: fallen", FALLEN_COLOUR)]
     return lines
