@@ -22,12 +22,13 @@ from PIL import Image
 from viz_logs import four_runs, run
 
 from tulip_qp.viz.chromium import HeadlessChromium, find_chromium
-from tulip_qp.viz.colours import FALLEN_COLOUR, hex_to_rgb
+from tulip_qp.viz.colours import FALLEN_COLOUR, controller_colour, hex_to_rgb
 from tulip_qp.viz.filmstrip import KEY_FRAMES, READY, key_times, write_filmstrip, write_screenshot
 from tulip_qp.viz.meshcat_export import write_html
 from tulip_qp.viz.meshcat_html import decode_commands
 from tulip_qp.viz.meshcat_playback import PlaybackOptions
 from tulip_qp.viz.meshcat_server import MeshcatServer, send_scene
+from tulip_qp.viz.run_info import fell
 
 needs_chromium = pytest.mark.skipif(find_chromium() is None, reason="Chromium is not installed (Debian: chromium)")
 
@@ -124,7 +125,7 @@ def test_page_opens_paused_at_zero(opened):
 @pytest.mark.parametrize("size", list(SIZES.values()), ids=list(SIZES))
 def test_labels_lie_inside_the_window_apart_and_above_the_robots(page, size):
     shown = layout(page, size, 0.0)
-    boxes = [*shown["labels"], shown["legend"], shown["controls"]]
+    boxes = [*shown["labels"], shown["legend"], shown["controls"], shown["plots"]]
     for box in boxes:
         assert inside(box, *size), box
     for a, b in itertools.combinations(boxes, 2):
@@ -145,11 +146,48 @@ def test_labels_lie_inside_the_window_apart_and_above_the_robots(page, size):
 def test_every_robot_lies_inside_the_frame(page, size):
     for at in (0.0, 0.6, 1.5, 3.0):
         shown = layout(page, size, at)
-        bar = min(shown["controls"]["top"], shown["legend"]["top"])
+        bar = min(shown["controls"]["top"], shown["legend"]["top"], shown["plots"]["top"])
         for robot in shown["robots"]:
             assert inside(robot, size[0], bar), (at, robot)
         for a, b in itertools.pairwise(shown["robots"]):
             assert a["right"] < b["left"], (at, a, b)  # spaced apart, falls included
+
+
+@needs_chromium
+def test_time_plots_are_drawn_and_their_cursor_follows_the_playback(page):
+    """The plots under the robots have lines in the controllers' colours and a cursor at the playback's
+    time: it moves by the elapsed share of the plots' width."""
+    shown = layout(page, SIZES["1400x800"], 0.5)
+    first = page.evaluate("tulip.plots()")
+    page.evaluate("tulip.seek(1.5)")
+    second = page.evaluate("tulip.plots()")
+    duration = page.evaluate("TULIP_SPEC.duration")
+    assert first["panels"] == 4
+    assert second["cursor"] - first["cursor"] == pytest.approx(1.0 / duration * first["width"], abs=1.0)
+    assert first["left"] < first["cursor"] < second["cursor"] < first["left"] + first["width"]
+    box = shown["plots"]
+    image = rgb(page.screenshot())[int(box["top"]) : int(box["bottom"]), int(box["left"]) : int(box["right"])]
+    for log in four_runs()[:1]:
+        colour = hex_to_rgb(controller_colour(log.meta["controller"]))
+        assert colour_mask(image, colour, 30).sum() > 200  # its lines
+
+
+@needs_chromium
+def test_the_fall_reason_shows_from_the_moment_of_the_fall(page):
+    """A fallen robot's label names the reason once it has fallen, not before, and says when the motion
+    shown is past the log (drawn, not simulated)."""
+    logs = four_runs()
+    for index, log in enumerate(logs):
+        outcome = log.meta["outcome"]
+        before = layout(page, SIZES["1400x800"], max(0.0, float(outcome["time"]) - 0.05))["labels"][index]["text"]
+        assert "fell:" not in before
+        if not fell(log):  # recovered, or not recovered at the end of the horizon: no fall to name
+            continue
+        reason = outcome["reason"].split(" at t = ")[0]
+        at_fall = layout(page, SIZES["1400x800"], float(outcome["time"]))["labels"][index]["text"]
+        assert f"fell: {reason}" in at_fall and "not simulated" not in at_fall  # the log's last step
+        later = layout(page, SIZES["1400x800"], float(log.t[-1]) + 0.5)["labels"][index]["text"]
+        assert "drawn, not simulated" in later
 
 
 @needs_chromium

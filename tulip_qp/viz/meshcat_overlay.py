@@ -11,7 +11,9 @@ adds what a person reading the playback needs, in plain HTML over it:
 - the legend in the bottom-right corner, the playback controls in the
   bottom-left (play / pause, time slider, speed, loop, reset view, meshcat's
   scene tree); the two wrap into two rows in a narrow window;
-- the push force in N next to the push arrow's tail while it acts;
+- the push force in N next to the push arrow's tail while it acts; the fall's reason in the robot's
+  label from the moment it falls, and after its log ends a note that the fall is drawn, not simulated;
+- the time plots (:mod:`tulip_qp.viz.time_plots`) in the bottom bar, with a cursor at the playback's time;
 - the traces (:mod:`tulip_qp.viz.traces`) and the camera fit
   (:mod:`tulip_qp.viz.camera`): the robots fill the space between the
   labels' row and the bottom bar at any window size.
@@ -32,6 +34,7 @@ from __future__ import annotations
 import json
 
 from tulip_qp.viz.camera import FIT_JS
+from tulip_qp.viz.time_plots import PLOTS_JS
 from tulip_qp.viz.traces import TRACES_JS
 
 #: Label font size (px) where the lanes are wide enough, and the smallest it shrinks to.
@@ -64,6 +67,10 @@ CSS = """
 .tulip-swatch { display: inline-block; width: 10px; height: 10px; border-radius: 50%; margin-right: 5px;
     vertical-align: -1px; }
 .tulip-swatch.line { width: 16px; height: 4px; border-radius: 2px; vertical-align: 2px; }
+.tulip-plots { flex: 1 0 100%; position: relative; background: rgba(255, 255, 255, 0.93);
+    border: 1px solid #969696; border-radius: 4px; }
+.tulip-plot-layer { position: absolute; left: 0; top: 0; }
+.tulip-label .event { color: #e0102f; }
 """
 
 HUD_JS = """
@@ -102,10 +109,12 @@ var tulip = (function () {
             if (line[1]) { row.style.color = line[1]; }
         });
         box.time = element("div", "time", box, "");
+        box.event = element("div", "event", box, "\u00a0");  // always there: the labels keep one height
         return box;
     });
     var forces = spec.runs.map(function () { return element("div", "tulip-force", hud); });
     var bottom = element("div", "tulip-bottom", hud);
+    var plots = new TulipPlots(bottom, spec);
     var controls = element("div", "tulip-controls", bottom);
     var play = element("button", "", controls, "");
     play.title = "play / pause (space)";
@@ -269,7 +278,15 @@ var tulip = (function () {
         slider.value = state.time;
         var text = "t = " + state.time.toFixed(2) + " s";
         clock.textContent = text + " / " + spec.duration.toFixed(2) + " s";
-        labels.forEach(function (l) { l.time.textContent = text; });
+        labels.forEach(function (l, i) {
+            l.time.textContent = text;
+            var run = spec.runs[i], fall = run.plots.fall_time, event = "\u00a0";
+            if (fall !== null && state.time >= fall - 1e-9) {  // the fall's reason from the moment it happens
+                event = "fell: " + run.plots.fall_reason.replace(/ at t = [0-9.]+ s$/, "");
+                if (state.time > run.end + 1e-9) { event += " (after the log: drawn, not simulated)"; }
+            }
+            l.event.textContent = event;
+        });
     }
     function takeOver() {
         var animator = viewer.animator;
@@ -286,6 +303,7 @@ var tulip = (function () {
         viewer.animator.seek(state.time);
         viewer.animator.display_progress(state.time);
         traces.update(state.time);
+        plots.update(state.time);
         updateControls();
         state.applied = state.time;
     }
@@ -293,6 +311,7 @@ var tulip = (function () {
         requestAnimationFrame(tick);
         if (viewer.animator.actions.length > 0 && viewer.animator.actions !== state.actions) { takeOver(); }
         advance();
+        plots.update(state.time);  // first: a new window height resizes the plots, and so the bottom bar
         refit();
         if (state.actions !== null && state.applied !== state.time) { apply(); }
         placeLabels();
@@ -336,12 +355,14 @@ var tulip = (function () {
         seek: function (time) {
             state.playing = false;
             setTime(time);
+            plots.update(state.time);
             refit();
             if (state.actions !== null) { apply(); }
             placeLabels();
             placeForces();
             return state.time;
         },
+        plots: function () { return plots.state(); },
         play: function () { if (!state.playing) { togglePlay(); } },
         pause: function () { if (state.playing) { togglePlay(); } },
         state: function () {
@@ -350,6 +371,7 @@ var tulip = (function () {
                     clock: wallClock()};
         },
         layout: function () {
+            plots.update(state.time);
             refit();
             placeLabels();
             placeForces();
@@ -358,6 +380,7 @@ var tulip = (function () {
                 labels: labels.map(rect),
                 legend: rect(legend),
                 controls: rect(controls),
+                plots: rect(plots.box),
                 forces: forces.filter(function (f) { return f.style.display !== "none"; }).map(rect),
                 robots: spec.runs.map(robotRect),
                 font: state.font
@@ -394,5 +417,5 @@ def overlay_script(spec: dict, commands: int | None) -> str:
     count = "null" if commands is None else str(int(commands))
     return (
         f"<script>\nvar TULIP_SPEC = {data};\nvar TULIP_COMMANDS = {count};\n"
-        f"{FIT_JS}\n{TRACES_JS}\n{HUD_JS}\n</script>\n"
+        f"{FIT_JS}\n{TRACES_JS}\n{PLOTS_JS}\n{HUD_JS}\n</script>\n"
     )

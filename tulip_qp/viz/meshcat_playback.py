@@ -59,7 +59,7 @@ from tulip_qp.controllers.base import MODES
 from tulip_qp.model import Robot
 from tulip_qp.simulation import RunLog
 from tulip_qp.viz.camera import SagittalFrame, robot_spacing, sagittal_frame, set_sagittal_camera
-from tulip_qp.viz.colours import FALLEN_COLOUR, MARKER_COLOURS, MODE_COLOURS, hex_to_int
+from tulip_qp.viz.colours import FALLEN_COLOUR, MARKER_COLOURS, MODE_COLOURS, controller_colour, hex_to_int
 from tulip_qp.viz.fall import Tipping, tipping_motion
 from tulip_qp.viz.meshcat_shapes import (
     AlongX,
@@ -73,6 +73,7 @@ from tulip_qp.viz.meshcat_shapes import (
 )
 from tulip_qp.viz.run_info import fell, legend_lines, robot_for_log, run_label
 from tulip_qp.viz.sole_markers import SoleMarkers, free_foot
+from tulip_qp.viz.time_plots import PANELS, plot_series
 from tulip_qp.viz.traces import TRACE_LEGEND, TraceRecorder
 
 __all__ = ["PlaybackOptions", "SceneSummary", "build_scene", "fell", "robot_for_log"]
@@ -498,12 +499,13 @@ def _page(
                 "edge": "#606060",
             },
         },
-        "runs": [_page_run(run, bounds) for run, bounds in zip(runs, swept, strict=True)],
+        "plot_panels": list(PANELS),
+        "runs": [_page_run(run, bounds, options.fps, frames) for run, bounds in zip(runs, swept, strict=True)],
     }
 
 
-def _page_run(run: _Run, swept: np.ndarray) -> dict:
-    """One robot's entry of the page description: label, lane, sweep, push force and traces."""
+def _page_run(run: _Run, swept: np.ndarray, fps: float, frames: int) -> dict:
+    """One robot's entry of the page description: label, lane, sweep, push force, traces and time plots."""
     first = min(run.push, default=0)
     last = max(run.push, default=-1)
     pushes = [run.push.get(frame) for frame in range(first, last + 1)]
@@ -519,4 +521,6 @@ def _page_run(run: _Run, swept: np.ndarray) -> dict:
             "point": [None if p is None else [round(p[1], 4), round(p[2], 4)] for p in pushes],
         },
         "traces": run.traces.as_dict(),
+        "colour": controller_colour(str(run.log.meta["controller"])),
+        "plots": plot_series(run.log, fps, frames),
     }
