@@ -30,6 +30,8 @@ def test_bound_json_and_cache_round_trip(tmp_path):
             assert key in record
         assert record["wall_s"] > 0 and record["grid"]["step_s"] == 0.01
         assert record["solver_status"] == "Solve_Succeeded"
+        # the optimum's active constraints in the controllers' names: a push at the bound saturates the ankle
+        assert "ankle_pitch torque max" in record["active_constraints"]
     bounds = limit_bounds("dipm", directory=tmp_path)
     assert bounds["free"]["bound_Ns"] > bounds["locked"]["bound_Ns"] > 0
     assert percent_of_limit("qp-ankle", bounds["locked"]["bound_Ns"] / 2, bounds) == pytest.approx(50.0)

@@ -54,6 +54,13 @@ def cmd_bound(args: argparse.Namespace) -> int:
         report=report,
     )
     record = result.to_json()
+    # the optimum's active constraints in the controllers' vocabulary (tulip_qp.active_constraints)
+    from tulip_qp.explain import optimum_activity
+    from tulip_qp.model import load_robot
+
+    record["active_constraints"] = optimum_activity(
+        load_robot(settings.model), trajectory, settings.friction, settings.min_normal_force, settings.stop_joints
+    )
     if not args.no_cache:
         record["cache_file"] = str(store_bound(record, trajectory, settings, args.bound_dir))
     if args.json:
