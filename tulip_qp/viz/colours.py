@@ -36,6 +36,8 @@ MARKER_COLOURS: dict[str, str] = {
     "cop_desired": "#19b5c8",
     "support": "#3cb44b",
     "push": "#d01aa0",
+    "ground_force": "#00796b",
+    "hip_range": "#8a8a8a",
     "edge_carrying": "#17a317",
     "edge_lifted": "#ff3c1a",
 }

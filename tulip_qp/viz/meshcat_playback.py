@@ -103,6 +103,12 @@ FADE_TO = tuple(0.3 * top + 0.7 * bottom for top, bottom in zip(*BACKGROUND, str
 MAX_FPS, MAX_SPEED, MAX_DURATION = 1000.0, 100.0, 60.0
 
 
+#: Length (m) of the ground force's arrow at the robot's weight.
+GROUND_FORCE_LENGTH = 0.25
+#: Length (m) of the rods that draw the hip's range.
+HIP_RANGE_LENGTH = 0.3
+
+
 @dataclass(frozen=True)
 class PlaybackOptions:
     """How the runs are played back.
@@ -179,6 +185,7 @@ class _Run:
     overlay_states: list[str]
     tipping: Tipping | None
     end_time: float
+    weight: float  # N: the robot's weight on its foot, for the ground force's arrow
     traces: TraceRecorder
     sole: SoleMarkers | None = None
     visible_state: dict = field(default_factory=dict)
@@ -319,6 +326,33 @@ def _set_view(vis: meshcat.Visualizer, frame: SagittalFrame) -> None:
     set_sagittal_camera(vis, frame)
 
 
+def _record_hip_range(
+    frame_vis, viz: MeshcatVisualizer, robot: Robot, configuration: np.ndarray, body: np.ndarray
+) -> None:
+    """Key the hip's range: two rods from the hip along the trunk (hip to trunk CoM) at the hip's URDF limits.
+
+    They are not under the robot's ``body`` node (whose bounding box frames the robot), so the fall's
+    rigid motion ``body`` is applied to them here."""
+    model, data = viz.model, viz.data
+    joint = model.getJointId(robot.joint_names[robot.hip])
+    index = model.joints[joint].idx_q
+    lever = model.inertias[joint].lever
+    direction = lever / max(float(np.linalg.norm(lever)), 1e-9)
+    for side, limit in (("lower", robot.lower[robot.hip]), ("upper", robot.upper[robot.hip])):
+        at_limit = configuration.copy()
+        at_limit[index] = limit
+        pin.forwardKinematics(model, data, at_limit)
+        placement = data.oMi[joint]
+        along = placement.rotation @ direction
+        dx, dz = float(along[0]), float(along[2])
+        norm = math.hypot(dx, dz) or 1.0
+        dx, dz = dx / norm, dz / norm
+        tip = placement.translation + HIP_RANGE_LENGTH * np.array([dx, 0.0, dz])
+        rod = translation(float(tip[0]), float(placement.translation[1]), float(tip[2]))
+        rod[:3, :3] = np.array([[dx, 0.0, -dz], [0.0, 1.0, 0.0], [dz, 0.0, dx]])
+        frame_vis[f"hip_range/{side}"].set_transform(body @ rod)
+
+
 def _configuration(robot: Robot, log: RunLog, step: int) -> np.ndarray:
     """Configuration of ``robot.floating_model`` at log step ``step``: [foot x, z, pitch, q...]."""
     return robot.floating_configuration(log.q[step], log.foot_q[step])
@@ -379,6 +413,12 @@ def _draw_run(
     markers["push"]["shaft"].set_object(AlongX(1.0, 0.012), push_material)
     markers["push"]["head"].set_object(AlongX(0.07, radiusTop=0.0, radiusBottom=0.032), push_material)
     markers["push"].set_property("visible", False)
+    range_material = mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["hip_range"]))
+    for side in ("lower", "upper"):
+        root["hip_range"][side].set_object(AlongX(HIP_RANGE_LENGTH, 0.004), range_material)
+    ground_material = mg.MeshLambertMaterial(color=hex_to_int(MARKER_COLOURS["ground_force"]))
+    markers["ground_force"]["shaft"].set_object(AlongX(1.0, 0.008), ground_material)
+    markers["ground_force"]["head"].set_object(AlongX(0.05, radiusTop=0.0, radiusBottom=0.022), ground_material)
 
     free = free_foot(log)
     sole = SoleMarkers(root, robot, log, -foot - 0.012, 0.5 * (plate_low + plate_high)) if free else None
@@ -394,6 +434,7 @@ def _draw_run(
         overlay_states=overlay_states,
         tipping=tipping,
         end_time=float(log.t[-1]),
+        weight=float((robot.mass + robot.foot_mass) * robot.gravity),
         traces=traces,
         sole=sole,
     )
@@ -418,7 +459,9 @@ def _record_frame(
         frame_vis["body"].set_transform(body)
 
     run.viz.viewer = frame_vis["body"]
-    run.viz.display(_configuration(robot, log, step))
+    configuration = _configuration(robot, log, step)
+    _record_hip_range(frame_vis, run.viz, robot, configuration, body)
+    run.viz.display(configuration)
     mode = MODES[int(log.mode[step])] if 0 <= int(log.mode[step]) < len(MODES) else "ankle"
     state = "fallen" if (after and run.tipping is not None) else mode
     for name in run.trunk_visuals:
@@ -447,6 +490,17 @@ def _record_frame(
     has_desired = math.isfinite(cop_desired)
     key_position(frame_vis, "markers/cop_desired", cop_desired + origin if has_desired else 0.0, y - 0.03, lane)
     key_visible(frame_vis, run.visible_state, "markers/cop", not after)
+    key_visible(frame_vis, run.visible_state, "markers/ground_force", not after)
+    if not after:  # the ground's force on the foot, from the CoP along (F_x, F_z)
+        force_x, force_z = float(log.wrench[step][0]), float(log.wrench[step][1])
+        size = math.hypot(force_x, force_z)
+        if size > 0.0:
+            dx, dz = force_x / size, force_z / size
+            length = GROUND_FORCE_LENGTH * size / run.weight
+            arrow = translation(cop + dx * length, y, robot.sole_z + dz * length)
+            arrow[:3, :3] = np.array([[dx, 0.0, -dz], [0.0, 1.0, 0.0], [dz, 0.0, dx]])
+            frame_vis["markers/ground_force"].set_transform(arrow)
+            frame_vis["markers/ground_force/shaft"].set_property("scale", "vector3", [max(length, 1e-3), 1.0, 1.0])
     key_visible(frame_vis, run.visible_state, "markers/cop_desired", has_desired and not after)
     run.traces.record(frame, (run.x + com_world[0], com_world[2]), None if after else (run.x + icp, run.x + cop))
 

@@ -49,6 +49,8 @@ def legend_lines(sole_edges: bool = False) -> list[tuple[str, str]]:
     lines += [
         ("\u25cf support polygon", MARKER_COLOURS["support"]),
         ("\u25cf push (length ~ force)", MARKER_COLOURS["push"]),
+        ("\u25cf ground force at the CoP (weight ~ 0.25 m)", MARKER_COLOURS["ground_force"]),
+        ("\u2501 the hip's range: the trunk at its URDF limits", MARKER_COLOURS["hip_range"]),
     ]
     if sole_edges:
         lines += [("\u25cf heel / toe on the ground", MARKER_COLOURS["edge_carrying"])]
