@@ -285,3 +285,21 @@ def test_the_plan_sees_a_pitched_foot_as_the_legs_angle_to_the_ground(name, pitc
     assert world_icp == pytest.approx(flat_icp, abs=2e-4)
     node.set_foot(np.zeros(3))
     assert np.abs(node.values(turned, v, a, external)[:torques] - flat[:torques]).max() > 0.3
+
+
+def test_the_log_keeps_the_plan_ahead_for_the_playback_s_ghost(dipm):
+    """An MPC run logs its plan's joints 0.2 s ahead once it has a plan (the playback draws them faintly);
+    a QP run logs none."""
+    from tulip_qp.controllers.mpc import PREVIEW_TIME
+
+    mpc = MpcController(dipm, hip_locked=False)
+    simulator = Simulator(dipm)
+    q0 = equilibrium_posture(dipm, mpc, mpc.icp_desired, simulator.stop_torque)
+    log = simulator.run(mpc, GaussianPush.from_impulse(5.0), q0, duration=0.3)
+    planned = np.isfinite(log.plan_q).all(axis=1)
+    assert planned[len(log.t) // 2 :].all()
+    last = len(log.t) - 1
+    expected = mpc.plan.reference((last - mpc.plan_start) * mpc.dt + PREVIEW_TIME)[0]
+    np.testing.assert_allclose(log.plan_q[last], expected)
+    qp = QpController(dipm, hip_locked=False)
+    assert np.isnan(Simulator(dipm).run(qp, GaussianPush.from_impulse(5.0), q0, duration=0.05).plan_q).all()

@@ -46,7 +46,9 @@ class RunLog:
     ``cop_desired`` and ``push_point`` x are relative to the foot's x, as the
     thesis measures them from the ankle. ``active``: per step the bit mask of the
     controller's constraints that were active (names in ``meta["constraint_names"]``,
-    :mod:`tulip_qp.active_constraints`; zeros in logs of older versions). ``meta``
+    :mod:`tulip_qp.active_constraints`; zeros in logs of older versions). ``plan_q``:
+    a planning controller's joint configuration 0.2 s ahead in its current plan (rad;
+    NaN without a plan, and in logs of older versions). ``meta``
     holds model, controller, push, configuration and outcome.
     """
 
@@ -74,6 +76,7 @@ class RunLog:
     contact_forces: np.ndarray
     sole_height: np.ndarray
     active: np.ndarray
+    plan_q: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @property
@@ -124,6 +127,7 @@ class RunLog:
         for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
             fields.setdefault(name, np.zeros((steps, width)))
         fields.setdefault("active", np.zeros(steps, dtype=np.int64))  # logs written before the active sets
+        fields.setdefault("plan_q", np.full(np.shape(fields.get("q", np.zeros((steps, 0)))), np.nan))
         missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
         if missing:
             raise ValueError(f"{path}: run log lacks {sorted(missing)}")
@@ -154,6 +158,7 @@ def empty_log(steps: int, nq: int) -> dict:
         "slipping": np.zeros(steps, dtype=bool),
         "solver_failed": np.zeros(steps, dtype=bool),
         "active": np.zeros(steps, dtype=np.int64),
+        "plan_q": np.full(vector, np.nan),
     }
     log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
     return log

@@ -360,6 +360,9 @@ class Simulator:
             log["mode"][k] = MODES.index(status.mode) if status is not None and status.mode in MODES else 0
             log["solver_failed"][k] |= bool(status.solver_failed) if status is not None else False
             log["active"][k] = getattr(status, "active", 0)
+            preview = getattr(controller, "preview", None)
+            if preview is not None:
+                log["plan_q"][k] = preview
             log["push_force"][k] = push.force(t)
             log["push_point"][k] = push_point[0] - origin, push_point[1]
             log["ankle_saturated"][k] = report.ankle_saturated

@@ -63,6 +63,9 @@ from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
 from tulip_qp.tasks import PlanTrackingTask
 
+#: How far ahead (s) ``MpcController.preview`` takes the plan's joint configuration.
+PREVIEW_TIME = 0.2
+
 
 @dataclass(frozen=True)
 class MpcSettings:
@@ -213,6 +216,7 @@ class MpcController:
         self.push_detected = False
         self.next_plan = 0  # the step of the next periodic plan
         self.plans: list[tuple[int, Plan]] = []
+        self.preview: np.ndarray | None = None
 
     def __call__(
         self,
@@ -249,6 +253,10 @@ class MpcController:
         # re-armed once the observed push has faded below half the threshold
         self.push_detected = detected or (self.push_detected and abs(observer.force_x) >= 0.5 * threshold)
         self.step = step + 1
+        # where the plan has the joints PREVIEW_TIME from now (the playback's ghost of the plan)
+        self.preview = (
+            None if self.plan is None else self.plan.reference((step - self.plan_start) * self.dt + PREVIEW_TIME)[0]
+        )
         return tau
 
     def reference(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

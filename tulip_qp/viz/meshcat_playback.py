@@ -107,6 +107,8 @@ MAX_FPS, MAX_SPEED, MAX_DURATION = 1000.0, 100.0, 60.0
 GROUND_FORCE_LENGTH = 0.25
 #: Length (m) of the rods that draw the hip's range.
 HIP_RANGE_LENGTH = 0.3
+#: RGBA of a planning controller's ghost: its plan 0.2 s ahead.
+GHOST_COLOUR = (0.55, 0.55, 0.65, 0.3)
 
 
 @dataclass(frozen=True)
@@ -187,6 +189,7 @@ class _Run:
     end_time: float
     weight: float  # N: the robot's weight on its foot, for the ground force's arrow
     traces: TraceRecorder
+    ghost: MeshcatVisualizer | None = None  # the plan's configuration ahead (planning controllers)
     sole: SoleMarkers | None = None
     visible_state: dict = field(default_factory=dict)
     push: dict = field(default_factory=dict)
@@ -379,6 +382,12 @@ def _draw_run(
     viz.initViewer(viewer=root["body"])
     viz.loadViewerModel(rootNodeName="robot")
     viz.display(_configuration(robot, log, 0))
+    ghost = None
+    if np.isfinite(np.asarray(log.plan_q)).any():  # a planning controller: its plan 0.2 s ahead, faint
+        ghost = MeshcatVisualizer(model, None, geom_model)
+        ghost.initViewer(viewer=root["ghost"])
+        ghost.loadViewerModel(rootNodeName="robot", color=list(GHOST_COLOUR))
+        root["ghost"].set_property("visible", False)
 
     modes = sorted({MODES[int(m)] for m in np.unique(log.mode)} - {"ankle"} if len(log.mode) else set())
     overlay_states = [mode for mode in modes if MODE_COLOURS.get(mode)] + (["fallen"] if fell(log) else [])
@@ -435,6 +444,7 @@ def _draw_run(
         tipping=tipping,
         end_time=float(log.t[-1]),
         weight=float((robot.mass + robot.foot_mass) * robot.gravity),
+        ghost=ghost,
         traces=traces,
         sole=sole,
     )
@@ -462,6 +472,13 @@ def _record_frame(
     configuration = _configuration(robot, log, step)
     _record_hip_range(frame_vis, run.viz, robot, configuration, body)
     run.viz.display(configuration)
+    if run.ghost is not None:
+        planned = np.asarray(log.plan_q[step], dtype=float)
+        shown = bool(np.all(np.isfinite(planned))) and not after
+        key_visible(frame_vis, run.visible_state, "ghost", shown)
+        if shown:
+            run.ghost.viewer = frame_vis["ghost"]
+            run.ghost.display(robot.floating_configuration(planned, log.foot_q[step]))
     mode = MODES[int(log.mode[step])] if 0 <= int(log.mode[step]) < len(MODES) else "ankle"
     state = "fallen" if (after and run.tipping is not None) else mode
     for name in run.trunk_visuals:
@@ -531,7 +548,8 @@ def _page(
     swept: list[np.ndarray],
 ) -> dict:
     """What the page's layer needs (:mod:`tulip_qp.viz.meshcat_overlay`), JSON-ready."""
-    legend = legend_lines(any(run.sole is not None for run in runs)) + TRACE_LEGEND
+    legend = legend_lines(any(run.sole is not None for run in runs), any(run.ghost is not None for run in runs))
+    legend += TRACE_LEGEND
     return {
         "fps": options.fps,
         "frames": frames,

@@ -41,8 +41,9 @@ def run_label(log: RunLog) -> list[tuple[str, str]]:
     ]
 
 
-def legend_lines(sole_edges: bool = False) -> list[tuple[str, str]]:
-    """Legend of the scene's markers and trunk colours (and of the sole edges if a run has a free foot)."""
+def legend_lines(sole_edges: bool = False, plan: bool = False) -> list[tuple[str, str]]:
+    """Legend of the scene's markers and trunk colours (and of the sole edges if a run has a free foot, of
+    the plan's ghost if a run has a plan)."""
     lines = [("\u25cf CoM (plumb line to ground)", MARKER_COLOURS["com"])]
     lines += [("\u25cf ICP", MARKER_COLOURS["icp"]), ("\u25cf CoP", MARKER_COLOURS["cop"])]
     lines += [("\u25cf desired CoP", MARKER_COLOURS["cop_desired"])]
@@ -52,6 +53,8 @@ def legend_lines(sole_edges: bool = False) -> list[tuple[str, str]]:
         ("\u25cf ground force at the CoP (weight ~ 0.25 m)", MARKER_COLOURS["ground_force"]),
         ("\u2501 the hip's range: the trunk at its URDF limits", MARKER_COLOURS["hip_range"]),
     ]
+    if plan:
+        lines += [("\u25cb faint robot: the MPC's plan 0.2 s ahead", "#b8b8c8")]
     if sole_edges:
         lines += [("\u25cf heel / toe on the ground", MARKER_COLOURS["edge_carrying"])]
         lines += [("\u25cf heel / toe lifted", MARKER_COLOURS["edge_lifted"])]
