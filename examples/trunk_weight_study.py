@@ -1,0 +1,69 @@
+"""Why ``qp`` never reaches the hip's effort: the trunk-orientation task's weight, measured.
+
+``tulip-qp explain`` shows the optimum holding the hip at its effort where ``qp`` never does. This
+study searches the largest push of ``qp`` (and ``qp-ankle``, ``mpc`` for comparison) with the QP's
+``trunk_weight`` (``QpGains``; the trunk task keeps the trunk upright against the lunge) at each
+given value, on the fixed foot and on the free foot in both engines, and prints each limit with
+its fallback steps and tipped runs among the recovered runs::
+
+    python examples/trunk_weight_study.py [--weights 0.1 0.01] [--json results/trunk_weight_study.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict, replace
+
+from tulip_qp.controllers.qp_gains import QpGains
+from tulip_qp.simulation import SimulationConfig
+from tulip_qp.sweep import SweepJob, run_sweep
+
+CASES = (
+    ("dipm", "qp", "fixed", "pinocchio"),
+    ("dipm", "mpc", "fixed", "pinocchio"),
+    ("tulip", "qp", "fixed", "pinocchio"),
+    ("tulip", "qp-ankle", "fixed", "pinocchio"),
+    ("dipm", "qp", "foot", "pinocchio"),
+    ("dipm", "qp", "foot", "mujoco"),
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser.add_argument("--weights", nargs="+", type=float, default=[0.1, 0.01], help="trunk_weight values")
+    parser.add_argument("--json", default=None, help="write the rows as JSON")
+    args = parser.parse_args()
+    jobs, keys = [], []
+    for weight in args.weights:
+        gains = replace(QpGains(), trunk_weight=weight)
+        for model, controller, contact, engine in CASES:
+            config = SimulationConfig(contact=contact, engine=engine)
+            jobs.append(SweepJob(model, controller, controller_options=(("gains", gains),), config=config))
+            keys.append((weight, model, controller, contact, engine))
+    results = run_sweep(jobs, show_progress=False)  # from the estimate: the gains are not in the stored brackets
+    rows = []
+    print(f"{'trunk_weight':>12} {'model':<6} {'controller':<9} {'contact':<6} {'engine':<9} {'limit':>6} "
+          f"{'fallbacks':>9} {'tipped':>6}  first fall")  # fmt: skip
+    for (weight, model, controller, contact, engine), result in zip(keys, results, strict=True):
+        checks = result.checks
+        row = {
+            "trunk_weight": weight,
+            **{k: v for k, v in asdict(result).items() if k in ("model", "controller", "contact", "engine")},
+            "max_impulse_Ns": result.max_impulse_Ns,
+            "fallbacks_recovered": checks.get("solver_failed_steps_recovered", 0),
+            "tipped_recovered_runs": checks.get("tipped_recovered_runs", 0),
+            "fall_reason": result.fall_reason,
+        }
+        rows.append(row)
+        print(
+            f"{weight:>12g} {model:<6} {controller:<9} {contact:<6} {engine:<9} {result.max_impulse_Ns:>6.2f} "
+            f"{row['fallbacks_recovered']:>9} {row['tipped_recovered_runs']:>6}  {result.fall_reason}"
+        )
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(rows, handle, indent=2)
+
+
+if __name__ == "__main__":
+    main()
