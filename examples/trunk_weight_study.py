@@ -4,9 +4,10 @@
 study searches the largest push of ``qp`` (and ``qp-ankle``, ``mpc`` for comparison) with the QP's
 ``trunk_weight`` (``QpGains``; the trunk task keeps the trunk upright against the lunge) at each
 given value, on the fixed foot and on the free foot in both engines, and prints each limit with
-its fallback steps and tipped runs among the recovered runs::
+its fallback steps and tipped runs among the recovered runs; ``--yields`` also tries a weight that
+yields as the ICP nears a sole edge (``QpGains.trunk_yield``)::
 
-    python examples/trunk_weight_study.py [--weights 0.1 0.01] [--json results/trunk_weight_study.json]
+    python examples/trunk_weight_study.py [--weights 0.1 0.01] [--yields 1.0 0.1] [--json PATH]
 """
 
 from __future__ import annotations
@@ -32,23 +33,28 @@ CASES = (
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     parser.add_argument("--weights", nargs="+", type=float, default=[0.1, 0.01], help="trunk_weight values")
+    parser.add_argument(
+        "--yields", nargs="+", type=float, default=[1.0], help="trunk_yield values (1: a constant weight)"
+    )
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
     jobs, keys = [], []
     for weight in args.weights:
-        gains = replace(QpGains(), trunk_weight=weight)
-        for model, controller, contact, engine in CASES:
-            config = SimulationConfig(contact=contact, engine=engine)
-            jobs.append(SweepJob(model, controller, controller_options=(("gains", gains),), config=config))
-            keys.append((weight, model, controller, contact, engine))
+        for share in args.yields:
+            gains = replace(QpGains(), trunk_weight=weight, trunk_yield=share)
+            for model, controller, contact, engine in CASES:
+                config = SimulationConfig(contact=contact, engine=engine)
+                jobs.append(SweepJob(model, controller, controller_options=(("gains", gains),), config=config))
+                keys.append(((weight, share), model, controller, contact, engine))
     results = run_sweep(jobs, show_progress=False)  # from the estimate: the gains are not in the stored brackets
     rows = []
-    print(f"{'trunk_weight':>12} {'model':<6} {'controller':<9} {'contact':<6} {'engine':<9} {'limit':>6} "
+    print(f"{'weight, yield':>13} {'model':<6} {'controller':<9} {'contact':<6} {'engine':<9} {'limit':>6} "
           f"{'fallbacks':>9} {'tipped':>6}  first fall")  # fmt: skip
-    for (weight, model, controller, contact, engine), result in zip(keys, results, strict=True):
+    for ((weight, share), model, controller, contact, engine), result in zip(keys, results, strict=True):
         checks = result.checks
         row = {
             "trunk_weight": weight,
+            "trunk_yield": share,
             **{k: v for k, v in asdict(result).items() if k in ("model", "controller", "contact", "engine")},
             "max_impulse_Ns": result.max_impulse_Ns,
             "fallbacks_recovered": checks.get("solver_failed_steps_recovered", 0),
@@ -56,8 +62,9 @@ def main() -> None:
             "fall_reason": result.fall_reason,
         }
         rows.append(row)
+        setting = f"{weight:g}, {share:g}"
         print(
-            f"{weight:>12g} {model:<6} {controller:<9} {contact:<6} {engine:<9} {result.max_impulse_Ns:>6.2f} "
+            f"{setting:>13} {model:<6} {controller:<9} {contact:<6} {engine:<9} {result.max_impulse_Ns:>6.2f} "
             f"{row['fallbacks_recovered']:>9} {row['tipped_recovered_runs']:>6}  {result.fall_reason}"
         )
     if args.json:

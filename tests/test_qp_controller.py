@@ -1,5 +1,7 @@
 """QP controller: exact gravity compensation at rest, names, modes, and a moderate push recovered on both models."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -56,3 +58,32 @@ def test_hip_strategy_emerges_on_a_large_push(dipm):
             assert (log.mode == 1).any()
     assert hips["qp"] > 0.2
     assert hips["qp-ankle"] < 0.1 < 0.5 * hips["qp"]
+
+
+def test_the_trunk_task_yields_as_the_icp_nears_the_toe(dipm):
+    """With ``trunk_yield`` r the trunk task's weight is w at the ICP's target, r w at a sole edge and
+    beyond, linear between; with the default (1) it never changes."""
+    from tulip_qp.controllers.qp_gains import QpGains
+    from tulip_qp.qp_problem import QpLayout
+    from tulip_qp.tasks.trunk_orientation import TrunkOrientationTask
+
+    icp = {"x": 0.0}
+    layout = QpLayout(dipm.nq)
+    edges = (0.045, dipm.heel_x, dipm.toe_x)
+    task = TrunkOrientationTask(layout, np.ones(dipm.nq), 0.1, 10.0, 6.0, 0.0, 0.2, edges, lambda: icp["x"])
+    state = SimpleNamespace(trunk_pitch=0.0, trunk_rate=0.0)
+    for x, expected in (
+        (0.045, 0.1),
+        (dipm.toe_x, 0.02),
+        (dipm.toe_x + 0.05, 0.02),
+        (0.5 * (0.045 + dipm.toe_x), 0.06),
+        (dipm.heel_x, 0.02),
+    ):
+        icp["x"] = x
+        task.compute(state)
+        assert task.weights[0] == pytest.approx(expected), x
+    constant = TrunkOrientationTask(layout, np.ones(dipm.nq), 0.1, 10.0, 6.0, 0.0, 1.0, edges, lambda: dipm.toe_x)
+    constant.compute(state)
+    assert constant.weights[0] == 0.1 and QpGains().trunk_yield == 1.0
+    with pytest.raises(ValueError, match="trunk_yield"):
+        QpGains(trunk_yield=0.0)

@@ -160,6 +160,9 @@ class QpController:
                 gains.trunk_stiffness,
                 gains.trunk_damping,
                 trunk_reference,
+                gains.trunk_yield,
+                (self.icp_desired, robot.heel_x, robot.toe_x),
+                lambda: self.momentum.last_icp,
             ),
             PostureTask(
                 layout,

@@ -27,6 +27,9 @@ class QpGains:
         Damping of the CoM height (1/s).
     trunk_weight, trunk_stiffness, trunk_damping : float
         Trunk-orientation task: weight (per (rad/s^2)^2), K_p (1/s^2), K_d (1/s).
+    trunk_yield : float
+        Share of ``trunk_weight`` left with the ICP at a sole edge, in (0, 1]; 1 (default): constant
+        (:class:`tulip_qp.tasks.TrunkOrientationTask`).
     posture_weight, posture_stiffness, posture_damping : float
         Posture task of the joints above the ankle.
     hip_lock_weight, hip_lock_stiffness, hip_lock_damping : float
@@ -72,6 +75,7 @@ class QpGains:
     vertical_weight: float = 0.1
     vertical_damping: float = 5.0
     trunk_weight: float = 0.1
+    trunk_yield: float = 1.0
     trunk_stiffness: float = 10.0
     trunk_damping: float = 6.0
     posture_weight: float = 1e-4
@@ -119,6 +123,8 @@ class QpGains:
             raise ValueError(f"QP gain acceleration_noise must be a positive number, got {self.acceleration_noise!r}")
         if self.torque_rate is not None and len(self.torque_rate) != 3:
             raise ValueError(f"QP gain torque_rate must be (k_s, w_max, h), got {self.torque_rate!r}")
+        if not 0.0 < self.trunk_yield <= 1.0:
+            raise ValueError(f"QP gain trunk_yield must be in (0, 1], got {self.trunk_yield!r}")
         if not 0.0 < self.friction_margin <= 1.0:
             raise ValueError(f"QP gain friction_margin must be in (0, 1], got {self.friction_margin!r}")
 
