@@ -253,3 +253,39 @@ def test_settled_rule_settings_are_checked_where_they_enter():
     for name in ("settled_icp", "settled_speed", "settled_hold"):
         with pytest.raises(ValueError, match=name):
             SimulationConfig(**{name: 0.0})
+
+
+def test_the_cop_past_an_edge_between_updates_is_measured_from_the_state(dipm):
+    """The fixed foot limits the CoP at each step's start; ``cop_excess`` is where the CoP went by the
+    step's end with the torques held. Recomputed here from the logged next state by ABA and RNEA."""
+    controller = make_controller("mpc", dipm)
+    simulator = Simulator(dipm)
+    q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
+    log = simulator.run(controller, GaussianPush.from_impulse(6.5), q0)
+    assert log.outcome.recovered and (log.cop_excess > 1e-4).any()  # it passes the toe between updates
+    data = dipm.model.createData()
+    after_push = np.flatnonzero(log.t > 0.2)[:-1]
+    for k in after_push[np.argsort(log.cop_excess[after_push])[-5:]]:  # where it passed most, and 0 elsewhere
+        q, v, tau = log.q[k + 1], log.v[k + 1], log.tau_applied[k]
+        acceleration = pin.aba(dipm.model, data, q, v, tau)
+        cop = cop_from_wrench(ground_wrench(dipm, data, q, v, acceleration, None, 0.0), dipm.sole_z)
+        expected = max(cop - dipm.toe_x, dipm.heel_x - cop, 0.0)
+        assert log.cop_excess[k] == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize(("name", "impulse"), [("mpc", 6.5), ("vmc-hip-ankle", 5.7)])
+def test_the_end_of_substep_check_misses_nothing_where_it_is_skipped(dipm, monkeypatch, name, impulse):
+    """The end of a substep is checked only where its start's CoP is near an edge (EDGE_GATE): on hard
+    pushes the check everywhere finds the same excesses."""
+    import tulip_qp.plants.base as base
+
+    def run():
+        controller = make_controller(name, dipm)
+        simulator = Simulator(dipm)
+        q0 = equilibrium_posture(dipm, controller, getattr(controller, "icp_desired", None), simulator.stop_torque)
+        return simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=1.0).cop_excess
+
+    gated = run()
+    monkeypatch.setattr(base, "EDGE_GATE", math.inf)
+    np.testing.assert_array_equal(run(), gated)
+    assert (gated > 0).any()

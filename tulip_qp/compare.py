@@ -92,13 +92,16 @@ def side_by_side(results, settings) -> str:
 def checks_table(results) -> str:
     """The simulator's own counts per search, over its recovered runs (and fallbacks over all its runs).
 
-    CoP sat.: steps where the fixed foot had to saturate the ankle (the CoP left the foot); torque>:
+    CoP sat.: steps where the fixed foot had to saturate the ankle (the CoP left the foot); CoP>edge:
+    how far (mm) the fixed foot's CoP passed a sole edge by the end of a step, the torques held
+    (``RunLog.cop_excess``), the largest over the recovered runs; torque>:
     commands beyond the URDF effort; slip: steps with the ground force on its friction cone; fallbacks:
     failed QP solves; with a free foot the largest pitch and heel/toe lift, and the runs where an
     edge rose more than 0.1 mm (tipped).
     """
     header = (
-        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'runs':>7} {'CoP sat.':>8} {'torque>':>8}"
+        f"{'model':<8} {'controller':<15} {'contact':<7} {'engine':<9} {'runs':>7} {'CoP sat.':>8} {'CoP>edge':>8}"
+        f" {'torque>':>8}"
         f" {'slip':>5} {'min F_z':>8} {'fallbacks':>9} {'(all runs)':>10} {'pitch':>9} {'lift':>8} {'tipped':>6}"
     )
     lines = [header]
@@ -113,7 +116,9 @@ def checks_table(results) -> str:
         lines.append(
             f"{r.model:<8} {r.controller:<15} {r.contact:<7} {r.engine:<9}"
             f" {str(c.get('recovered_runs', 0)) + '/' + str(r.runs):>7}"
-            f" {c.get('ankle_saturated_steps_recovered', 0):>8} {c.get('torque_saturated_steps_recovered', 0):>8}"
+            f" {c.get('ankle_saturated_steps_recovered', 0):>8}"
+            f" {c.get('max_cop_excess_recovered_m', 0.0) * 1e3:>5.2f} mm"
+            f" {c.get('torque_saturated_steps_recovered', 0):>8}"
             f" {c.get('slipping_steps_recovered', 0):>5} {c.get('min_normal_force_recovered_N', float('nan')):>8.1f}"
             f" {c.get('solver_failed_steps_recovered', 0):>9} {c.get('solver_failed_steps', 0):>10}" + foot
         )

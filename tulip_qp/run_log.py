@@ -48,7 +48,9 @@ class RunLog:
     controller's constraints that were active (names in ``meta["constraint_names"]``,
     :mod:`tulip_qp.active_constraints`; zeros in logs of older versions). ``plan_q``:
     a planning controller's joint configuration 0.2 s ahead in its current plan (rad;
-    NaN without a plan, and in logs of older versions). ``meta``
+    NaN without a plan, and in logs of older versions). ``cop_excess``: on the fixed
+    foot, how far (m) the CoP at the end of the step's substeps lay beyond a sole edge
+    (:class:`tulip_qp.plants.base.StepReport`; zeros in logs of older versions). ``meta``
     holds model, controller, push, configuration and outcome.
     """
 
@@ -77,6 +79,7 @@ class RunLog:
     sole_height: np.ndarray
     active: np.ndarray
     plan_q: np.ndarray
+    cop_excess: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @property
@@ -127,6 +130,7 @@ class RunLog:
         for name, width in FOOT_FIELDS.items():  # logs written before the foot-contact mode
             fields.setdefault(name, np.zeros((steps, width)))
         fields.setdefault("active", np.zeros(steps, dtype=np.int64))  # logs written before the active sets
+        fields.setdefault("cop_excess", np.zeros(steps))  # logs written before the end-of-substep check
         fields.setdefault("plan_q", np.full(np.shape(fields.get("q", np.zeros((steps, 0)))), np.nan))
         missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
         if missing:
@@ -159,6 +163,7 @@ def empty_log(steps: int, nq: int) -> dict:
         "solver_failed": np.zeros(steps, dtype=bool),
         "active": np.zeros(steps, dtype=np.int64),
         "plan_q": np.full(vector, np.nan),
+        "cop_excess": np.zeros(steps),
     }
     log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
     return log

@@ -211,6 +211,8 @@ class _Evaluator:
             "solver_failed_steps": int(log.solver_failed.sum()),
             "steps": int(len(log.t)),
             "min_normal_force_N": float(log.wrench[:, 1].min()),
+            "cop_past_edge_steps": int((log.cop_excess > 1e-9).sum()),
+            "max_cop_excess_m": float(log.cop_excess.max()),
             "joint_range_exits": int("left its range" in log.outcome.reason),
         }
         recovered = log.outcome.recovered
@@ -227,8 +229,10 @@ class _Evaluator:
             "slipping_steps",
             "lift_off_steps",
             "solver_failed_steps",
+            "cop_past_edge_steps",
         ):
             checks[f"{name}_recovered"] = checks[name] if recovered else 0
+        checks["max_cop_excess_recovered_m"] = checks["max_cop_excess_m"] if recovered else 0.0
         if "plan_failures" in checks:
             checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0
         checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf

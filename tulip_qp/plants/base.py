@@ -44,12 +44,18 @@ class StepReport:
         two-point split of ``wrench`` (normal forces from the CoP, tangential in proportion).
     ankle_saturated : bool
         The fixed-foot plant saturated the ankle torque (always False for a free foot).
+    cop_excess : float
+        Fixed foot: how far (m) the CoP of the ground wrench at the end of a substep, the torques
+        held, lay beyond a sole edge (largest over the step's substeps; 0 inside; the sole's length
+        where F_z <= 0 there). The plant limits
+        the CoP at each substep's start; this is what the state did before its next limit.
     """
 
     tau_applied: np.ndarray
     wrench: np.ndarray
     contact_forces: np.ndarray
     ankle_saturated: bool = False
+    cop_excess: float = 0.0
 
 
 class Plant(Protocol):
@@ -156,20 +162,31 @@ def cop_limited(
     return limited, wrench + slope * (limited[robot.ankle] - ankle), True
 
 
+#: A substep's end is checked (``fixed_foot_step``'s ``end_wrench``) where its start's CoP lies within this
+#: distance (m) of a sole edge: within a substep the CoP moves by far less (``tests/test_simulation.py``
+#: checks every end against this gate on hard pushes), and the check costs a wrench, a fifth of a step.
+EDGE_GATE = 0.01
+
+
 def fixed_foot_step(
     robot: Robot,
     config,
     t: float,
     limit: Callable[[float], tuple[np.ndarray, np.ndarray, bool]],
     advance: Callable[[np.ndarray, float, float], None],
+    end_wrench: Callable[[np.ndarray, float], np.ndarray] | None = None,
+    gate: float | None = None,
 ) -> StepReport:
     """One control step of a fixed-foot plant, the same in every engine.
 
     Each of ``config.substeps`` substeps saturates the ankle at its start (``limit(time)`` returns
     the CoP-limited torques, the wrench and whether it saturated, :func:`cop_limited`) and then
     advances the engine by h with those torques (``advance(tau, time, h)``). Reports the first
-    substep's wrench and applied torques, and whether any substep saturated.
+    substep's wrench and applied torques, whether any substep saturated and, with ``end_wrench(tau,
+    time)`` (the wrench of the state after the substep), how far its CoP passed a sole edge, for the
+    substeps that start with the CoP within ``gate`` (m; default :data:`EDGE_GATE`) of an edge.
     """
+    gate = EDGE_GATE if gate is None else gate
     h = config.dt / config.substeps
     report = None
     for substep in range(config.substeps):
@@ -179,5 +196,15 @@ def fixed_foot_step(
             split = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)
             report = StepReport(applied, wrench, split, saturated)
         report.ankle_saturated |= saturated
+        start_cop = cop_from_wrench(wrench, robot.sole_z) if wrench[1] > 0.0 else robot.toe_x
+        near = min(robot.toe_x - start_cop, start_cop - robot.heel_x) <= gate
         advance(applied, time, h)
+        if end_wrench is not None and near:
+            after = end_wrench(applied, time + h)
+            if after[1] > 0.0:
+                cop = cop_from_wrench(after, robot.sole_z)
+                excess = max(cop - robot.toe_x, robot.heel_x - cop, 0.0)
+            else:  # the foot would lift: the CoP is nowhere on it, counted as the sole's length
+                excess = robot.toe_x - robot.heel_x
+            report.cop_excess = max(report.cop_excess, excess)
     return report

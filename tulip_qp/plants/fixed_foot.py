@@ -65,7 +65,12 @@ class PinocchioFixedFoot:
             self.q, self.v = rk4_step(self.acceleration, self.q, self.v, applied, time, h, first)
 
         return fixed_foot_step(
-            self.robot, self.config, t, lambda time: self.contact(self.q, self.v, tau, time), advance
+            self.robot,
+            self.config,
+            t,
+            lambda time: self.contact(self.q, self.v, tau, time),
+            advance,
+            lambda applied, time: self.wrench(self.q, self.v, applied, time),
         )
 
     def _inputs(self, q: np.ndarray, force_x: float):

@@ -211,7 +211,7 @@ class MujocoFixedFoot(_MujocoPlant):
         def limit(time: float) -> tuple[np.ndarray, np.ndarray, bool]:
             return cop_limited(robot, config.cop_limit, tau, partial(self.wrench, t=time))
 
-        return fixed_foot_step(robot, config, t, limit, advance)
+        return fixed_foot_step(robot, config, t, limit, advance, self.wrench)
 
 
 class MujocoFootContact(_MujocoPlant):
