@@ -178,3 +178,22 @@ def test_heel_and_toe_states_and_ground_wrench_are_pinocchio_s(tulip):
         wrench = np.empty(6)
         local_wrench(data.oMi[plant.foot_joint].rotation, plant._offsets, forces, wrench)
         assert wrench == pytest.approx(data.oMi[plant.foot_joint].actInv(world).vector, abs=1e-12)
+
+
+def test_the_least_edge_force_over_the_substeps_is_logged(dipm):
+    """On the free foot the log keeps each edge's least normal force over a step's substeps: never above
+    the step's start, below it where a substep unloads the edge more; the fixed foot's is its split."""
+    from tulip_qp.controllers import make_controller
+    from tulip_qp.posture import equilibrium_posture
+
+    controller = make_controller("qp", dipm)
+    for contact in ("foot", "fixed"):
+        simulator = Simulator(dipm, SimulationConfig(contact=contact))
+        q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
+        log = simulator.run(controller, GaussianPush.from_impulse(6.0), q0, duration=0.6)
+        start = log.contact_forces[:, 1::2]
+        if contact == "foot":
+            assert np.all(log.edge_force_min <= start + 1e-9)
+            assert np.any(log.edge_force_min < start - 1e-6)  # the substeps see what the step's start does not
+        else:
+            np.testing.assert_array_equal(log.edge_force_min, start)

@@ -50,7 +50,9 @@ class RunLog:
     a planning controller's joint configuration 0.2 s ahead in its current plan (rad;
     NaN without a plan, and in logs of older versions). ``cop_excess``: on the fixed
     foot, how far (m) the CoP at the end of the step's substeps lay beyond a sole edge
-    (:class:`tulip_qp.plants.base.StepReport`; zeros in logs of older versions). ``meta``
+    (:class:`tulip_qp.plants.base.StepReport`; zeros in logs of older versions).
+    ``edge_force_min``: heel's and toe's least normal force over the step's substeps (N;
+    where the plant reports only the step's start, its ``contact_forces``). ``meta``
     holds model, controller, push, configuration and outcome.
     """
 
@@ -80,6 +82,7 @@ class RunLog:
     active: np.ndarray
     plan_q: np.ndarray
     cop_excess: np.ndarray
+    edge_force_min: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @property
@@ -131,6 +134,7 @@ class RunLog:
             fields.setdefault(name, np.zeros((steps, width)))
         fields.setdefault("active", np.zeros(steps, dtype=np.int64))  # logs written before the active sets
         fields.setdefault("cop_excess", np.zeros(steps))  # logs written before the end-of-substep check
+        fields.setdefault("edge_force_min", np.asarray(fields.get("contact_forces", np.zeros((steps, 4))))[:, 1::2])
         fields.setdefault("plan_q", np.full(np.shape(fields.get("q", np.zeros((steps, 0)))), np.nan))
         missing = set(cls.__dataclass_fields__) - set(fields) - {"meta"}
         if missing:
@@ -164,6 +168,7 @@ def empty_log(steps: int, nq: int) -> dict:
         "active": np.zeros(steps, dtype=np.int64),
         "plan_q": np.full(vector, np.nan),
         "cop_excess": np.zeros(steps),
+        "edge_force_min": np.zeros((steps, 2)),
     }
     log.update({name: np.zeros((steps, width)) for name, width in FOOT_FIELDS.items()})
     return log

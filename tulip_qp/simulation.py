@@ -367,6 +367,9 @@ class Simulator:
             log["push_point"][k] = push_point[0] - origin, push_point[1]
             log["ankle_saturated"][k] = report.ankle_saturated
             log["cop_excess"][k] = report.cop_excess
+            log["edge_force_min"][k] = (
+                report.contact_forces[1::2] if report.edge_force_min is None else report.edge_force_min
+            )
             log["lift_off"][k] = wrench[1] <= 0.0
             log["slipping"][k] = _slipping(wrench, config.friction)
             outcome = self._fall(q, log["com"][k], wrench, foot_q, hip[1], hip_height0, t)

@@ -213,6 +213,7 @@ class _Evaluator:
             "min_normal_force_N": float(log.wrench[:, 1].min()),
             "cop_past_edge_steps": int((log.cop_excess > 1e-9).sum()),
             "max_cop_excess_m": float(log.cop_excess.max()),
+            "min_edge_force_N": float(log.edge_force_min.min()),
             "joint_range_exits": int("left its range" in log.outcome.reason),
         }
         recovered = log.outcome.recovered
@@ -233,6 +234,7 @@ class _Evaluator:
         ):
             checks[f"{name}_recovered"] = checks[name] if recovered else 0
         checks["max_cop_excess_recovered_m"] = checks["max_cop_excess_m"] if recovered else 0.0
+        checks["min_edge_force_recovered_N"] = checks["min_edge_force_N"] if recovered else math.inf
         if "plan_failures" in checks:
             checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0
         checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf

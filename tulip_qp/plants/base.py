@@ -49,6 +49,9 @@ class StepReport:
         held, lay beyond a sole edge (largest over the step's substeps; 0 inside; the sole's length
         where F_z <= 0 there). The plant limits
         the CoP at each substep's start; this is what the state did before its next limit.
+    edge_force_min : ndarray or None
+        Free foot in Pinocchio: the least normal force (N) of heel and toe over the step's substeps
+        (None: the step's start is all the plant reports, ``contact_forces``).
     """
 
     tau_applied: np.ndarray
@@ -56,6 +59,7 @@ class StepReport:
     contact_forces: np.ndarray
     ankle_saturated: bool = False
     cop_excess: float = 0.0
+    edge_force_min: np.ndarray | None = None
 
 
 class Plant(Protocol):

@@ -196,6 +196,7 @@ class PinocchioFootContact:
         generalised = np.concatenate([np.zeros(BASE), tau])
         h = self.config.dt / self.config.substeps
         report = None
+        lowest = np.full(2, np.inf)  # each edge's least normal force over the substeps (N)
         for substep in range(self.config.substeps):
             time = t + substep * h
             if self.rigid:
@@ -210,6 +211,8 @@ class PinocchioFootContact:
                     [forces[:, 0].sum(), forces[:, 1].sum(), points[:, 1] @ forces[:, 0] - points[:, 0] @ forces[:, 1]]
                 )
                 report = StepReport(np.array(tau, dtype=float), wrench, forces.reshape(-1))
+            lowest = np.minimum(lowest, forces[:, 1])
+        report.edge_force_min = lowest
         return report
 
     def _rigid_step(self, tau: np.ndarray, t: float, h: float) -> tuple[np.ndarray, np.ndarray]:
