@@ -70,27 +70,27 @@ def daqp_sense(lower: np.ndarray, upper: np.ndarray, active: np.ndarray, warm: b
 
 
 @njit(cache=True)
-def daqp_active_set(multipliers: np.ndarray, active: np.ndarray) -> None:
-    """The working set of a solution, each row at its side: upper (``lambda > 0``) or lower (``< 0``).
+def daqp_active_set(multipliers: np.ndarray, active: np.ndarray, sides: np.ndarray, warm: bool) -> None:
+    """From a solution's multipliers, each row's active side into ``sides`` (+1 upper, ``lambda > 0``;
+    -1 lower, ``< 0``; 0 free) and, with ``warm``, DAQP's working-set flags for the next solve into
+    ``active`` (the row at its side, or free).
 
     Comparisons, not a sign: a NaN multiplier leaves its row free.
     """
     for row in range(len(multipliers)):
-        if multipliers[row] > 0.0:
-            active[row] = DAQP_ACTIVE
-        elif multipliers[row] < 0.0:
-            active[row] = DAQP_ACTIVE | DAQP_LOWER
-        else:
-            active[row] = DAQP_FREE
-
-
-@njit(cache=True)
-def multiplier_sides(multipliers: np.ndarray, sides: np.ndarray) -> None:
-    """Each row's active side from its multiplier: +1 upper (``lambda > 0``), -1 lower (``< 0``), 0 free
-    (a NaN multiplier too)."""
-    for row in range(len(multipliers)):
         value = multipliers[row]
-        sides[row] = 1 if value > 0.0 else (-1 if value < 0.0 else 0)
+        if value > 0.0:
+            sides[row] = 1
+            if warm:
+                active[row] = DAQP_ACTIVE
+        elif value < 0.0:
+            sides[row] = -1
+            if warm:
+                active[row] = DAQP_ACTIVE | DAQP_LOWER
+        else:
+            sides[row] = 0
+            if warm:
+                active[row] = DAQP_FREE
 
 
 def bound_sides(problem, x: np.ndarray, tolerance: float = 1e-7) -> np.ndarray:
@@ -182,9 +182,7 @@ class QpSolver:
     def _solution(self, x: np.ndarray, status: str, backend: str, problem) -> QpSolution:
         """The solution with its active set: DAQP's multipliers' signs, else the rows at their bounds."""
         if backend == "daqp" and self._multipliers is not None:
-            sides = np.empty(len(self._multipliers), dtype=np.int8)
-            multiplier_sides(self._multipliers, sides)
-            return QpSolution(x, status, backend, sides, self._multipliers)
+            return QpSolution(x, status, backend, self._sides, self._multipliers)
         return QpSolution(x, status, backend, bound_sides(problem, x))
 
     def _solve(self, backend: str, problem, warm: bool) -> np.ndarray | None:
@@ -223,8 +221,9 @@ class QpSolver:
             self._certified_infeasible = exitflag == DAQP_INFEASIBLE
             return None
         self._multipliers = info["lam"]
+        self._sides = np.empty(len(lower), dtype=np.int8)  # the solution's own: callers may keep it
+        daqp_active_set(self._multipliers, self._active, self._sides, warm)
         if warm:
-            daqp_active_set(info["lam"], self._active)
             self._warm = True
         return x
 
