@@ -101,6 +101,9 @@ CASES = {
     "sweep --csv": ([*SWEEP, "--csv", "UNDER_FILE"], ["--csv", "UNDER_FILE"]),
     # info
     "info --model": (["info", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
+    "info --json where nothing can be written": (["info", "--json", "/proc/tulip_qp.json"], ["--json", "/proc/"]),
+    "explain --out a file": (["explain", "--out", "FILE"], ["--out", "FILE"]),
+    "compare --out a file": (["compare", "--out", "FILE"], ["--out", "FILE"]),
     # simple-models
     "simple-models --model": (["simple-models", "--model", "nowhere.urdf"], ["nowhere.urdf"]),
     "simple-models --sigma 0": (["simple-models", "--sigma", "0"], ["sigma", "0.0"]),

@@ -89,10 +89,14 @@ def check_output(path: str | None, option: str, directory: bool = False) -> None
         raise ValueError(f"{option} {path}: {ancestor} is not writable")
 
 
-def _write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path``, creating its folder (checked by :func:`check_output`)."""
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(text)
+def _write_text(path: str, text: str, option: str = "--json") -> None:
+    """Write ``text`` to ``path``, creating its folder (checked by :func:`check_output`); a failure is a
+    ``ValueError`` naming ``option`` and the path (a place the check cannot foresee, e.g. under /proc)."""
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text)
+    except OSError as error:
+        raise ValueError(f"{option} {path}: cannot be written ({error.strerror or error})") from error
 
 
 def _finite(args: argparse.Namespace, name: str, minimum: float | None = None) -> float | None:
