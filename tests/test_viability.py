@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import event, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 from urdf_variants import Variation, variations, write_variant
 
@@ -230,10 +230,46 @@ class _Counting:
         return tau
 
 
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(variation=variations(), data=st.data())
+def test_the_rows_never_ask_more_than_the_effort_on_random_urdfs(variation, data):
+    """On random URDF variants (efforts -30 to +80 %, ranges -40 to +20 %) and random states, past the
+    inset range included: each joint's bounds leave it an acceleration its effort delivers with the
+    other joints held, ``lower <= (e - g) / M_ii`` and ``upper >= (-e - g) / M_ii`` (velocity products
+    neglected, as in the rows). Before, a joint 0.1 mrad past the inset line (the drift of a torque held
+    over a step) was asked for 330 rad/s^2, and the QP fell back (dipm, hip at 40 N m, 6.5 N s)."""
+    with tempfile.TemporaryDirectory() as directory:
+        robot = load_robot(write_variant(variation, directory))
+    constraint = JointLimitConstraint(robot, DT, CAP, MARGIN)
+    # each joint near one end of its inset range: up to 10 mrad past it, or up to 30 mrad inside
+    depths = [data.draw(st.floats(-0.01, 0.03)) for _ in range(robot.nq)]
+    ends = [data.draw(st.sampled_from(("lower", "upper"))) for _ in range(robot.nq)]
+    q = np.array(
+        [
+            robot.lower[i] + MARGIN + depth if end == "lower" else robot.upper[i] - MARGIN - depth
+            for i, (depth, end) in enumerate(zip(depths, ends, strict=True))
+        ]
+    )
+    v = np.array([data.draw(st.floats(-v_max, v_max)) for v_max in robot.velocity_limit])
+    state = _state(robot, q, v)
+    lower, upper = constraint.bounds(state)
+    gravity, inertia = state.gravity_torque[robot.base_dofs :], np.diag(state.mass_matrix)
+    effort = robot.effort_limit
+    assert np.all(lower <= (effort - gravity) / inertia + 1e-9)
+    assert np.all(upper >= (-effort - gravity) / inertia - 1e-9)
+
+
+#: dipm with its hip at 40 N m (24 in the URDF): the push that drove the hip 0.2 mrad past its inset
+#: range while it braked at the rows' 12 rad/s^2, so that the QP fell back for 10 steps (issue 22)
+STRONG_HIP = Variation("dipm", efforts={"hip_pitch": 40.0 / 24.0})
+
+
 @settings(max_examples=6, deadline=None, derandomize=True)
-@given(variation=variations(), impulse=st.floats(2.0, 7.0))
+@given(variation=variations(), impulse=st.floats(4.0, 7.0))
+@example(variation=STRONG_HIP, impulse=6.4)
 def test_qp_keeps_joints_in_range_on_random_urdfs(variation, impulse):
-    """Fixed foot, up to 1.5 s after a push: no joint leaves its range; the log counts every fallback step.
+    """Fixed foot, up to 1.5 s after a push: no joint leaves its range, a recovered run has no fallback
+    step, and the log counts every fallback step.
 
     The runs are decisive: one that has settled at rest (no constraint active, every joint slower than
     0.1 rad/s for 0.2 s, :class:`tulip_qp.simulation.Simulator`) stops there, about 0.5 s after a small
@@ -244,4 +280,6 @@ def test_qp_keeps_joints_in_range_on_random_urdfs(variation, impulse):
     log = simulate(robot, controller, GaussianPush.from_impulse(impulse), duration=1.5, decisive=True)
     assert "left its range" not in log.outcome.reason, log.outcome.reason
     assert int(log.solver_failed.sum()) == controller.fallbacks
+    if log.outcome.recovered:
+        assert controller.fallbacks == 0, log.outcome.reason
     event(f"fallback steps: {controller.fallbacks}")

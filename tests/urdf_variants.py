@@ -2,10 +2,13 @@
 
 A :class:`Variation` scales, per link, the mass (and with it the inertia), the length (joint
 offsets to the next segment, CoM lever, push point, visuals; the inertia with its square), per
-joint the effort, and the foot's toe and heel edges. :func:`write_variant` writes the result as a
-URDF that :func:`tulip_qp.model.load_robot` loads (every required joint and frame kept: toe, heel,
-push; the ankle stays between heel and toe). :func:`variations` is the hypothesis strategy, with
-the ranges of issue 10: masses +-30 %, lengths +-20 %, efforts +-30 %, foot edges +-20 %.
+joint the effort and the range (both limits), and the foot's toe and heel edges.
+:func:`write_variant` writes the result as a URDF that :func:`tulip_qp.model.load_robot` loads
+(every required joint and frame kept: toe, heel, push; the ankle stays between heel and toe).
+:func:`variations` is the hypothesis strategy, with the ranges of issue 10 (masses +-30 %,
+lengths +-20 %, foot edges +-20 %) and, where the QP's joint-range rows are tight (issue 22),
+efforts -30 % to +80 % (dipm's hip at 40 N m instead of 24 is +67 %) and joint ranges -40 % to
++20 %.
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ from tulip_qp.model import URDF_DIR
 
 MASS_RANGE = (0.7, 1.3)
 LENGTH_RANGE = (0.8, 1.2)
-EFFORT_RANGE = (0.7, 1.3)
+EFFORT_RANGE = (0.7, 1.8)
+JOINT_RANGE = (0.6, 1.2)
 EDGE_RANGE = (0.8, 1.2)
 #: The fixed joints of the foot's edges: scaled by the edge factors, not by the foot's length.
 EDGES = {"toe_fixed": "toe", "heel_fixed": "heel"}
@@ -34,6 +38,7 @@ class Variation:
     masses: dict[str, float] = field(default_factory=dict)
     lengths: dict[str, float] = field(default_factory=dict)
     efforts: dict[str, float] = field(default_factory=dict)
+    ranges: dict[str, float] = field(default_factory=dict)
     toe: float = 1.0
     heel: float = 1.0
 
@@ -75,6 +80,8 @@ def write_variant(variation: Variation, directory: str | Path, name: str = "vari
         limit = joint.find("limit")
         if limit is not None:
             _scale(limit, "effort", variation.efforts.get(joint_name, 1.0))
+            for side in ("lower", "upper"):
+                _scale(limit, side, variation.ranges.get(joint_name, 1.0))
     path = Path(directory) / name
     tree.write(path, xml_declaration=True, encoding="unicode")
     return path
@@ -103,6 +110,7 @@ def variations(draw: st.DrawFn, bases: tuple[str, ...] = ("dipm", "tulip")) -> V
         masses=draw(_factors(massive, MASS_RANGE)),
         lengths=draw(_factors(segments, LENGTH_RANGE)),
         efforts=draw(_factors(joints, EFFORT_RANGE)),
+        ranges=draw(_factors(joints, JOINT_RANGE)),
         toe=draw(st.floats(*EDGE_RANGE)),
         heel=draw(st.floats(*EDGE_RANGE)),
     )

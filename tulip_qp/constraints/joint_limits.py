@@ -73,6 +73,15 @@ it has (``a <= -D``, an acceleration toward the limit). The stop the joint
 can no longer make is not hidden: the robot must not get there, and the
 rows of the states before keep it away while a stop is still possible.
 
+Rules 1 and 2 are floored the same way: no row asks for more deceleration
+than ``D``. The step's model holds the acceleration constant, the plant holds
+the torque, and ``M`` and ``g`` change within the step, so a joint braking on
+its bound can end a fraction of a mrad past the inset line (0.2 mrad: dipm
+with its hip at 40 N m, 6.5 N s). Rule 1 alone would then ask for hundreds of
+rad/s^2, to be back within one step, which no motor has and the QP could meet
+only through its relaxed problem (a fallback step). Floored, the joint brakes
+with what it has, and the position margin keeps it inside the URDF range.
+
 Left out of ``D``: the observed push (in the QP's bias, but transient; the
 position margin absorbs it, as it absorbs what the controller does not see)
 and velocity products (Coriolis and centrifugal torques of the other joints'
@@ -145,11 +154,9 @@ def side_bound(
     q: float, v: float, q_max: float, v_max: float, a_dec: float, dt: float, brake: float | None = None
 ) -> float:
     """Upper acceleration bound (rad/s^2) of rules 1-3; the lower is ``-side_bound(-q, -v, -q_min, ...)``."""
-    return min(
-        2.0 * (q_max - q - dt * v) / (dt * dt),
-        (v_max - v) / dt,
-        viability_upper_bound(q, v, q_max, a_dec, dt, brake),
-    )
+    brake = a_dec if brake is None else brake
+    position, speed = 2.0 * (q_max - q - dt * v) / (dt * dt), (v_max - v) / dt
+    return max(min(position, speed, viability_upper_bound(q, v, q_max, a_dec, dt, brake)), -brake)
 
 
 def acceleration_bounds(
@@ -232,7 +239,7 @@ def bounds_kernel(
             viable = -brake
             if discriminant >= 0.0:
                 viable = max(viable, (math.sqrt(discriminant) - 2.0 * rate - a_dec * dt) / (2.0 * dt))
-            bound = min(bound, viable)
+            bound = max(min(bound, viable), -brake)
             if side > 0.0:
                 upper[i] = bound
             else:
