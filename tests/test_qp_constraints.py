@@ -179,3 +179,42 @@ def test_knee_stop_torque_pushes(tulip):
     assert np.delete(tau - gravity, tulip.knee) == pytest.approx(0.0, abs=1e-6)
     assert gravity[tulip.knee] - tau[tulip.knee] >= controller.gains.stop_torque_minimum - 1e-6
     assert not math.isnan(controller.status.desired_cop)
+
+
+@pytest.mark.parametrize("name", ["dipm", "tulip"])
+def test_held_normal_forces_are_the_torques_held_on_the_next_state(name):
+    """The hold margin's edge forces (the last torques acting on the new state) equal ABA + RNEA's."""
+    robot = ROBOTS[name]
+    controller = make_controller("qp", robot, hold_margin=True)
+    constraint = controller.contact_forces
+    data = robot.data()
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = rng.uniform(0.5 * robot.lower, 0.5 * robot.upper)
+        if robot.knee is not None:
+            q[robot.knee] = 0.5  # off its stop: no stop torque
+        v, tau = rng.normal(size=robot.nq), rng.uniform(-20.0, 20.0, size=robot.nq)
+        x = np.zeros(controller.layout.nx)
+        x[controller.layout.force(0, 0)], x[controller.layout.force(1, 0)] = 0.3, 0.7  # any f_x split
+        constraint.remember(x, tau)
+        controller.state.update(q, v)
+        controller.state.set_external(None, 0.0)
+        a = np.array(pin.aba(robot.model, data, q, v, tau))
+        wrench = ground_wrench(robot, data, q, v, a)
+        expected = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)[[1, 3]]
+        assert constraint.held_normal_forces(controller.state) == pytest.approx(expected, abs=1e-8)
+
+
+def test_the_hold_margin_keeps_the_cop_in_the_sole_to_the_end_of_each_step(dipm):
+    """dipm ``mpc`` at 6.5 N s: its CoP passes the toe by 1.3 mm at the end of a step without the
+    margin (the hip spins at -7 rad/s, the torques are held for 1 ms); with it, by nothing."""
+    from tulip_qp.push import GaussianPush
+    from tulip_qp.simulation import simulate
+
+    excess = {}
+    for hold in (False, True):
+        controller = make_controller("mpc", dipm, hold_margin=hold)
+        log = simulate(dipm, controller, GaussianPush.from_impulse(6.5), duration=0.3)
+        excess[hold] = float(log.cop_excess.max())
+    assert excess[False] > 5e-4
+    assert excess[True] == 0.0

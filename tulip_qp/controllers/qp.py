@@ -197,7 +197,7 @@ class QpController:
             )
         if extra_tasks is not None:
             tasks.extend(extra_tasks(layout))
-        self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum)
+        self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum, gains.hold_margin, stops)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = [
@@ -227,6 +227,7 @@ class QpController:
         if self.observer is not None:
             self.observer.reset()
         self.last_solution: np.ndarray | None = None
+        self.contact_forces.forget()
 
     def build(
         self,
@@ -281,6 +282,10 @@ class QpController:
             tau = self._fallback_torque(q)
             cop, mode = math.nan, "fallback"
         self.previous_tau = tau
+        if failed:
+            self.contact_forces.forget()
+        else:
+            self.contact_forces.remember(solution.x, tau)
         if self.observer is not None and self.observer.pending:
             self.observer.commit(tau)
         active = 0 if failed or solution.active is None else active_mask(solution.active, *self._label_bits)

@@ -40,6 +40,9 @@ class QpGains:
         Least normal force at heel and at toe (N): the CoP condition.
     min_normal_force : float
         Least total F_z (N).
+    hold_margin : bool
+        Raise each edge's least force by its drop over the last step, so that the CoP stays in the
+        sole while the torques are held between steps (:mod:`tulip_qp.constraints.contact_forces`).
     mu, friction_margin : float
         Friction coefficient and the fraction of it the QP uses.
     deceleration : float
@@ -90,6 +93,7 @@ class QpGains:
     force_split_weight: float = 1e-3
     contact_force_minimum: float = 1.0
     min_normal_force: float = 10.0
+    hold_margin: bool = False
     mu: float = 0.7
     friction_margin: float = 0.95
     deceleration: float = 12.0
@@ -108,7 +112,7 @@ class QpGains:
     torque_rate: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
-        flags = {"observe_push", "stop_joints", "icp_desired", "acceleration_noise", "torque_rate"}
+        flags = {"observe_push", "hold_margin", "stop_joints", "icp_desired", "acceleration_noise", "torque_rate"}
         for item in fields(self):
             if item.name in flags:
                 continue
