@@ -201,3 +201,48 @@ def test_fixed_foot_follows_the_pinocchio_simulator(
         assert report.ankle_saturated == log.ankle_saturated[k]
         np.testing.assert_allclose(report.tau_applied, log.tau_applied[k], rtol=0, atol=tolerance)
         np.testing.assert_allclose(report.wrench, log.wrench[k], rtol=0, atol=1000 * tolerance)
+
+
+def test_the_contact_forces_after_a_step_are_the_end_states(dipm):
+    """After ``mj_step`` with RK4, MuJoCo's contacts are those of the state it stepped to: the forces
+    ``mj_forward`` computes there, to its constraint solver's tolerance (what the free foot's least
+    edge force reads)."""
+    plant = MujocoFootContact(dipm, SimulationConfig(contact="foot", engine="mujoco"))
+    plant.reset(np.array([0.05, -0.3]), np.array([0.5, -2.0]), GaussianPush.from_impulse(1.0))
+    tau = np.array([10.0, 5.0])
+    for _ in range(5):
+        plant.load(tau, 0.0)
+        mujoco.mj_step(plant.model, plant.data)
+        after = plant.contact_wrench()[1]
+        mujoco.mj_forward(plant.model, plant.data)
+        np.testing.assert_allclose(after, plant.contact_wrench()[1], rtol=0, atol=1e-5)
+
+
+def test_the_least_edge_force_over_substeps_misses_nothing_behind_its_gate(dipm):
+    """On a hard push, reading every substep's end (no gate) changes the least edge force only where
+    the step's start was far from unloading: there it stays above half the gate, so the run's least
+    edge force and every step near unloading are the same; where the start is near, the substeps go
+    lower than the start."""
+    from tulip_qp.controllers import make_controller
+    from tulip_qp.plants import mujoco_plant
+    from tulip_qp.posture import equilibrium_posture
+    from tulip_qp.simulation import Simulator
+
+    gate, logs = mujoco_plant.EDGE_FORCE_GATE, {}
+    for reads in (gate, np.inf):
+        mujoco_plant.EDGE_FORCE_GATE = reads
+        try:
+            controller = make_controller("qp", dipm)
+            simulator = Simulator(dipm, SimulationConfig(contact="foot", engine="mujoco"))
+            q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
+            logs[reads] = simulator.run(controller, GaussianPush.from_impulse(6.0), q0, duration=0.4)
+        finally:
+            mujoco_plant.EDGE_FORCE_GATE = gate
+    gated, every = logs[gate].edge_force_min, logs[np.inf].edge_force_min
+    start = logs[np.inf].contact_forces[:, 1::2]
+    np.testing.assert_array_equal(start, logs[gate].contact_forces[:, 1::2])  # the reads change no state
+    near = start.min(axis=1) < gate
+    np.testing.assert_array_equal(gated[near], every[near])
+    assert np.all(every[~near] > 0.5 * gate)
+    assert gated.min() == every.min()
+    assert np.all(every <= start + 1e-9) and np.any(every[near] < start[near] - 1e-6)

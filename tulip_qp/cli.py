@@ -99,22 +99,22 @@ def _write_text(path: str, text: str, option: str = "--json") -> None:
         raise ValueError(f"{option} {path}: cannot be written ({error.strerror or error})") from error
 
 
-def _finite(args: argparse.Namespace, name: str, minimum: float | None = None) -> float | None:
-    """``args.<name>`` if it is None or finite (and >= ``minimum``), else ``ValueError`` naming the option.
+def _finite(args: argparse.Namespace, name: str, minimum: float, maximum: float) -> float | None:
+    """``args.<name>`` if it is None or in [``minimum``, ``maximum``], else ``ValueError`` naming the option.
 
     For the VMC's ``--body-point`` and ``--transition-time``, which the gains and the controller
     take unchecked.
     """
     value = getattr(args, name, None)
-    if value is not None and not (math.isfinite(value) and (minimum is None or value >= minimum)):
-        bound = "finite" if minimum is None else f"finite and >= {minimum}"
-        raise ValueError(f"--{name.replace('_', '-')} must be {bound}, got {value}")
+    if value is not None and not (math.isfinite(value) and minimum <= value <= maximum):
+        raise ValueError(f"--{name.replace('_', '-')} must be finite and in [{minimum:g}, {maximum:g}], got {value}")
     return value
 
 
 def _controller_options(args: argparse.Namespace, controller: str) -> dict:
     """Constructor options for a controller from the parsed arguments."""
-    transition_time, body_point = _finite(args, "transition_time", 0.0), _finite(args, "body_point")
+    # a transition longer than any run, a body point off any trunk (m above the hip): not a setting
+    transition_time, body_point = _finite(args, "transition_time", 0.0, 10.0), _finite(args, "body_point", -2.0, 2.0)
     if controller.startswith("vmc"):
         options = {"gains": args.gains}
         if transition_time is not None:

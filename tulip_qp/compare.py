@@ -261,6 +261,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     check_output(args.out, "--out", directory=True)
     check_output(args.json, "--json")
+    if args.impulse is not None:  # the playback's push, checked before the searches that precede it
+        GaussianPush.from_impulse(args.impulse, sigma=args.sigma)
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

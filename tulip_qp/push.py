@@ -75,6 +75,11 @@ class GaussianPush:
         _check_sigma(self.sigma)
         if not (math.isfinite(self.peak) and self.peak >= 0.0):
             raise ValueError(f"push peak force must be finite and >= 0 N, got {self.peak}")
+        if self.impulse > MAX_IMPULSE:
+            raise ValueError(
+                f"push peak force {self.peak:g} N gives {self.impulse:g} N s, more than any push of"
+                f" {MAX_IMPULSE:g} N s (MAX_IMPULSE)"
+            )
         if not math.isfinite(self.centre):
             raise ValueError(f"push centre must be finite, got {self.centre} s")
         if self.direction not in (1, -1):
@@ -85,8 +90,8 @@ class GaussianPush:
     @classmethod
     def from_impulse(cls, impulse: float, **kwargs) -> GaussianPush:
         """Push whose total impulse is ``impulse`` (N s): a = I / (sigma sqrt(2 pi))."""
-        if not (math.isfinite(impulse) and impulse >= 0.0):
-            raise ValueError(f"push impulse must be finite and >= 0 N s, got {impulse}")
+        if not (math.isfinite(impulse) and 0.0 <= impulse <= MAX_IMPULSE):
+            raise ValueError(f"push impulse must be finite, >= 0 and <= {MAX_IMPULSE:g} N s, got {impulse}")
         sigma = kwargs.get("sigma", DEFAULT_SIGMA)
         _check_sigma(sigma)  # before dividing by it: a bad sigma would otherwise surface as a bad peak
         return cls(peak=impulse / (sigma * math.sqrt(2.0 * math.pi)), **kwargs)
@@ -111,6 +116,10 @@ DIRECTIONS = {"forward": 1, "backward": -1}
 
 #: Widest push (s): +-3 sigma = 6 s is a lean, not a push, and a run's length grows with it.
 MAX_SIGMA = 1.0
+
+#: Largest push impulse (N s) any command takes: ten times the largest limit of the packaged robots
+#: and the bound (about 9 N s), five times a search's default maximum (20 N s).
+MAX_IMPULSE = 100.0
 
 
 def _check_sigma(sigma: float) -> None:

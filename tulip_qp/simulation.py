@@ -74,6 +74,8 @@ COP_LIMITS = ("true-fz", "thesis-mg")
 TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
 #: Most physics steps per control step: a microsecond step at 1 kHz; more would run for hours.
 MAX_SUBSTEPS = 1000
+#: Largest friction coefficient a floor may have (rubber on concrete: about 1).
+MAX_FRICTION = 10.0
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
@@ -206,6 +208,10 @@ class SimulationConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
+        if self.friction > MAX_FRICTION:
+            raise ValueError(
+                f"friction must be at most {MAX_FRICTION:g} (rubber on concrete: about 1), got {self.friction}"
+            )
         for name in ("stop_stiffness", "stop_damping", "stop_tolerance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):

@@ -37,7 +37,7 @@ from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
-from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.push import DEFAULT_SIGMA, MAX_IMPULSE, MAX_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
 from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
@@ -113,6 +113,10 @@ class SweepJob:
             raise ValueError(
                 f"step {self.step} N s is below the tolerance {self.tolerance} N s: the start bracket must be wider"
             )
+        if self.sigma > MAX_SIGMA:
+            raise ValueError(f"sigma must be at most {MAX_SIGMA:g} s (a push, not a lean), got {self.sigma}")
+        if self.maximum > MAX_IMPULSE:
+            raise ValueError(f"max impulse must be at most {MAX_IMPULSE:g} N s (MAX_IMPULSE), got {self.maximum}")
         if self.maximum < self.step:
             raise ValueError(f"max impulse {self.maximum} N s is below the step {self.step} N s: nothing to search")
         if not isinstance(self.config, SimulationConfig):

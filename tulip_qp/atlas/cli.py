@@ -74,8 +74,9 @@ def cmd_atlas(args: argparse.Namespace) -> int:
     check_output(args.out, "--out", directory=True)
     check_output(args.figures, "--figures", directory=True)
     check_output(args.json, "--json")
-    if args.timeout is not None and not args.timeout > 0.0:
-        raise ValueError(f"--timeout must be > 0 s, got {args.timeout}")
+    # a day: a search takes seconds to minutes, and the atlas waits up to this long for each
+    if args.timeout is not None and not 0.0 < args.timeout <= 86400.0:
+        raise ValueError(f"--timeout must be in (0, 86400] s, got {args.timeout}")
     if args.engine == "mujoco":
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
     if args.bound:

@@ -50,8 +50,8 @@ class StepReport:
         where F_z <= 0 there). The plant limits
         the CoP at each substep's start; this is what the state did before its next limit.
     edge_force_min : ndarray or None
-        Free foot in Pinocchio: the least normal force (N) of heel and toe over the step's substeps
-        (None: the step's start is all the plant reports, ``contact_forces``).
+        Free foot: the least normal force (N) of heel and toe over the step's substeps (None: the
+        step's start is all the plant reports, ``contact_forces``).
     """
 
     tau_applied: np.ndarray

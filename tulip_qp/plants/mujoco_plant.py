@@ -214,6 +214,12 @@ class MujocoFixedFoot(_MujocoPlant):
         return fixed_foot_step(robot, config, t, limit, advance, self.wrench)
 
 
+#: An edge's least force over a step's substeps is read where its force at the step's start is below
+#: this (N): a substep changes an edge's force by far less (``tests/test_mujoco_engine.py`` checks every
+#: substep on hard pushes), and each read costs a pass over MuJoCo's contacts.
+EDGE_FORCE_GATE = 20.0
+
+
 class MujocoFootContact(_MujocoPlant):
     """Free foot on the floor under MuJoCo's soft contact (module docstring); ``config``: SimulationConfig."""
 
@@ -301,12 +307,19 @@ class MujocoFootContact(_MujocoPlant):
         return wrench, forces
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
-        """``substeps`` MuJoCo steps with ``tau`` (N m) held; reports the contact at the step start."""
+        """``substeps`` MuJoCo steps with ``tau`` (N m) held; reports the contact at the step start and
+        each edge's least normal force over the substeps' ends, where the start is within
+        :data:`EDGE_FORCE_GATE` of unloading an edge (after ``mj_step`` with RK4, MuJoCo's contact
+        forces are those of the substep's end state: ``tests/test_mujoco_engine.py``)."""
         h = self.config.dt / self.config.substeps
         self.load(tau, t)
         mujoco.mj_forward(self.model, self.data)
         wrench, forces = self.contact_wrench()
+        lowest = forces[1::2].copy()
+        near = lowest.min() < EDGE_FORCE_GATE
         for substep in range(self.config.substeps):
             self.load(tau, t + substep * h)  # the state moved: the stops and the push point with it
             mujoco.mj_step(self.model, self.data)
-        return StepReport(np.array(tau, dtype=float), wrench, forces, False)
+            if near and substep < self.config.substeps - 1:  # the last end is the next step's start
+                np.minimum(lowest, self.contact_wrench()[1][1::2], out=lowest)
+        return StepReport(np.array(tau, dtype=float), wrench, forces, False, edge_force_min=lowest)

@@ -75,6 +75,9 @@ def cmd_view(args: argparse.Namespace) -> int:
             autoplay=args.autoplay,
         )
         logs = _load_logs(args.runs)
+        end = max((float(log.t[-1]) for log in logs if len(log.t)), default=0.0)
+        if args.at > end:
+            raise ValueError(f"--at {args.at} s is after the end of every run ({end:.3f} s)")
     except ValueError as error:
         print(f"tulip-qp view: error: {error}", file=sys.stderr)
         return EXIT_USAGE
