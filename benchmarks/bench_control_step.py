@@ -24,10 +24,10 @@ import time
 import numpy as np
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.controllers.qp_solver import available_backends
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import GaussianPush
+from tulip_qp.qp.solver import available_backends
 from tulip_qp.simulation import Simulator, simulate
 
 DEFAULT_BACKEND = "daqp"

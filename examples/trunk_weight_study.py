@@ -16,7 +16,7 @@ import argparse
 import json
 from dataclasses import asdict, replace
 
-from tulip_qp.controllers.qp_gains import QpGains
+from tulip_qp.qp.settings import QpGains
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 

@@ -1,4 +1,4 @@
-"""The QP's joint-velocity Kalman filter (tulip_qp.estimator)."""
+"""The QP's joint-velocity Kalman filter (tulip_qp.qp.estimator)."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tulip_qp.estimator import JointVelocityEstimator, kalman_gains
+from tulip_qp.qp.estimator import JointVelocityEstimator, kalman_gains
 
 COUNT = 2.0 * math.pi / 7500
 DT = 1e-3

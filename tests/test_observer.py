@@ -13,9 +13,9 @@ import pytest
 
 from tulip_qp.controllers import make_controller
 from tulip_qp.model import load_robot
-from tulip_qp.observer import MomentumObserver
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import GaussianPush
+from tulip_qp.qp.observer import MomentumObserver
 from tulip_qp.simulation import SimulationConfig, Simulator
 
 

@@ -7,7 +7,7 @@ normal force, torque limits and the joint-limit viability condition are
 checked on that, not on the QP's variables.
 
 Pushes: the controller does not see the push, but its momentum observer
-(:mod:`tulip_qp.observer`, a first-order filter of bandwidth K_O) infers it
+(:mod:`tulip_qp.qp.observer`, a first-order filter of bandwidth K_O) infers it
 from the state history. The property test therefore runs ``SETTLE_STEPS``
 control steps from the random state with a constant push acting, and checks
 the last one, once the observer's estimate has converged to (1 - K_O dt)^n
@@ -23,13 +23,13 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from tulip_qp.capture import cop_from_wrench
-from tulip_qp.constraints import acceleration_bounds
 from tulip_qp.controllers import make_controller
 from tulip_qp.dynamics import ground_wrench, push_forces
 from tulip_qp.model import load_robot
 from tulip_qp.plants.base import two_point_split
+from tulip_qp.qp.constraints import acceleration_bounds
+from tulip_qp.qp.state import StepState
 from tulip_qp.simulation import TORQUE_TOLERANCE
-from tulip_qp.step_state import StepState
 
 ROBOTS = {name: load_robot(name) for name in ("dipm", "tulip")}
 MAX_TEST_PUSH = 200.0  # N: the peak force of a 6.7 N s push (sigma = 0.08 / 6 s)

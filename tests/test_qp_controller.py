@@ -63,9 +63,9 @@ def test_hip_strategy_emerges_on_a_large_push(dipm):
 def test_the_trunk_task_yields_as_the_icp_nears_the_toe(dipm):
     """With ``trunk_yield`` r the trunk task's weight is w at the ICP's target, r w at a sole edge and
     beyond, linear between; with the default (1) it never changes."""
-    from tulip_qp.controllers.qp_gains import QpGains
-    from tulip_qp.qp_problem import QpLayout
-    from tulip_qp.tasks.trunk_orientation import TrunkOrientationTask
+    from tulip_qp.qp.problem import QpLayout
+    from tulip_qp.qp.settings import QpGains
+    from tulip_qp.qp.tasks.trunk_orientation import TrunkOrientationTask
 
     icp = {"x": 0.0}
     layout = QpLayout(dipm.nq)

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.controllers.qp_solver import available_backends
 from tulip_qp.model import load_robot
+from tulip_qp.qp.solver import available_backends
 
 REFERENCE = np.load(Path(__file__).parent / "reference" / "qp_step.npz")
 STEPS = 400

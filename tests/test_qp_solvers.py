@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.controllers.qp_solver import QpSolver, available_backends
 from tulip_qp.model import load_robot
 from tulip_qp.posture import nominal_posture
+from tulip_qp.qp.solver import QpSolver, available_backends
 
 STATES = {
     # mid-push: CoP at the toe, hip lunging (torque and CoP rows active)

@@ -1,11 +1,11 @@
-"""The QP's series-elastic torque-rate rows (tulip_qp.constraints.torque_rate)."""
+"""The QP's series-elastic torque-rate rows (tulip_qp.qp.constraints.torque_rate)."""
 
 import numpy as np
 import pytest
 
-from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.controllers import make_controller
 from tulip_qp.posture import nominal_posture
+from tulip_qp.qp.constraints.torque_rate import TorqueRateConstraint
 
 SEA = (150.0, 1.67, 0.01)  # k_s (N m/rad), w_max (rad/s), horizon (s)
 

@@ -20,12 +20,12 @@ from hypothesis import strategies as st
 from urdf_variants import Variation, variations, write_variant
 
 from tulip_qp.cli import main
-from tulip_qp.constraints import JointLimitConstraint, acceleration_bounds
-from tulip_qp.constraints.joint_limits import braking_capacity, gravity_lipschitz, side_bound
 from tulip_qp.controllers import make_controller
 from tulip_qp.holding import holding_check, holding_sides
 from tulip_qp.model import load_robot
 from tulip_qp.push import GaussianPush
+from tulip_qp.qp.constraints import JointLimitConstraint, acceleration_bounds
+from tulip_qp.qp.constraints.joint_limits import braking_capacity, gravity_lipschitz, side_bound
 from tulip_qp.simulation import simulate
 
 DT = 1e-3

@@ -5,7 +5,7 @@ plan's rows): ``cop at toe`` / ``cop at heel`` (the CoP at the sole's edge: the 
 force at its minimum), ``normal force`` (F_z at its minimum), ``friction heel`` / ``friction toe``
 (|f_x| = mu' f_z at that edge), ``<joint> torque max`` / ``min`` (the joint at its effort),
 ``<joint> range upper`` / ``lower`` (the joint's acceleration at its range-and-viability bound:
-braking so as not to pass that end of its range, :mod:`tulip_qp.constraints.joint_limits`) and
+braking so as not to pass that end of its range, :mod:`tulip_qp.qp.constraints.joint_limits`) and
 ``<joint> stop`` (the joint held on its mechanical stop).
 
 A controller declares its names once (``constraint_names``) and reports each step which of them

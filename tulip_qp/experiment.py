@@ -83,7 +83,7 @@ class Effects:
 
 #: QP settings for measured states and lagging actuators (README, experiment section): a lower ICP
 #: gain (20 amplifies the encoders' velocity noise into CoP chatter between heel and toe),
-#: velocities from the Kalman filter of :mod:`tulip_qp.estimator` instead of differentiated
+#: velocities from the Kalman filter of :mod:`tulip_qp.qp.estimator` instead of differentiated
 #: encoders, and no push observer (on noisy velocities and lagging torques its estimate destabilises
 #: the loop). Table 4 of the experiment measures what each costs.
 QP_HARDWARE: dict = {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False}

@@ -1,7 +1,7 @@
 """Static holding capacity: can each joint hold the robot against gravity at the ends of its range?
 
 A joint that gravity pushes out of its range with more torque than its motor has cannot be stopped
-there by any controller: the QP's viability rows (:mod:`tulip_qp.constraints.joint_limits`) then
+there by any controller: the QP's viability rows (:mod:`tulip_qp.qp.constraints.joint_limits`) then
 promise no deceleration near that limit and the robot must stay clear of it, so the hip strategy
 has less room (Del Prete, IEEE RA-L 3(1), 2018: a state is viable only if the joint can still be
 stopped inside its range). This module finds such limits from the URDF alone, before any run.

@@ -22,14 +22,14 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
         return VmcController(robot, lunging=(name == "vmc-hip-ankle"), **options)
     if name in ("qp", "qp-ankle"):
         from tulip_qp.controllers.qp import QpController
-        from tulip_qp.controllers.qp_gains import QpGains
+        from tulip_qp.qp.settings import QpGains
 
         arguments = {key: options.pop(key) for key in ("solver", "dt", "strict") if key in options}
         gains = options.pop("gains", None) or QpGains()
         return QpController(robot, hip_locked=(name == "qp-ankle"), gains=gains.with_(**options), **arguments)
     if name in ("mpc", "mpc-ankle"):
         from tulip_qp.controllers.mpc import MpcController
-        from tulip_qp.controllers.qp_gains import QpGains
+        from tulip_qp.qp.settings import QpGains
 
         keys = ("solver", "dt", "strict", "settings", "record")
         arguments = {key: options.pop(key) for key in keys if key in options}

@@ -57,11 +57,11 @@ import numpy as np
 
 from tulip_qp.controllers.base import ControllerStatus
 from tulip_qp.controllers.qp import QpController
-from tulip_qp.controllers.qp_gains import QpGains
 from tulip_qp.model import Robot
 from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
-from tulip_qp.tasks import PlanTrackingTask
+from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.tasks import PlanTrackingTask
 
 #: How far ahead (s) ``MpcController.preview`` takes the plan's joint configuration.
 PREVIEW_TIME = 0.2
@@ -266,7 +266,7 @@ class MpcController:
         at a switch the feedforward acceleration steps by ``Delta = a_old - a_new`` (tens of rad/s^2
         at a push), and with it the joint torques in one control period. A torque step is what
         the 1 kHz QP's model is worst at: it holds a joint on its mechanical stop as rigid
-        (:mod:`tulip_qp.constraints.knee_stop`), while the stop is a stiff spring-damper that must
+        (:mod:`tulip_qp.qp.constraints.knee_stop`), while the stop is a stiff spring-damper that must
         move to change its torque, so the wrench of a torque step differs from the QP's (the CoP
         by 2 mm on TULip at 5.5 N s, beyond the 1 mm the contact-force minimum leaves, and the
         plant clipped the ankle). The reference therefore adds the decaying difference

@@ -8,17 +8,17 @@ Decision variables ``x = [a, lambda, f]`` (joint accelerations; stop torque
 of each joint with a mechanical stop; the ground's forces at heel and toe): the
 foot is modelled with its URDF mass and held still while flat, its three
 equations of motion are equality rows, the torques an affine map of ``x``
-(:mod:`tulip_qp.qp_problem`, :mod:`tulip_qp.constraints.dynamics`). The layout is
+(:mod:`tulip_qp.qp.problem`, :mod:`tulip_qp.qp.constraints.dynamics`). The layout is
 fixed when the controller is built; each step runs one Pinocchio pass
-(:class:`tulip_qp.step_state.StepState`), fills every block in place and solves.
+(:class:`tulip_qp.qp.state.StepState`), fills every block in place and solves.
 
-Hard constraints (:mod:`tulip_qp.constraints`)
+Hard constraints (:mod:`tulip_qp.qp.constraints`)
     heel and toe normal forces ``>= f_min`` (the CoP condition),
     ``F_z >= F_min``, ``|f_x| <= mu f_z`` per point, ``|tau| <= effort`` (URDF), Del
     Prete's position/velocity/viability bounds on ``a`` (relaxable), and the
     knee-stop rows for a joint on its stop.
 
-Objective (:mod:`tulip_qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
+Objective (:mod:`tulip_qp.qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
     ``w_lin ||F_x/m - xddot_des||^2`` from the ICP/CMP law (LIPM, large gain:
     the CoP saturates at once and the rest of the needed force comes from the
     trunk's angular momentum: the lunge), ``w_z ||F_z/m - g - zddot_des||^2``,
@@ -31,7 +31,7 @@ Objective (:mod:`tulip_qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
 
 ``qp-ankle`` adds a dominant-weight hip lock (posture PD on the hip, weight
 ``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
-Every number is a field of :class:`tulip_qp.controllers.qp_gains.QpGains`.
+Every number is a field of :class:`tulip_qp.qp.settings.QpGains`.
 
 Failure handling, inside the loop nothing raises: if the backend reports
 anything but success, the step is re-solved with the other exact backends
@@ -60,7 +60,10 @@ import pinocchio as pin
 
 from tulip_qp.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.capture import cop_from_wrench
-from tulip_qp.constraints import (
+from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.model import Robot
+from tulip_qp.posture import nominal_posture
+from tulip_qp.qp.constraints import (
     ContactForceConstraint,
     FootDynamics,
     FrictionConstraint,
@@ -70,16 +73,13 @@ from tulip_qp.constraints import (
     TorqueLimitConstraint,
     TorqueRateConstraint,
 )
-from tulip_qp.controllers.base import ControllerStatus
-from tulip_qp.controllers.qp_gains import QpGains
-from tulip_qp.controllers.qp_solver import QpSolution, QpSolver
-from tulip_qp.estimator import JointVelocityEstimator
-from tulip_qp.model import Robot
-from tulip_qp.observer import MomentumObserver
-from tulip_qp.posture import nominal_posture
-from tulip_qp.qp_problem import QpLayout, QpProblem
-from tulip_qp.step_state import StepState
-from tulip_qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
+from tulip_qp.qp.estimator import JointVelocityEstimator
+from tulip_qp.qp.observer import MomentumObserver
+from tulip_qp.qp.problem import QpLayout, QpProblem
+from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.solver import QpSolution, QpSolver
+from tulip_qp.qp.state import StepState
+from tulip_qp.qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
 
 
 class QpController:
@@ -94,13 +94,13 @@ class QpController:
     gains
         Every weight, gain and option (:class:`QpGains`); default ``QpGains()``.
     solver
-        QP backend name (:func:`tulip_qp.controllers.qp_solver.available_backends`).
+        QP backend name (:func:`tulip_qp.qp.solver.available_backends`).
     dt
         Control period (s), for the joint-limit bounds and the observer.
     strict
         Let exceptions inside the solver propagate (for debugging) instead of falling back.
     extra_tasks
-        A function of the QP layout returning further tasks (:class:`tulip_qp.tasks.Task`) after the
+        A function of the QP layout returning further tasks (:class:`tulip_qp.qp.tasks.Task`) after the
         QP's own, e.g. the plan tracking of
         :class:`tulip_qp.controllers.mpc.MpcController`; None: none.
     """

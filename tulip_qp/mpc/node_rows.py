@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from tulip_qp.model import Robot
-from tulip_qp.step_state import FOOT
+from tulip_qp.qp.state import FOOT
 
 #: Ground-wrench rows of the generalised force: F_x, F_z, M_y.
 FX, FZ, MY = 0, 1, 2

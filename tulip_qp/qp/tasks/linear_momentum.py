@@ -30,8 +30,8 @@ import math
 import numpy as np
 
 from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class IcpMomentumTask:

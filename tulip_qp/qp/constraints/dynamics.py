@@ -11,7 +11,7 @@ Koolen et al. 2016 eq. (3)): the ground's forces at heel and toe must
 provide exactly the momentum rate the joint accelerations ask of the whole
 robot, against gravity, with the foot's own mass in it. The joint rows need
 no equality: the torques are an affine map of ``x``
-(:mod:`tulip_qp.qp_problem`). ``B``'s force rows are constant; its moment row
+(:mod:`tulip_qp.qp.problem`). ``B``'s force rows are constant; its moment row
 moves with the foot's pitch.
 """
 
@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class FootDynamics:

@@ -93,7 +93,7 @@ import numpy as np
 from numba import njit
 
 from tulip_qp.model import Robot
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.state import StepState
 
 
 def viability_upper_bound(

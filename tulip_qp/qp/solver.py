@@ -1,4 +1,4 @@
-"""QP backends by name, each on a problem of fixed layout (:class:`tulip_qp.qp_problem.QpProblem`).
+"""QP backends by name, each on a problem of fixed layout (:class:`tulip_qp.qp.problem.QpProblem`).
 
 ``daqp`` (default): DAQP's own ``daqp.solve`` (Arnström, Bemporad & Axehill 2022, a dual active-set
 method), warm-started with the previous step's active set. It is exact up to round-off on these
@@ -135,7 +135,7 @@ class QpSolution:
 
 
 class QpSolver:
-    """Solve a :class:`~tulip_qp.qp_problem.QpProblem` (or its relaxed copy) with a named backend.
+    """Solve a :class:`~tulip_qp.qp.problem.QpProblem` (or its relaxed copy) with a named backend.
 
     Parameters
     ----------

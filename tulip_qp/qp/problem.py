@@ -2,7 +2,7 @@
 
 Model (TSID / IHMC momentum-based control)
 ------------------------------------------
-The controller models the foot as a body of its own (:mod:`tulip_qp.step_state`): the equation of
+The controller models the foot as a body of its own (:mod:`tulip_qp.qp.state`): the equation of
 motion ``M a + h = S^T tau + J_c^T f + tau_ext`` with the foot held still while it stands flat
 (``a_foot = 0``) splits into
 
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from tulip_qp.step_state import CONTACT_FORCES, StepState
+from tulip_qp.qp.state import CONTACT_FORCES, StepState
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@
 dominant weight on the hip this is the hip lock of ``qp-ankle`` (the QP
 counterpart of the thesis's eq. 6-5); with a small weight it only removes the
 posture's null-space drift. A joint resting on its mechanical stop has its
-acceleration fixed by the stop (:mod:`tulip_qp.constraints.knee_stop`): its row is
+acceleration fixed by the stop (:mod:`tulip_qp.qp.constraints.knee_stop`): its row is
 zero while it rests there.
 """
 
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class PostureTask:

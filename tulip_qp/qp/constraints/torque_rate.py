@@ -22,7 +22,7 @@ import numpy as np
 class TorqueRateConstraint:
     """The reachable band ``tau_m + k_s (-w_max - qdot) h <= tau <= tau_m + k_s (w_max - qdot) h`` (N m).
 
-    Its bounds narrow the torque rows of :class:`~tulip_qp.constraints.torque_limits.TorqueLimitConstraint`
+    Its bounds narrow the torque rows of :class:`~tulip_qp.qp.constraints.torque_limits.TorqueLimitConstraint`
     (module docstring there); it has no rows of its own.
 
     Parameters

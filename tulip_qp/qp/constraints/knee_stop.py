@@ -2,10 +2,10 @@
 
 The simulator models the stop as a stiff unilateral spring-damper; the
 controller models it as rigid. While the joint is within the stop band of its
-lower limit (:attr:`tulip_qp.step_state.StepState.on_stop`), its stop torque
+lower limit (:attr:`tulip_qp.qp.state.StepState.on_stop`), its stop torque
 ``lambda >= lambda_min > 0`` (N m, it can only push the joint away from the
 stop) enters the equation of motion as ``tau = M a + h - S^T lambda``
-(:mod:`tulip_qp.qp_problem`), and the joint's acceleration is fixed to a
+(:mod:`tulip_qp.qp.problem`), and the joint's acceleration is fixed to a
 damping of its motion, ``a_i = -d v_i``: the joint stays on the stop, pressed
 with at least ``lambda_min``, and its torque is whatever the rest of the chain
 needs. The stop torque is internal to the chain, so it does not change the
@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class MechanicalStopConstraint:

@@ -1,7 +1,7 @@
 """Joint torque limits: ``|tau_i| <= effort_i`` (URDF) with ``tau = M_jj a + bias - S_stop^T lambda``.
 
 With series-elastic actuators the same rows also carry the torque band the springs can reach within
-the planning horizon (:mod:`tulip_qp.constraints.torque_rate`): the bounds are the intersection of
+the planning horizon (:mod:`tulip_qp.qp.constraints.torque_rate`): the bounds are the intersection of
 the two, so the rows are not duplicated (a pair of identical rows makes an active-set solver cycle).
 """
 
@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.constraints.torque_rate import TorqueRateConstraint
 from tulip_qp.model import Robot
-from tulip_qp.qp_problem import QpLayout, torque_columns
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.constraints.torque_rate import TorqueRateConstraint
+from tulip_qp.qp.problem import QpLayout, torque_columns
+from tulip_qp.qp.state import StepState
 
 
 class TorqueLimitConstraint:

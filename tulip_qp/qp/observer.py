@@ -33,7 +33,7 @@ not follow from the previous one (positions off the trapezoidal rule by more
 than ``tolerance``: a reset, a test, a jump) the observer starts afresh.
 
 It reads ``M``, ``g`` and the trunk's Jacobian from the controller's Pinocchio pass
-(:class:`tulip_qp.step_state.StepState`) and adds one pass of its own, the Coriolis matrix.
+(:class:`tulip_qp.qp.state.StepState`) and adds one pass of its own, the Coriolis matrix.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit
 
 from tulip_qp.model import Robot
-from tulip_qp.step_state import FOOT, StepState
+from tulip_qp.qp.state import FOOT, StepState
 
 #: :func:`observer_kernel`'s statuses: no history (estimate zero), an estimate, a reset (not committed).
 OBSERVER_FRESH, OBSERVER_ESTIMATE, OBSERVER_RESET = 0, 1, 2

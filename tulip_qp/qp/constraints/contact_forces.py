@@ -1,7 +1,7 @@
 """Unilateral heel and toe contact: each sole edge can only push, ``f_z_heel, f_z_toe >= f_min`` (N).
 
 With the ground's forces at the heel and toe as the QP's variables
-(:mod:`tulip_qp.qp_problem`), the centre of pressure
+(:mod:`tulip_qp.qp.problem`), the centre of pressure
 
     x_CoP = (x_heel f_z_heel + x_toe f_z_toe) / (f_z_heel + f_z_toe)
 
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class ContactForceConstraint:

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class TrunkOrientationTask:
@@ -32,7 +32,7 @@ class TrunkOrientationTask:
     layout
         The QP's variables.
     trunk_row
-        ``d theta / d q`` (:attr:`tulip_qp.step_state.StepState.trunk_row`).
+        ``d theta / d q`` (:attr:`tulip_qp.qp.state.StepState.trunk_row`).
     weight
         Task weight (per (rad/s^2)^2).
     stiffness, damping

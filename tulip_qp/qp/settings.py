@@ -1,6 +1,6 @@
 """Every setting of the QP balance controller in one dataclass, so that no class default can disagree.
 
-The tasks and constraints of :mod:`tulip_qp.tasks` and :mod:`tulip_qp.constraints` take their
+The tasks and constraints of :mod:`tulip_qp.qp.tasks` and :mod:`tulip_qp.qp.constraints` take their
 numbers as arguments without defaults; :class:`tulip_qp.controllers.qp.QpController` builds them
 from a :class:`QpGains`. Units are SI; weights are per squared residual of the task's unit.
 """
@@ -29,7 +29,7 @@ class QpGains:
         Trunk-orientation task: weight (per (rad/s^2)^2), K_p (1/s^2), K_d (1/s).
     trunk_yield : float
         Share of ``trunk_weight`` left with the ICP at a sole edge, in (0, 1]; 1 (default): constant
-        (:class:`tulip_qp.tasks.TrunkOrientationTask`).
+        (:class:`tulip_qp.qp.tasks.TrunkOrientationTask`).
     posture_weight, posture_stiffness, posture_damping : float
         Posture task of the joints above the ankle.
     hip_lock_weight, hip_lock_stiffness, hip_lock_damping : float
@@ -64,7 +64,7 @@ class QpGains:
         Largest jump off the trapezoidal rule before the observer restarts (rad, m).
     acceleration_noise : float or None
         None: use the joint velocities given; a number (rad/s^2): estimate them with the Kalman
-        filter of :mod:`tulip_qp.estimator` with this process noise.
+        filter of :mod:`tulip_qp.qp.estimator` with this process noise.
     torque_rate : tuple or None
         ``(k_s, w_max, h)``: plan only torques series-elastic actuators reach within h.
     """

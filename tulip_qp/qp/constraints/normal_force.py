@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tulip_qp.qp_problem import QpLayout
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.problem import QpLayout
+from tulip_qp.qp.state import StepState
 
 
 class NormalForceConstraint:

@@ -6,14 +6,14 @@ from typing import Protocol
 
 import numpy as np
 
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.state import StepState
 
 
 class Task(Protocol):
     """A soft objective ``sum_i w_i (A_i x - b_i)^2`` over its rows, built from the current :class:`StepState`.
 
     ``A`` (rows x nx), ``b`` and ``weights`` are allocated when the task is built; a
-    :class:`tulip_qp.qp_problem.QpProblem` replaces them by views of its stacked arrays, so that
+    :class:`tulip_qp.qp.problem.QpProblem` replaces them by views of its stacked arrays, so that
     :meth:`compute` writes the step's values in place.
     """
 

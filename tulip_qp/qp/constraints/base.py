@@ -6,14 +6,14 @@ from typing import Protocol
 
 import numpy as np
 
-from tulip_qp.step_state import StepState
+from tulip_qp.qp.state import StepState
 
 
 class Constraint(Protocol):
     """Hard rows ``lower <= C x <= upper`` built from the current :class:`StepState`.
 
     ``equality`` constraints have ``lower = upper`` on every row at every step. The arrays are
-    allocated when the constraint is built; a :class:`tulip_qp.qp_problem.QpProblem` replaces them
+    allocated when the constraint is built; a :class:`tulip_qp.qp.problem.QpProblem` replaces them
     by views of its stacked arrays, so that :meth:`compute` writes the step's values in place. A
     row that does not apply this step has infinite bounds (or, for a variable forced to a value,
     equal ones). ``labels`` (optional) names each row's lower and upper side in the vocabulary of
