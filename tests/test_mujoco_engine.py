@@ -16,9 +16,9 @@ from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import ModelError
 from tulip_qp.plants.mjcf import mjcf_from_robot
 from tulip_qp.plants.mujoco_plant import MujocoFixedFoot, MujocoFootContact
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.simulation import SimulationConfig
-from tulip_qp.stops import MechanicalStops
 
 mujoco = pytest.importorskip("mujoco")  # the plant module imports without it; its plants need it
 

@@ -7,7 +7,7 @@ Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
   the plant saturates the ankle torque there (:mod:`tulip_qp.plants.fixed_foot`);
 - ``contact="foot"``: the foot is a body of its own on compliant ground with
   unilateral Coulomb contact at heel and toe (:mod:`tulip_qp.plants.foot_contact`,
-  :mod:`tulip_qp.contact`); it tips, slides or lifts when asked for more than
+  :mod:`tulip_qp.plants.contact`); it tips, slides or lifts when asked for more than
   it can transmit;
 - ``engine="pinocchio"`` (default, RK4 on Pinocchio's ABA) or ``"mujoco"``
   (MuJoCo's own dynamics and soft contact, MJCF generated from the URDF's
@@ -23,7 +23,7 @@ the actuators (``actuator``: torque sources, or series-elastic actuators,
 :mod:`tulip_qp.actuators`), lets a stateful disturbance (the rod,
 :mod:`tulip_qp.rod`) see the push point's motion, steps the plant, and logs
 the true state and what the plant measured. Mechanical stops
-(:mod:`tulip_qp.stops`) are part of the robot in every engine.
+(:mod:`tulip_qp.plants.stops`) are part of the robot in every engine.
 
 Outcome criterion, the same for every controller: the robot **fell** as soon
 as a joint leaves its URDF range (a stop joint: by more than
@@ -62,13 +62,13 @@ import numpy as np
 import pinocchio as pin
 
 from tulip_qp.capture import cop_from_wrench, icp, omega
-from tulip_qp.contact import ContactParameters
 from tulip_qp.controllers.base import MODES
 from tulip_qp.dynamics import com_above_foot, cross
 from tulip_qp.model import Robot, load_robot
+from tulip_qp.plants.contact import ContactParameters
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.run_log import Outcome, RunLog, empty_log
-from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
 TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
@@ -96,15 +96,15 @@ class SimulationConfig:
     contact : str
         ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on the ground).
     contact_model : str
-        Pinocchio free foot: ``"rigid"`` (time-stepping impulses, :mod:`tulip_qp.rigid_contact`)
-        or ``"compliant"`` (spring-dampers, :mod:`tulip_qp.contact`).
+        Pinocchio free foot: ``"rigid"`` (time-stepping impulses, :mod:`tulip_qp.plants.rigid_contact`)
+        or ``"compliant"`` (spring-dampers, :mod:`tulip_qp.plants.contact`).
     engine : str
         ``"pinocchio"`` or ``"mujoco"`` (``pip install -e '.[mujoco]'``).
     friction : float
         Friction coefficient mu: the slip flag on the fixed foot, the Coulomb cone of a free foot.
     contact_stiffness, contact_damping : float
         Pinocchio compliant free-foot contact, per heel/toe point, normal and tangential (N/m, N s/m),
-        see :mod:`tulip_qp.contact`.
+        see :mod:`tulip_qp.plants.contact`.
     mujoco_solref, mujoco_solimp : tuple
         MuJoCo's contact softness for the free foot (its defaults).
     foot_pitch_limit : float
@@ -119,7 +119,7 @@ class SimulationConfig:
         A decisive run's early recovery (module docstring): ICP error (m), joint speeds (rad/s),
         held for this long (s).
     stop_joints : tuple of str
-        Joints whose range ends are mechanical stops (:mod:`tulip_qp.stops`; the TULip knee
+        Joints whose range ends are mechanical stops (:mod:`tulip_qp.plants.stops`; the TULip knee
         stands straight against its 0 rad stop). Other joints' ranges are failure limits.
     stop_stiffness, stop_damping : float
         Stop model (N m / rad, N m s / rad).
@@ -221,7 +221,7 @@ class SimulationConfig:
 
     @property
     def contact_parameters(self) -> ContactParameters:
-        """The Pinocchio free-foot contact constants (:mod:`tulip_qp.contact`)."""
+        """The Pinocchio free-foot contact constants (:mod:`tulip_qp.plants.contact`)."""
         return ContactParameters(
             self.contact_stiffness, self.contact_damping, self.contact_stiffness, self.contact_damping, self.friction
         )
@@ -268,7 +268,7 @@ class Simulator:
         )
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.stops`)."""
+        """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.plants.stops`)."""
         return self.stops.torque(q, v)
 
     def run(

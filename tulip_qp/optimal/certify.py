@@ -17,7 +17,7 @@ The Riccati recursion P_k = Q + A^T P_{k+1} (A - B K_k), K_k = (R + B^T P_{k+1} 
 runs backwards from the infinite-horizon solution at the final rest state, which also holds the
 robot after the reference ends.
 
-On a joint resting on its stop the simulator's stop is a stiff spring (:mod:`tulip_qp.stops`), the
+On a joint resting on its stop the simulator's stop is a stiff spring (:mod:`tulip_qp.plants.stops`), the
 optimiser's a rigid one: the reference puts such a joint at its range end less tau_stop / k, where
 the spring carries the optimiser's stop torque.
 """
@@ -67,7 +67,7 @@ class TrackingController:
         """The reference with each stop joint pressed into its spring so that the spring carries the stop torque.
 
         The simulator's stop torque is k depth + d d(depth)/dt while pressed (depth past the range
-        end, :mod:`tulip_qp.stops`); the depth that makes it the optimiser's lambda(t) follows the
+        end, :mod:`tulip_qp.plants.stops`); the depth that makes it the optimiser's lambda(t) follows the
         first-order lag d(depth)/dt = (lambda - k depth) / d, integrated exactly over each held step.
         """
         q, v = reference.q.copy(), reference.v.copy()

@@ -12,7 +12,7 @@ RK4 steps of the joint state (q, v). At the start of each RK4 step:
   is affine in the ankle torque, so the limit is exact. ``cop_limit
   "thesis-mg"`` clips it with m g instead, as the thesis did.
 
-Mechanical stops (:mod:`tulip_qp.stops`) add their torque in every stage.
+Mechanical stops (:mod:`tulip_qp.plants.stops`) add their torque in every stage.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ import pinocchio as pin
 from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step, rk4_step
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
-from tulip_qp.stops import MechanicalStops
 
 
 class PinocchioFixedFoot:

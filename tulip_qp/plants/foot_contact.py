@@ -9,12 +9,12 @@ laws (``config.contact_model``), ``config.substeps`` steps per control step
 (0.25 ms by default):
 
 - ``"rigid"`` (default): time stepping with contact impulses
-  (:mod:`tulip_qp.rigid_contact`), semi-implicit Euler: ``v+ = v + h ABA(q, v,
+  (:mod:`tulip_qp.plants.rigid_contact`), semi-implicit Euler: ``v+ = v + h ABA(q, v,
   tau) + M^-1 J^T lambda``, ``q+ = q + h v+``. The foot does not sink; it
   stays flat until the ground cannot hold it, then tips about an edge,
   slides or lifts. A hard floor, the QP's own assumption;
 - ``"compliant"``: heel and toe on spring-dampers with stiction
-  (:mod:`tulip_qp.contact`), RK4 with the anchors held within a step. A soft
+  (:mod:`tulip_qp.plants.contact`), RK4 with the anchors held within a step. A soft
   sole whose stiffness can be swept; ``reset`` then puts the foot at its
   static equilibrium on the springs (the sinking that carries the weight at
   the CoM), so a robot at rest with gravity-compensating torques starts at
@@ -29,12 +29,12 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from tulip_qp.contact import CompliantContact
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, rk4_step
+from tulip_qp.plants.contact import CompliantContact
+from tulip_qp.plants.rigid_contact import RigidContact, contact_step
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
-from tulip_qp.rigid_contact import RigidContact, contact_step
-from tulip_qp.stops import MechanicalStops
 
 BASE = 3  # foot coordinates ahead of the joints
 

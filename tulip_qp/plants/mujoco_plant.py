@@ -8,7 +8,7 @@ Each control step (period ``dt``, torques held) is ``substeps`` MuJoCo RK4
 steps of ``dt / substeps``. At the start of every MuJoCo step the plant sets
 
 - ``qfrc_applied`` of the joints: the torques plus the mechanical stops
-  (:mod:`tulip_qp.stops`) of the step's start state;
+  (:mod:`tulip_qp.plants.stops`) of the step's start state;
 - ``xfrc_applied`` of the push body: the push force F = [F_d(t), 0, 0] (N, world)
   at the push point p, moved to the body CoM c as MuJoCo wants it, i.e. the
   force F and the torque (p - c) x F.
@@ -46,8 +46,8 @@ from tulip_qp.dynamics import cross, foot_weight_wrench
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step
 from tulip_qp.plants.mjcf import FOOT_BODY, FOOT_JOINTS, body_name, mjcf_from_robot
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
-from tulip_qp.stops import MechanicalStops
 
 try:
     import mujoco
