@@ -13,7 +13,7 @@ import argparse
 import time
 
 from tulip_qp.experiment import Effects, job
-from tulip_qp.rod import DisturbanceRod, distance_for_impulse
+from tulip_qp.hardware.rod import DisturbanceRod, distance_for_impulse
 from tulip_qp.sweep import _Evaluator
 
 #: Rod impulses (N s, eq. 8-6) per controller: below, near and above its experiment-grade limit.

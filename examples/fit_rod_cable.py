@@ -5,7 +5,7 @@ impulse a release distance d_2 delivers depends on the robot's response. This sc
 ``tulip.urdf`` standing under ``vmc-hip-ankle`` (Table 9-2 gains, every experiment effect on)
 from each d_2 of Table 8-1, integrates the contact force (the load cell's impulse), and fits
 the cable length l that minimises the squared differences to Table 8-1's hip-ankle column.
-The result is :data:`tulip_qp.rod.DEFAULT_CABLE_LENGTH`.
+The result is :data:`tulip_qp.hardware.rod.DEFAULT_CABLE_LENGTH`.
 
     python examples/fit_rod_cable.py [--json results/rod_cable_fit.json]
 """
@@ -18,7 +18,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from tulip_qp.experiment import Effects, job
-from tulip_qp.rod import TABLE_8_1, DisturbanceRod, RodParameters, fit_cable_length, theoretical_impulse
+from tulip_qp.hardware.fitting import fit_cable_length
+from tulip_qp.hardware.rod import TABLE_8_1, DisturbanceRod, RodParameters, theoretical_impulse
 from tulip_qp.sweep import _Evaluator
 
 CONTROLLER = "vmc-hip-ankle"

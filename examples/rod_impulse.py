@@ -2,7 +2,7 @@
 
 Theory (eq 8-6, the rod stops dead) for the default cable length (fitted so that hits on the
 simulated TULip deliver Table 8-1's impulses, ``examples/fit_rod_cable.py``), Table 8-1's
-medians, and the simulated impulse of the rod model (:mod:`tulip_qp.rod`, 1 ms control steps)
+medians, and the simulated impulse of the rod model (:mod:`tulip_qp.hardware.rod`, 1 ms control steps)
 hitting (a) an immovable target, (b) a free 5 kg mass, and (c) the robot, from
 ``results/rod_cable_fit.json`` where that file exists.
 
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from tulip_qp.rod import (
+from tulip_qp.hardware.rod import (
     TABLE_8_1,
     TABLE_8_1_ANKLE,
     DisturbanceRod,

@@ -2,10 +2,10 @@
 
 Thesis section 2-2-2: 10-15 Hz for torques up to 5 N m, about 5-10 Hz between 5 and 12 N m,
 read as one falling curve through (1 N m, 15 Hz), (5 N m, 10 Hz), (12 N m, 5 Hz). With k_s and
-T_m fixed (assumptions, :mod:`tulip_qp.actuators`), f_tau, w_max and a_max are fitted by
+T_m fixed (assumptions, :mod:`tulip_qp.hardware.actuators`), f_tau, w_max and a_max are fitted by
 least squares on log(bandwidth / target) at 1-12 N m: first at a 2 ms describing-function step,
 then refined at 1 ms, and the result checked at 0.1 ms, as are the rounded defaults of
-:class:`~tulip_qp.actuators.SeaParameters`. Also reports 10-90 % rise times of locked-joint
+:class:`~tulip_qp.hardware.actuators.SeaParameters`. Also reports 10-90 % rise times of locked-joint
 steps beside the thesis's ~0.1 s (section 10-1-2).
 
 Run: ``python examples/sea_fit.py [--out DIR] [--json PATH]`` (writes DIR/sea_fit.png, the
@@ -25,13 +25,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
-from tulip_qp.actuators import (
-    SeaParameters,
-    bandwidth,
-    describing_function_magnitude,
-    rise_time,
-    step_response,
-)
+from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.hardware.fitting import bandwidth, describing_function_magnitude, rise_time, step_response
 
 AMPLITUDES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0)  # N m
 TARGET_POINTS = ((1.0, 15.0), (5.0, 10.0), (12.0, 5.0))  # (N m, Hz)

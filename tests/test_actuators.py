@@ -8,17 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tulip_qp.actuators import (
-    ACTUATORS,
-    IdealActuators,
-    SeaParameters,
-    SeriesElasticActuators,
-    bandwidth,
-    describing_function_magnitude,
-    make_actuators,
-    rise_time,
-    step_response,
-)
+from tulip_qp.hardware.actuators import ACTUATORS, IdealActuators, SeaParameters, SeriesElasticActuators, make_actuators
+from tulip_qp.hardware.fitting import bandwidth, describing_function_magnitude, rise_time, step_response
 
 DEFAULT = SeaParameters()
 EFFORT = np.full(3, 24.0)

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from tulip_qp.actuators import SeaParameters
 from tulip_qp.controllers import make_controller
 from tulip_qp.experiment import Effects, experiment_jobs, format_tables, job
+from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.hardware.rod import DisturbanceRod, RodParameters
 from tulip_qp.push import GaussianPush
-from tulip_qp.rod import DisturbanceRod, RodParameters
 from tulip_qp.simulation import SimulationConfig, Simulator
 from tulip_qp.sweep import SweepJob, _Evaluator
 

@@ -1,4 +1,4 @@
-"""The disturbance rod of thesis chapter 8 (tulip_qp.rod): swing, contact, impulse, fit."""
+"""The disturbance rod of thesis chapter 8 (tulip_qp.hardware.rod): swing, contact, impulse, fit."""
 
 import json
 import math
@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from tulip_qp.rod import (
+from tulip_qp.hardware.fitting import fit_cable_length
+from tulip_qp.hardware.rod import (
     DEFAULT_CABLE_LENGTH,
     TABLE_8_1,
     DisturbanceRod,
     G,
     RodParameters,
     distance_for_impulse,
-    fit_cable_length,
     impact_velocity,
     release_height,
     theoretical_impulse,

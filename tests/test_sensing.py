@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tulip_qp.sensing import SENSINGS, IdealSensing, SensingParameters, ThesisSensing, make_sensing
+from tulip_qp.hardware.sensing import SENSINGS, IdealSensing, SensingParameters, ThesisSensing, make_sensing
 
 DT = 1e-3
 COUNT = 2 * math.pi / 7500

@@ -234,7 +234,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     warn_unused_options(args, [args.controller], "simulate")
     controller = make_controller(args.controller, robot, **_controller_options(args, args.controller))
     if args.disturbance == "rod":
-        from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse
+        from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, distance_for_impulse
 
         if args.peak is not None:
             raise ValueError("--peak does not apply to the rod; size it with --impulse (eq. 8-6)")

@@ -7,9 +7,9 @@ each of those effects as a switch:
 
 - ``foot``: a free foot that can tip, slide or lift (``contact="foot"``, chapter 8's robot stands
   on its feet, not welded to the ground);
-- ``sea``: series-elastic actuators with the measured torque bandwidths (:mod:`tulip_qp.actuators`);
-- ``sensing``: encoders, filtered velocities and the CoM-estimate drift (:mod:`tulip_qp.sensing`);
-- ``rod``: the disturbance rod of chapter 8 instead of the Gaussian push (:mod:`tulip_qp.rod`).
+- ``sea``: series-elastic actuators with the measured torque bandwidths (:mod:`tulip_qp.hardware.actuators`);
+- ``sensing``: encoders, filtered velocities and the CoM-estimate drift (:mod:`tulip_qp.hardware.sensing`);
+- ``rod``: the disturbance rod of chapter 8 instead of the Gaussian push (:mod:`tulip_qp.hardware.rod`).
 
 Three tables, each a set of largest-push searches (:mod:`tulip_qp.sweep`) with the experiment's
 gains (Tables 9-1 and 9-2) on ``tulip.urdf``:
@@ -31,8 +31,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from tulip_qp.hardware.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
 from tulip_qp.model import load_robot
-from tulip_qp.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
 from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, SweepResult, _Evaluator, run_sweep

@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from tulip_qp.model import GRAVITY
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
 
 #: The thesis's results: Table 5-5 (IPM, IPFM) and Appendix A (eq. A-6), N s.
@@ -132,7 +133,7 @@ class SimpleModelParams:
     tau_max: float
     theta_max: float
     flywheel_inertia: float
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
         for name in ("mass", "com_height", "tau_max", "theta_max", "flywheel_inertia", "gravity"):
@@ -162,7 +163,7 @@ class SimpleModelParams:
             tau_max=24.0,
             theta_max=1.05,
             flywheel_inertia=0.680,
-            gravity=9.81,
+            gravity=GRAVITY,
         )
 
     @classmethod

@@ -15,13 +15,13 @@ Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
 
 Each control step (period ``dt``, zero-order hold) the loop reads the plant's
 state, passes it through the sensing model (``sensing``: the true state, or
-TULip's encoders, filtered velocities and CoM drift, :mod:`tulip_qp.sensing`),
+TULip's encoders, filtered velocities and CoM drift, :mod:`tulip_qp.hardware.sensing`),
 asks the controller for torques (controllers see the joint state, and the
 foot's state where they use it; with series-elastic actuators also the
 measured spring torques), clips them at the URDF effort, passes them through
 the actuators (``actuator``: torque sources, or series-elastic actuators,
-:mod:`tulip_qp.actuators`), lets a stateful disturbance (the rod,
-:mod:`tulip_qp.rod`) see the push point's motion, steps the plant, and logs
+:mod:`tulip_qp.hardware.actuators`), lets a stateful disturbance (the rod,
+:mod:`tulip_qp.hardware.rod`) see the push point's motion, steps the plant, and logs
 the true state and what the plant measured. Mechanical stops
 (:mod:`tulip_qp.plants.stops`) are part of the robot in every engine.
 
@@ -64,6 +64,8 @@ import pinocchio as pin
 from tulip_qp.capture import cop_from_wrench, icp, omega
 from tulip_qp.controllers.base import MODES
 from tulip_qp.dynamics import com_above_foot, cross
+from tulip_qp.hardware.actuators import ACTUATORS, make_actuators
+from tulip_qp.hardware.sensing import SENSINGS, SensingParameters, make_sensing
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.plants.contact import ContactParameters
 from tulip_qp.plants.stops import MechanicalStops
@@ -77,8 +79,6 @@ MAX_SUBSTEPS = 1000
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
-ACTUATORS = ("ideal", "sea")  # tulip_qp.actuators
-SENSINGS = ("ideal", "thesis")  # tulip_qp.sensing
 
 
 @dataclass(frozen=True)
@@ -127,10 +127,10 @@ class SimulationConfig:
         How far a stop joint may press into its stop before it counts as leaving its range (rad).
     actuator : str
         ``"ideal"`` (the torque sent is the torque applied) or ``"sea"`` (TULip's series-elastic
-        actuators, fitted to the thesis's bandwidths, :mod:`tulip_qp.actuators`).
+        actuators, fitted to the thesis's bandwidths, :mod:`tulip_qp.hardware.actuators`).
     sensing : str
         ``"ideal"`` (controllers read the true joint state) or ``"thesis"`` (7500-count encoders,
-        filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.sensing`).
+        filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.hardware.sensing`).
     sensing_seed : int
         Seed of the sensing noise: the same seed, the same run.
     cop_limit : str
@@ -259,9 +259,6 @@ class Simulator:
         self.ankle_joint = self.model.getJointId("ankle_pitch")
         self.hip_joint = self.model.getJointId("hip_pitch")
         self.sole_frames = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
-        from tulip_qp.actuators import make_actuators
-        from tulip_qp.sensing import SensingParameters, make_sensing
-
         self.actuators = make_actuators(self.config.actuator, robot.effort_limit)
         self.sensing = make_sensing(
             self.config.sensing, robot, self.config.dt, SensingParameters(seed=self.config.sensing_seed)

@@ -34,11 +34,11 @@ from tqdm import tqdm
 
 from tulip_qp.active_constraints import describe, intervals, limited_by
 from tulip_qp.controllers import CONTROLLERS, make_controller
+from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
 from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
-from tulip_qp.rod import DisturbanceRod, RodParameters, distance_for_impulse, theoretical_impulse
 from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
 
@@ -60,7 +60,7 @@ class SweepJob:
     frame), ``"trunk_com"``, or a height above the hip in m on the trunk. ``controller_options``
     go to :func:`tulip_qp.controllers.make_controller` (e.g. ``gains``, ``solver``).
     ``disturbance`` ``"gaussian"`` (eq. 4-3, of width ``sigma``) or ``"rod"`` (the thesis's
-    disturbance rod, :mod:`tulip_qp.rod`, of parameters ``rod``): the rod's search runs over its
+    disturbance rod, :mod:`tulip_qp.hardware.rod`, of parameters ``rod``): the rod's search runs over its
     theoretical impulse (eq. 8-6, which sets the release distance d_2); what it reports is the
     impulse it delivered, the integral of its contact force, as the thesis's load cell measured.
     The search (:mod:`tulip_qp.search`): ``step`` (N s) is the width of the start bracket when it

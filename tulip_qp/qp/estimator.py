@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from tulip_qp.hardware.sensing import ENCODER_COUNTS
+
 
 def kalman_gains(dt: float, measurement_noise: float, acceleration_noise: float) -> np.ndarray:
     """Steady-state gains ``[K_q, K_v]`` of the double integrator (module docstring)."""
@@ -60,7 +62,7 @@ class JointVelocityEstimator:
         Counts per revolution of the joint encoders (TULip: 7500, thesis section 2-3).
     """
 
-    def __init__(self, joints: int, dt: float, acceleration_noise: float, encoder_counts: int = 7500) -> None:
+    def __init__(self, joints: int, dt: float, acceleration_noise: float, encoder_counts: int = ENCODER_COUNTS) -> None:
         if not (isinstance(encoder_counts, int) and encoder_counts > 0):
             raise ValueError(f"encoder_counts must be a positive integer, got {encoder_counts}")
         self.dt = dt

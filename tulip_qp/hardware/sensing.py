@@ -50,6 +50,7 @@ import pinocchio as pin
 from tulip_qp.model import Robot
 
 SENSINGS = ("ideal", "thesis")
+ENCODER_COUNTS = 7500  # counts/rev of the joint-side encoders, Scancon 2RMHF (thesis section 2-3)
 DRIFT_RECORD = 60.0  # s, the length of Fig. 10-1's record, over which the drift peaks at its amplitude
 DRIFT_GRID = 1e-3  # s, grid on which the drift is normalised
 
@@ -88,7 +89,7 @@ class SensingParameters:
         Seed of the drift's frequencies and phases.
     """
 
-    encoder_counts: int = 7500
+    encoder_counts: int = ENCODER_COUNTS
     velocity_cutoff: float = 50.0
     com_offset: float = 0.005
     com_velocity_drift: float = 0.015

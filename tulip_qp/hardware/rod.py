@@ -23,7 +23,6 @@ from behind and pushes forward (+x) for ``direction = +1``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 from tulip_qp.model import GRAVITY
@@ -34,32 +33,6 @@ ROD_MASS = 2.9  # kg, thesis chapter 8
 TABLE_8_1 = {0.425: 3.3, 0.450: 3.5, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1, 0.550: 4.3, 0.575: 4.5, 0.600: 4.6}
 TABLE_8_1_ANKLE = {0.425: 3.3, 0.450: 3.6, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1}  # ankle strategy column
 MAX_SUBSTEP = 1e-4  # s: RK4 step of the swing inside one control step
-
-
-def _theoretical(mass: float, length: float, distance: float) -> float:
-    """Eq 8-6 with eqs 8-2 and 8-4: I_d = m_r sqrt(2 g (l - sqrt(l^2 - d_2^2))) (N s), no checks."""
-    return mass * math.sqrt(2.0 * G * (length - math.sqrt(length**2 - distance**2)))
-
-
-def fit_cable_length(
-    impulse_of: Callable[[float, float], float],
-    table: dict[float, float] = TABLE_8_1,
-    bounds: tuple[float, float] = (0.7, 3.0),
-) -> float:
-    """Cable length l (m) minimising sum over the table of (impulse_of(l, d_2) - I_table)^2.
-
-    ``impulse_of(length, distance)`` gives an impulse in N s (the theory, eq 8-6,
-    or a simulation); ``table`` maps d_2 (m) to impulses (N s), Table 8-1 by default.
-    Bounded scalar minimisation (scipy ``minimize_scalar``) over ``bounds`` (m).
-    """
-
-    def cost(length: float) -> float:
-        return sum((impulse_of(length, distance) - impulse) ** 2 for distance, impulse in table.items())
-
-    from scipy.optimize import minimize_scalar  # here: scipy.optimize costs 0.9 s to import
-
-    result = minimize_scalar(cost, bounds=bounds, method="bounded", options={"xatol": 1e-10})
-    return float(result.x)
 
 
 #: m: the length whose hits on the simulated TULip (vmc-hip-ankle, every experiment effect on) deliver
@@ -84,7 +57,7 @@ class RodParameters:
     mass : float
         Rod mass m_r (kg).
     cable_length : float
-        Cable length l (m); default: eq 8-6 fitted to Table 8-1 (:func:`fit_cable_length`).
+        Cable length l (m); default: eq 8-6 fitted to Table 8-1 (:func:`tulip_qp.hardware.fitting.fit_cable_length`).
     contact_stiffness : float
         k (N/m) of the load cell and its padding.
     contact_damping : float
