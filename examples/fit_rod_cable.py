@@ -19,8 +19,9 @@ from pathlib import Path
 
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.fitting import fit_cable_length
-from tulip_qp.hardware.rod import TABLE_8_1, DisturbanceRod, RodParameters, theoretical_impulse
+from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, theoretical_impulse
 from tulip_qp.sweep import _Evaluator
+from tulip_qp.thesis import TABLE_8_1
 
 CONTROLLER = "vmc-hip-ankle"
 

@@ -20,13 +20,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from tulip_qp.hardware.rod import (
-    TABLE_8_1,
-    TABLE_8_1_ANKLE,
-    DisturbanceRod,
-    RodParameters,
-    theoretical_impulse,
-)
+from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, theoretical_impulse
+from tulip_qp.thesis import TABLE_8_1, TABLE_8_1_ANKLE
 
 DT = 1e-3  # s, the simulator's control step
 FREE_MASS = 5.0  # kg

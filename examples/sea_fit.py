@@ -27,11 +27,11 @@ from scipy.optimize import least_squares
 
 from tulip_qp.hardware.actuators import SeaParameters
 from tulip_qp.hardware.fitting import bandwidth, describing_function_magnitude, rise_time, step_response
+from tulip_qp.thesis import THESIS_RISE_TIME
 
 AMPLITUDES = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0)  # N m
 TARGET_POINTS = ((1.0, 15.0), (5.0, 10.0), (12.0, 5.0))  # (N m, Hz)
 STEPS = (1.0, 5.0, 10.0)  # N m
-THESIS_RISE_TIME = 0.1  # s, ankle, section 10-1-2
 FITTED = ("torque_bandwidth", "motor_speed_limit", "motor_acceleration_limit")
 INITIAL = (12.0, 1.5, 100.0)  # Hz, rad/s, rad/s^2
 STAGES = ((2e-3, 60), (1e-3, 5))  # describing-function step (s), most residual evaluations

@@ -26,6 +26,7 @@ from tulip_qp.controllers import make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import GaussianPush
+from tulip_qp.thesis import THESIS_TABLE_7_3
 
 VARIANTS = {
     "corrected equations": "",
@@ -135,7 +136,7 @@ def main() -> None:
     print("|---|---|---|")
     for index, name in enumerate(VARIANTS):
         print(f"| {name} | {limits[2 * index]:.2f} | {limits[2 * index + 1]:.2f} |")
-    print("| thesis Table 7-3 | 7.82 | 9.12 |")
+    print(f"| thesis Table 7-3 | {THESIS_TABLE_7_3['vmc-ankle']:.2f} | {THESIS_TABLE_7_3['vmc-hip-ankle']:.2f} |")
 
 
 if __name__ == "__main__":

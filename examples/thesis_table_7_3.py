@@ -17,6 +17,7 @@ import argparse
 
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep, write_json
+from tulip_qp.thesis import THESIS_TABLE_7_3
 
 SETTINGS = {
     "a": ("dipm", "force", "true-fz"),
@@ -50,7 +51,9 @@ def main() -> None:
             f"| ({label}) | {model} | {push_model} | {cop_limit} | {ankle.max_impulse_Ns:.2f} | "
             f"{hip.max_impulse_Ns:.2f} | {gain:+.1f} % |"
         )
-    print("| thesis Table 7-3 | DIPM (Matlab) | B-7d | m g | 7.82 | 9.12 | +16.6 % |")
+    ankle, hip = THESIS_TABLE_7_3["vmc-ankle"], THESIS_TABLE_7_3["vmc-hip-ankle"]
+    gain = 100.0 * (hip / ankle - 1.0)
+    print(f"| thesis Table 7-3 | DIPM (Matlab) | B-7d | m g | {ankle:.2f} | {hip:.2f} | {gain:+.1f} % |")
     if args.json:
         write_json(results, args.json)
 

@@ -10,7 +10,6 @@ from scipy.integrate import solve_ivp
 from tulip_qp.hardware.fitting import fit_cable_length
 from tulip_qp.hardware.rod import (
     DEFAULT_CABLE_LENGTH,
-    TABLE_8_1,
     DisturbanceRod,
     G,
     RodParameters,
@@ -19,6 +18,7 @@ from tulip_qp.hardware.rod import (
     release_height,
     theoretical_impulse,
 )
+from tulip_qp.thesis import TABLE_8_1
 
 DT = 1e-3
 DISTANCES = (0.3, 0.425, 0.6, 1.0)

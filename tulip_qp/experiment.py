@@ -31,14 +31,13 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from tulip_qp.hardware.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
+from tulip_qp.hardware.rod import DisturbanceRod
 from tulip_qp.model import load_robot
 from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, SweepResult, _Evaluator, run_sweep
+from tulip_qp.thesis import TABLE_8_1, TABLE_8_1_ANKLE, THESIS_TABLE_9_3
 
-#: Table 9-3: the largest allowable impulse measured on TULip (N s).
-THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
 EFFECTS = ("foot", "sea", "sensing", "rod")
 #: The experiment's gain presets (Tables 9-1 and 9-2).
 EXPERIMENT_GAINS = {"vmc-ankle": "table-9-1", "vmc-hip-ankle": "table-9-2"}

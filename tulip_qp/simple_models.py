@@ -67,12 +67,6 @@ from numba import njit
 from tulip_qp.model import GRAVITY
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
 
-#: The thesis's results: Table 5-5 (IPM, IPFM) and Appendix A (eq. A-6), N s.
-THESIS_IPM_NS = 6.58
-THESIS_IPFM_NS = 8.79
-THESIS_IMPROVEMENT_PCT = 33.6
-THESIS_LOCKED_JOINT_NS = 6.23
-
 STEP = 1e-3
 FALL_ANGLE = 0.5
 SETTLE_TIME = 3.0

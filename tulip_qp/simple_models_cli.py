@@ -9,16 +9,13 @@ from pathlib import Path
 
 from tulip_qp.push import DEFAULT_SIGMA
 from tulip_qp.simple_models import (
-    THESIS_IMPROVEMENT_PCT,
-    THESIS_IPFM_NS,
-    THESIS_IPM_NS,
-    THESIS_LOCKED_JOINT_NS,
     SimpleModelParams,
     largest_impulse_ipfm,
     largest_impulse_ipm,
     lipfm_margin,
     locked_joint_impulse,
 )
+from tulip_qp.thesis import THESIS_IMPROVEMENT_PCT, THESIS_IPFM_NS, THESIS_IPM_NS, THESIS_LOCKED_JOINT_NS
 from tulip_qp.viz.simple_model_plots import write_figures
 
 

@@ -41,9 +41,8 @@ from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import DEFAULT_SIGMA, PUSH_MODELS, GaussianPush
 from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
+from tulip_qp.thesis import THESIS_TABLE_7_3
 
-#: Thesis results for comparison (N s): Table 7-3 (DIPM simulation) and Table 5-5 (simple models).
-THESIS_TABLE_7_3 = {"vmc-ankle": 7.82, "vmc-hip-ankle": 9.12}
 #: A free foot "tipped" when a sole edge rose this far above the ground (m): far above the rigid
 #: contact's round-off, below a visible lift.
 TIP_HEIGHT = 1e-4

@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from tulip_qp.hardware.actuators import SeaParameters, SeriesElasticActuators
-from tulip_qp.hardware.rod import TABLE_8_1
+from tulip_qp.thesis import TABLE_8_1
 
 HALF_POWER = 1.0 / math.sqrt(2.0)  # -3 dB
 

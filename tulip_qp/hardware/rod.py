@@ -29,9 +29,6 @@ from tulip_qp.model import GRAVITY
 
 G = GRAVITY  # m/s^2
 ROD_MASS = 2.9  # kg, thesis chapter 8
-# thesis Table 8-1: median measured impulses (N s) by release distance d_2 (m)
-TABLE_8_1 = {0.425: 3.3, 0.450: 3.5, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1, 0.550: 4.3, 0.575: 4.5, 0.600: 4.6}
-TABLE_8_1_ANKLE = {0.425: 3.3, 0.450: 3.6, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1}  # ankle strategy column
 MAX_SUBSTEP = 1e-4  # s: RK4 step of the swing inside one control step
 
 
