@@ -23,6 +23,7 @@ the orbit controls turn about that centre.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib.resources import files
 
 import meshcat
 import meshcat.geometry as mg
@@ -125,21 +126,4 @@ def set_sagittal_camera(vis: meshcat.Visualizer, frame: SagittalFrame) -> None:
 
 #: ``tulipFitCamera(viewer, frame, box, px, py, scale)``: frame the world box ``box`` = [x0, x1, z0, z1] so that its
 #: centre lands on pixel (px, py) at ``scale`` pixels per metre; the camera stays at ``frame.centre``.
-FIT_JS = """
-function tulipFitCamera(viewer, frame, box, px, py, scale) {
-    var camera = viewer.camera;
-    if (camera.type !== "OrthographicCamera") { return false; }
-    var width = window.innerWidth, height = window.innerHeight;
-    var dx = 0.5 * (box[0] + box[1]) - frame.centre[0], dz = 0.5 * (box[2] + box[3]) - frame.centre[1];
-    camera.left = dx - px / scale;
-    camera.right = camera.left + width / scale;
-    camera.top = dz + py / scale;
-    camera.bottom = camera.top - height / scale;
-    camera.updateProjectionMatrix();
-    // orbit about the box's centre (three.js's y-up world: x, z, -y), which the camera faces
-    viewer.controls.target.set(frame.centre[0], frame.centre[1], 0.0);
-    viewer.controls.update();
-    viewer.set_dirty();
-    return true;
-}
-"""
+FIT_JS = files("tulip_qp.viz").joinpath("assets/camera.js").read_text(encoding="utf-8")

@@ -23,7 +23,9 @@ from __future__ import annotations
 import base64
 import html
 import re
+from importlib.resources import files
 from pathlib import Path
+from string import Template
 
 import meshcat
 import umsgpack
@@ -33,33 +35,10 @@ from tulip_qp.viz.meshcat_overlay import CSS, overlay_script
 
 VIEWER_SCRIPT = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
 
-PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>{title}</title>
-<style>
-body {{ margin: 0; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-{css}
-</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-{viewer}
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-</script>
-{overlay}
-<script>
-{commands}
-</script>
-</body>
-</html>
-"""
-
-COMMAND = """fetch("data:application/octet-binary;base64,{}")
-    .then(res => res.arrayBuffer())
-    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));
-"""
+#: The page (``$title``, ``$css``, ``$viewer``, ``$overlay``, ``$commands``) and one scene command's script
+#: (``$data``: the command's msgpack bytes in base64), package data under ``assets/``.
+PAGE = Template(files("tulip_qp.viz").joinpath("assets/page.html").read_text(encoding="utf-8"))
+COMMAND = Template(files("tulip_qp.viz").joinpath("assets/command.js").read_text(encoding="utf-8"))
 
 
 class SceneRecorder:
@@ -135,8 +114,10 @@ def scene_html(tree, spec: dict, title: str = "tulip_qp playback") -> str:
     commands = []
     for node in walk(tree):
         blobs = [node.object, *node.properties, node.transform, node.animation]
-        commands.extend(COMMAND.format(base64.b64encode(blob).decode("ascii")) for blob in blobs if blob is not None)
-    return PAGE.format(
+        commands.extend(
+            COMMAND.substitute(data=base64.b64encode(blob).decode("ascii")) for blob in blobs if blob is not None
+        )
+    return PAGE.substitute(
         title=html.escape(title),
         css=CSS,
         viewer="<script>\n" + VIEWER_SCRIPT.read_text(encoding="utf-8") + "\n</script>",
@@ -147,7 +128,7 @@ def scene_html(tree, spec: dict, title: str = "tulip_qp playback") -> str:
 
 def live_html(spec: dict, title: str = "tulip_qp playback") -> str:
     """The same page for a meshcat server: the viewer script from the server, the scene over its WebSocket."""
-    return PAGE.format(
+    return PAGE.substitute(
         title=html.escape(title),
         css=CSS,
         viewer='<script src="main.min.js"></script>',
