@@ -1,7 +1,7 @@
 """What the QP's hold margin buys between control steps, and what it costs, measured.
 
 The QP's heel and toe forces hold at each step's start; the torques are then held for the step
-while the state moves on, and an edge's force drifts (``tulip_qp.constraints.contact_forces``).
+while the state moves on, and an edge's force drifts (``tulip_qp.qp.constraints.contact_forces``).
 ``QpGains.hold_margin`` raises each edge's least force by its drop over the last step. This study
 searches the largest push of the four QP-based controllers on both models, fixed foot and free foot
 (Pinocchio), without and with the margin, and prints per search the limit, how far the CoP passed
@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from tulip_qp.controllers.qp_gains import QpGains
+from tulip_qp.qp.settings import QpGains
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 

@@ -7,9 +7,9 @@ each of those effects as a switch:
 
 - ``foot``: a free foot that can tip, slide or lift (``contact="foot"``, chapter 8's robot stands
   on its feet, not welded to the ground);
-- ``sea``: series-elastic actuators with the measured torque bandwidths (:mod:`tulip_qp.actuators`);
-- ``sensing``: encoders, filtered velocities and the CoM-estimate drift (:mod:`tulip_qp.sensing`);
-- ``rod``: the disturbance rod of chapter 8 instead of the Gaussian push (:mod:`tulip_qp.rod`).
+- ``sea``: series-elastic actuators with the measured torque bandwidths (:mod:`tulip_qp.hardware.actuators`);
+- ``sensing``: encoders, filtered velocities and the CoM-estimate drift (:mod:`tulip_qp.hardware.sensing`);
+- ``rod``: the disturbance rod of chapter 8 instead of the Gaussian push (:mod:`tulip_qp.hardware.rod`).
 
 Three tables, each a set of largest-push searches (:mod:`tulip_qp.sweep`) with the experiment's
 gains (Tables 9-1 and 9-2) on ``tulip.urdf``:
@@ -31,14 +31,13 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from tulip_qp.hardware.rod import DisturbanceRod
 from tulip_qp.model import load_robot
-from tulip_qp.rod import TABLE_8_1, TABLE_8_1_ANKLE, DisturbanceRod
 from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, SweepResult, _Evaluator, run_sweep
+from tulip_qp.thesis import TABLE_8_1, TABLE_8_1_ANKLE, THESIS_TABLE_9_3
 
-#: Table 9-3: the largest allowable impulse measured on TULip (N s).
-THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
 EFFECTS = ("foot", "sea", "sensing", "rod")
 #: The experiment's gain presets (Tables 9-1 and 9-2).
 EXPERIMENT_GAINS = {"vmc-ankle": "table-9-1", "vmc-hip-ankle": "table-9-2"}
@@ -83,7 +82,7 @@ class Effects:
 
 #: QP settings for measured states and lagging actuators (README, experiment section): a lower ICP
 #: gain (20 amplifies the encoders' velocity noise into CoP chatter between heel and toe),
-#: velocities from the Kalman filter of :mod:`tulip_qp.estimator` instead of differentiated
+#: velocities from the Kalman filter of :mod:`tulip_qp.qp.estimator` instead of differentiated
 #: encoders, and no push observer (on noisy velocities and lagging torques its estimate destabilises
 #: the loop). Table 4 of the experiment measures what each costs.
 QP_HARDWARE: dict = {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False}

@@ -7,7 +7,7 @@ Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
   the plant saturates the ankle torque there (:mod:`tulip_qp.plants.fixed_foot`);
 - ``contact="foot"``: the foot is a body of its own on compliant ground with
   unilateral Coulomb contact at heel and toe (:mod:`tulip_qp.plants.foot_contact`,
-  :mod:`tulip_qp.contact`); it tips, slides or lifts when asked for more than
+  :mod:`tulip_qp.plants.contact`); it tips, slides or lifts when asked for more than
   it can transmit;
 - ``engine="pinocchio"`` (default, RK4 on Pinocchio's ABA) or ``"mujoco"``
   (MuJoCo's own dynamics and soft contact, MJCF generated from the URDF's
@@ -15,15 +15,15 @@ Plants (:mod:`tulip_qp.plants`), chosen by :class:`SimulationConfig`:
 
 Each control step (period ``dt``, zero-order hold) the loop reads the plant's
 state, passes it through the sensing model (``sensing``: the true state, or
-TULip's encoders, filtered velocities and CoM drift, :mod:`tulip_qp.sensing`),
+TULip's encoders, filtered velocities and CoM drift, :mod:`tulip_qp.hardware.sensing`),
 asks the controller for torques (controllers see the joint state, and the
 foot's state where they use it; with series-elastic actuators also the
 measured spring torques), clips them at the URDF effort, passes them through
 the actuators (``actuator``: torque sources, or series-elastic actuators,
-:mod:`tulip_qp.actuators`), lets a stateful disturbance (the rod,
-:mod:`tulip_qp.rod`) see the push point's motion, steps the plant, and logs
+:mod:`tulip_qp.hardware.actuators`), lets a stateful disturbance (the rod,
+:mod:`tulip_qp.hardware.rod`) see the push point's motion, steps the plant, and logs
 the true state and what the plant measured. Mechanical stops
-(:mod:`tulip_qp.stops`) are part of the robot in every engine.
+(:mod:`tulip_qp.plants.stops`) are part of the robot in every engine.
 
 Outcome criterion, the same for every controller: the robot **fell** as soon
 as a joint leaves its URDF range (a stop joint: by more than
@@ -62,13 +62,15 @@ import numpy as np
 import pinocchio as pin
 
 from tulip_qp.capture import cop_from_wrench, icp, omega
-from tulip_qp.contact import ContactParameters
 from tulip_qp.controllers.base import MODES
 from tulip_qp.dynamics import com_above_foot, cross
+from tulip_qp.hardware.actuators import ACTUATORS, make_actuators
+from tulip_qp.hardware.sensing import SENSINGS, SensingParameters, make_sensing
 from tulip_qp.model import Robot, load_robot
+from tulip_qp.plants.contact import ContactParameters
+from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.run_log import Outcome, RunLog, empty_log
-from tulip_qp.stops import MechanicalStops
 
 COP_LIMITS = ("true-fz", "thesis-mg")
 TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
@@ -79,8 +81,6 @@ MAX_FRICTION = 10.0
 CONTACTS = ("fixed", "foot")
 CONTACT_MODELS = ("rigid", "compliant")
 ENGINES = ("pinocchio", "mujoco")
-ACTUATORS = ("ideal", "sea")  # tulip_qp.actuators
-SENSINGS = ("ideal", "thesis")  # tulip_qp.sensing
 
 
 @dataclass(frozen=True)
@@ -98,15 +98,15 @@ class SimulationConfig:
     contact : str
         ``"fixed"`` (the foot welded to the ground) or ``"foot"`` (a free foot on the ground).
     contact_model : str
-        Pinocchio free foot: ``"rigid"`` (time-stepping impulses, :mod:`tulip_qp.rigid_contact`)
-        or ``"compliant"`` (spring-dampers, :mod:`tulip_qp.contact`).
+        Pinocchio free foot: ``"rigid"`` (time-stepping impulses, :mod:`tulip_qp.plants.rigid_contact`)
+        or ``"compliant"`` (spring-dampers, :mod:`tulip_qp.plants.contact`).
     engine : str
         ``"pinocchio"`` or ``"mujoco"`` (``pip install -e '.[mujoco]'``).
     friction : float
         Friction coefficient mu: the slip flag on the fixed foot, the Coulomb cone of a free foot.
     contact_stiffness, contact_damping : float
         Pinocchio compliant free-foot contact, per heel/toe point, normal and tangential (N/m, N s/m),
-        see :mod:`tulip_qp.contact`.
+        see :mod:`tulip_qp.plants.contact`.
     mujoco_solref, mujoco_solimp : tuple
         MuJoCo's contact softness for the free foot (its defaults).
     foot_pitch_limit : float
@@ -121,7 +121,7 @@ class SimulationConfig:
         A decisive run's early recovery (module docstring): ICP error (m), joint speeds (rad/s),
         held for this long (s).
     stop_joints : tuple of str
-        Joints whose range ends are mechanical stops (:mod:`tulip_qp.stops`; the TULip knee
+        Joints whose range ends are mechanical stops (:mod:`tulip_qp.plants.stops`; the TULip knee
         stands straight against its 0 rad stop). Other joints' ranges are failure limits.
     stop_stiffness, stop_damping : float
         Stop model (N m / rad, N m s / rad).
@@ -129,10 +129,10 @@ class SimulationConfig:
         How far a stop joint may press into its stop before it counts as leaving its range (rad).
     actuator : str
         ``"ideal"`` (the torque sent is the torque applied) or ``"sea"`` (TULip's series-elastic
-        actuators, fitted to the thesis's bandwidths, :mod:`tulip_qp.actuators`).
+        actuators, fitted to the thesis's bandwidths, :mod:`tulip_qp.hardware.actuators`).
     sensing : str
         ``"ideal"`` (controllers read the true joint state) or ``"thesis"`` (7500-count encoders,
-        filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.sensing`).
+        filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.hardware.sensing`).
     sensing_seed : int
         Seed of the sensing noise: the same seed, the same run.
     cop_limit : str
@@ -227,7 +227,7 @@ class SimulationConfig:
 
     @property
     def contact_parameters(self) -> ContactParameters:
-        """The Pinocchio free-foot contact constants (:mod:`tulip_qp.contact`)."""
+        """The Pinocchio free-foot contact constants (:mod:`tulip_qp.plants.contact`)."""
         return ContactParameters(
             self.contact_stiffness, self.contact_damping, self.contact_stiffness, self.contact_damping, self.friction
         )
@@ -265,16 +265,13 @@ class Simulator:
         self.ankle_joint = self.model.getJointId("ankle_pitch")
         self.hip_joint = self.model.getJointId("hip_pitch")
         self.sole_frames = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
-        from tulip_qp.actuators import make_actuators
-        from tulip_qp.sensing import SensingParameters, make_sensing
-
         self.actuators = make_actuators(self.config.actuator, robot.effort_limit)
         self.sensing = make_sensing(
             self.config.sensing, robot, self.config.dt, SensingParameters(seed=self.config.sensing_seed)
         )
 
     def stop_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.stops`)."""
+        """Torque of the mechanical stops at joint state (q, v) (N m, :mod:`tulip_qp.plants.stops`)."""
         return self.stops.torque(q, v)
 
     def run(
