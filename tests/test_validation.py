@@ -202,3 +202,73 @@ def test_main_job_refuses_a_bad_search_option_in_one_line(monkeypatch, tmp_path,
     assert capsys.readouterr().err.strip().splitlines() == [
         "tulip-qp compare: error: step must be finite and > 0 N s, got nan"
     ]
+
+
+# --- every option of every subcommand, generated from the parsers ----------------------------------
+
+#: The least arguments each subcommand needs (RUN: a short run log; OUT: a fresh folder).
+BASES = {
+    "simulate": SIM,
+    "sweep": SWEEP,
+    "info": ["info"],
+    "simple-models": ["simple-models"],
+    "view": ["view", "RUN", "--html", "OUT/view.html"],
+    "plot": ["plot", "RUN", "--out", "OUT"],
+    "experiment": ["experiment", "--quiet"],
+    "bound": ["bound", "--model", "dipm", "--quiet"],
+    "atlas": ["atlas", "--quiet", "--out", "OUT"],
+    "explain": ["explain"],
+    "compare": ["compare"],
+}
+#: Options that name a file or folder to write.
+OUTPUTS = {"--json", "--out", "--csv", "--log", "--html", "--filmstrip", "--screenshot", "--figures", "--cache"}
+#: An output under /proc: the folder checks pass (root may write /proc), only trying it fails.
+UNWRITABLE = "/proc/tulip_qp/out"
+
+
+def _generated_cases() -> list[tuple[str, str, str]]:
+    """(subcommand, option, bad value) for every option that takes a value: numbers get nan, inf, an
+    absurdly negative and an absurdly large one; text gets ''; outputs also an unwritable path."""
+    import argparse
+
+    from tulip_qp.cli import build_parser
+
+    subparsers = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    cases = []
+    for command, parser in subparsers.choices.items():
+        for action in parser._actions:
+            if not action.option_strings or action.nargs == 0 or action.choices or action.dest == "help":
+                continue
+            option = action.option_strings[0]
+            if action.type in (float, int):
+                values = ["nan", "inf", "-1e9", "1e12"]
+            else:
+                values = [""] + ([UNWRITABLE] if option in OUTPUTS else [])
+            cases += [(command, option, value) for value in values]
+    return cases
+
+
+@pytest.fixture(scope="module")
+def run_log(tmp_path_factory):
+    """A 0.1 s run's log, for the subcommands that read one."""
+    path = tmp_path_factory.mktemp("run") / "run.npz"
+    assert main([*SIM, "--impulse", "1", "--log", str(path)]) == 0
+    return str(path)
+
+
+@pytest.mark.parametrize(("command", "option", "value"), _generated_cases())
+def test_every_option_refuses_a_bad_value_in_one_line(command, option, value, run_log, tmp_path, capsys):
+    """nan, inf, -1e9, 1e12, '' and an unwritable path, for every option of every subcommand: exit code 2,
+    one line naming the option, before any work (this module's alarm)."""
+    argv = [arg.replace("RUN", run_log).replace("OUT", str(tmp_path)) for arg in BASES[command]]
+    argv += [option, value]
+    if option == "--solver" and command in ("simulate", "sweep"):  # a QP backend means something to the QP only
+        argv += ["--controller", "qp"] if command == "simulate" else ["--controllers", "qp"]
+    capsys.readouterr()
+    code, err = run(argv, capsys)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tulip-qp {command}: error: "), err
+    key = option[2:]
+    names = {key, key.replace("-", " "), key.replace("-", "_"), key.rstrip("s")}
+    assert any(name in lines[0] for name in names), err

@@ -14,6 +14,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import NoReturn
 
@@ -21,7 +22,7 @@ from tulip_qp.cli_options import add
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import preset
 from tulip_qp.model import ModelError, load_robot
-from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.push import MAX_IMPULSE, GaussianPush, PushApplicator
 from tulip_qp.simulation import (
     ACTUATORS,
     CONTACT_MODELS,
@@ -87,6 +88,25 @@ def check_output(path: str | None, option: str, directory: bool = False) -> None
         raise ValueError(f"{option} {path}: {ancestor} is a file, not a directory")
     if not os.access(ancestor, os.W_OK):
         raise ValueError(f"{option} {path}: {ancestor} is not writable")
+    # what the checks above cannot foresee (a folder under /proc, a full or read-only disk): try it,
+    # making the folder the writer would make anyway and a file in it, removed at once
+    folder = target if directory else target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise ValueError(f"{option} {path}: cannot write there ({error.strerror or error})") from None
+
+
+def check_input_folder(path: str | None, option: str) -> None:
+    """Raise ``ValueError`` naming ``option`` unless ``path`` is None or an existing folder to read."""
+    if path is None:
+        return
+    if not str(path).strip():
+        raise ValueError(f"{option} is empty: give a folder name")
+    if not Path(path).is_dir():
+        raise ValueError(f"{option} {path}: no such folder")
 
 
 def _write_text(path: str, text: str, option: str = "--json") -> None:
@@ -248,6 +268,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         push = GaussianPush(
             args.peak, sigma=args.sigma, direction=args.direction, frame=args.push_frame, model=args.push_model
         )
+        if push.impulse > MAX_IMPULSE:
+            raise ValueError(f"--peak {args.peak} N gives {push.impulse:g} N s, more than {MAX_IMPULSE:g} N s")
     log = simulate(robot, controller, push, _config(args))
     summary = log.summary()
     if args.log:
@@ -422,4 +444,4 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["build_parser", "check_output", "main"]
+__all__ = ["build_parser", "check_input_folder", "check_output", "main"]

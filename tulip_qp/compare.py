@@ -39,7 +39,7 @@ from tulip_qp.cli_options import add
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.optimal.cache import hip_mode
-from tulip_qp.push import GaussianPush
+from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.simulation import SimulationConfig, simulate
 from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
 
@@ -263,6 +263,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_output(args.json, "--json")
     if args.impulse is not None:  # the playback's push, checked before the searches that precede it
         GaussianPush.from_impulse(args.impulse, sigma=args.sigma)
+    for model in args.models:  # a bad model, push frame or solver named here, not in a worker process
+        robot = load_robot(model)
+        PushApplicator(robot, GaussianPush(0.0, frame=args.push_frame))
+        for controller in args.controllers:
+            make_controller(controller, robot, **dict(controller_options(controller, args.solver)))
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

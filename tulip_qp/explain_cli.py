@@ -16,9 +16,10 @@ from tulip_qp.cli_options import add
 
 def cmd_explain(args: argparse.Namespace) -> int:
     """Explain every (model, controller); print the differences, write the JSON and the figures."""
-    from tulip_qp.cli import check_output
+    from tulip_qp.cli import check_input_folder, check_output
     from tulip_qp.explain import explain, plot_timelines
 
+    check_input_folder(args.bound_dir, "--bound-dir")
     check_output(args.json, "--json")
     check_output(args.out, "--out", directory=True)
     results = []

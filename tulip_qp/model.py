@@ -160,7 +160,7 @@ def resolve_urdf(model: str | Path) -> Path:
         return URDF_DIR / f"{model}.urdf"
     path = Path(model)
     if not path.is_file():
-        raise ModelError(f"{model}: not a packaged model ({', '.join(PACKAGED_MODELS)}) and no such URDF file")
+        raise ModelError(f"model '{model}': not a packaged model ({', '.join(PACKAGED_MODELS)}) and no such URDF file")
     return path
 
 

@@ -75,11 +75,6 @@ class GaussianPush:
         _check_sigma(self.sigma)
         if not (math.isfinite(self.peak) and self.peak >= 0.0):
             raise ValueError(f"push peak force must be finite and >= 0 N, got {self.peak}")
-        if self.impulse > MAX_IMPULSE:
-            raise ValueError(
-                f"push peak force {self.peak:g} N gives {self.impulse:g} N s, more than any push of"
-                f" {MAX_IMPULSE:g} N s (MAX_IMPULSE)"
-            )
         if not math.isfinite(self.centre):
             raise ValueError(f"push centre must be finite, got {self.centre} s")
         if self.direction not in (1, -1):
@@ -91,7 +86,7 @@ class GaussianPush:
     def from_impulse(cls, impulse: float, **kwargs) -> GaussianPush:
         """Push whose total impulse is ``impulse`` (N s): a = I / (sigma sqrt(2 pi))."""
         if not (math.isfinite(impulse) and 0.0 <= impulse <= MAX_IMPULSE):
-            raise ValueError(f"push impulse must be finite, >= 0 and <= {MAX_IMPULSE:g} N s, got {impulse}")
+            raise ValueError(f"push impulse must be finite and >= 0 N s and at most {MAX_IMPULSE:g} N s, got {impulse}")
         sigma = kwargs.get("sigma", DEFAULT_SIGMA)
         _check_sigma(sigma)  # before dividing by it: a bad sigma would otherwise surface as a bad peak
         return cls(peak=impulse / (sigma * math.sqrt(2.0 * math.pi)), **kwargs)

@@ -68,7 +68,7 @@ def _write(args: argparse.Namespace, run, workers: int) -> list[Path]:
 def cmd_atlas(args: argparse.Namespace) -> int:
     """Build the grid, run it (cache first), write the table, the ranking and the figures."""
     from tulip_qp.atlas.run import dask_client, require_dask, run_atlas
-    from tulip_qp.cli import check_output
+    from tulip_qp.cli import check_input_folder, check_output
 
     require_dask()
     check_output(args.out, "--out", directory=True)
@@ -81,8 +81,9 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         import mujoco  # noqa: F401 - fail here, with the CLI's one-line error, if it is not installed
     if args.bound:
         import tulip_qp.atlas.bound  # noqa: F401 - here, before any search, if tulip_qp.optimal is missing
-    if args.bound_dir is not None and not Path(args.bound_dir).is_dir():
-        raise ValueError(f"--bound-dir {args.bound_dir}: no such folder of stored bounds (tulip-qp bound --bound-dir)")
+    check_input_folder(args.bound_dir, "--bound-dir")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ValueError("--scheduler is empty: give a Dask scheduler's address, or leave it out for a local cluster")
     jobs = _grid(args)
     cache = Path(args.out) / "cache"
     try:

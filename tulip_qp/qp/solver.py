@@ -147,7 +147,9 @@ class QpSolver:
 
     def __init__(self, backend: str = "daqp", strict: bool = False) -> None:
         if backend not in available_backends():
-            raise ValueError(f"QP backend '{backend}' is not installed (available: {', '.join(available_backends())})")
+            raise ValueError(
+                f"QP backend (--solver) '{backend}' is not installed (available: {', '.join(available_backends())})"
+            )
         self.backend = backend
         self.strict = strict
         self._proxqp: dict[tuple[int, int, int], object] = {}

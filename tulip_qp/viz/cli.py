@@ -76,7 +76,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         )
         logs = _load_logs(args.runs)
         end = max((float(log.t[-1]) for log in logs if len(log.t)), default=0.0)
-        if args.at > end:
+        if args.screenshot is not None and args.at > end:  # --at places the screenshot
             raise ValueError(f"--at {args.at} s is after the end of every run ({end:.3f} s)")
     except ValueError as error:
         print(f"tulip-qp view: error: {error}", file=sys.stderr)
@@ -114,8 +114,8 @@ def _pictures_settings(args: argparse.Namespace) -> tuple[int, int]:
     for option, path in (("--filmstrip", args.filmstrip), ("--screenshot", args.screenshot)):
         if path is not None:
             _check_writable(Path(path), option)
-    if not (math.isfinite(args.at) and args.at >= 0.0):
-        raise ValueError(f"--at must be a finite time >= 0 s, got {args.at}")
+    if not (math.isfinite(args.at) and 0.0 <= args.at <= 3600.0):  # an hour: longer than any run
+        raise ValueError(f"--at must be a time in [0, 3600] s, got {args.at}")
     match = re.fullmatch(r"(\d+)x(\d+)", args.window)
     if match is None or not all(100 <= int(side) <= 8000 for side in match.groups()):
         raise ValueError(f"--window must be WIDTHxHEIGHT in pixels (100 to 8000 each), got '{args.window}'")
@@ -169,6 +169,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
         if not args.runs and not args.results:
             raise ValueError("nothing to plot: give run logs (.npz) or --results")
         logs = _load_logs(args.runs)
+        if args.results is not None and not args.results.strip():
+            raise ValueError("--results is empty: give a sweep's JSON file")
         results = _load_results(args.results) if args.results else None
     except ValueError as error:
         print(f"tulip-qp plot: error: {error}", file=sys.stderr)
