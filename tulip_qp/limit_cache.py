@@ -49,6 +49,8 @@ def settings_key(job) -> str:
     path = resolve_urdf(job.model)
     urdf = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
     settings = {name: value for name, value in asdict(job).items() if name not in (*SEARCH_FIELDS, "model")}
+    if settings["config"].get("sea") is None:  # added later: the default leaves the stored keys as they were
+        settings["config"].pop("sea", None)
     digest = hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:8]
     return f"{path.stem}_{job.controller}_{urdf}_{digest}"
 

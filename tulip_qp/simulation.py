@@ -64,7 +64,7 @@ import pinocchio as pin
 from tulip_qp.capture import cop_from_wrench, icp, omega
 from tulip_qp.controllers.base import MODES
 from tulip_qp.dynamics import com_above_foot, cross
-from tulip_qp.hardware.actuators import ACTUATORS, make_actuators
+from tulip_qp.hardware.actuators import ACTUATORS, SeaParameters, make_actuators
 from tulip_qp.hardware.sensing import SENSINGS, SensingParameters, make_sensing
 from tulip_qp.model import Robot, load_robot
 from tulip_qp.plants.contact import ContactParameters
@@ -135,6 +135,9 @@ class SimulationConfig:
         filtered differentiation, the CoM-estimate drift of Fig. 10-1, :mod:`tulip_qp.hardware.sensing`).
     sensing_seed : int
         Seed of the sensing noise: the same seed, the same run.
+    sea : SeaParameters or None
+        The series-elastic actuators' parameters (None: :class:`tulip_qp.hardware.actuators.SeaParameters`,
+        the fit to the thesis's bandwidths); a spring stiffness a user measured, or a spread study's.
     cop_limit : str
         Fixed foot only. ``"true-fz"`` (default, correct physics): the ankle torque is limited
         so that the CoP computed from the true ground wrench stays in the foot.
@@ -169,6 +172,7 @@ class SimulationConfig:
     actuator: str = "ideal"
     sensing: str = "ideal"
     sensing_seed: int = 0
+    sea: SeaParameters | None = None
 
     def __post_init__(self) -> None:
         for name, value, known in (
@@ -216,6 +220,8 @@ class SimulationConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+        if self.sea is not None and not isinstance(self.sea, SeaParameters):
+            raise ValueError(f"sea must be a SeaParameters or None, got {self.sea!r}")
         for name in ("mujoco_solref", "mujoco_solimp"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"{name} must be finite numbers, got {getattr(self, name)}")
@@ -265,7 +271,7 @@ class Simulator:
         self.ankle_joint = self.model.getJointId("ankle_pitch")
         self.hip_joint = self.model.getJointId("hip_pitch")
         self.sole_frames = [self.model.getFrameId("heel"), self.model.getFrameId("toe")]
-        self.actuators = make_actuators(self.config.actuator, robot.effort_limit)
+        self.actuators = make_actuators(self.config.actuator, robot.effort_limit, self.config.sea)
         self.sensing = make_sensing(
             self.config.sensing, robot, self.config.dt, SensingParameters(seed=self.config.sensing_seed)
         )

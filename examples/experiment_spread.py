@@ -1,0 +1,97 @@
+"""How much the experiment-grade limits move with the sensing noise's seed and the stiffnesses.
+
+``tulip-qp experiment --tables qp`` reports each limit of one simulation: sensing seed 0, the SEA's
+assumed spring stiffness of 150 N m/rad, MuJoCo's default floor. This study searches the same
+limits (every effect on, tulip, both engines) over five sensing seeds, the spring stiffness at
+0.8 and 1.2 times its value, and, in MuJoCo, the floor's stiffness at 0.8 and 1.2 times its value
+(a contact time constant of solref / sqrt(factor): MuJoCo's contact stiffness goes as its inverse
+square). Pinocchio's free foot in the experiment is rigid: it has no floor stiffness to vary.
+Prints each limit, and per (engine, controller) the median, the range and the spread
+(max - min) / median::
+
+    python examples/experiment_spread.py [--controllers vmc-hip-ankle qp-ankle qp] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+from dataclasses import replace
+
+from tulip_qp.experiment import Effects, job
+from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.sweep import run_sweep
+
+SEEDS = (0, 1, 2, 3, 4)
+FACTORS = (0.8, 1.2)
+ENGINES = ("pinocchio", "mujoco")
+
+
+def variants(controller: str, engine: str) -> list[tuple[str, object]]:
+    """(label, SweepJob) of every variation of one (controller, engine)."""
+    rows = [(f"seed {seed}", job("tulip", controller, Effects.all(), engine, seed)) for seed in SEEDS]
+    base = job("tulip", controller, Effects.all(), engine)
+    stiffness = SeaParameters().spring_stiffness
+    for factor in FACTORS:
+        config = replace(base.config, sea=SeaParameters(spring_stiffness=stiffness * factor))
+        rows.append((f"spring x{factor:g}", replace(base, config=config)))
+    if engine == "mujoco":
+        time_constant, damping = base.config.mujoco_solref
+        for factor in FACTORS:
+            config = replace(base.config, mujoco_solref=(time_constant / math.sqrt(factor), damping))
+            rows.append((f"floor x{factor:g}", replace(base, config=config)))
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser.add_argument("--controllers", nargs="+", default=["vmc-hip-ankle", "qp-ankle", "qp"])
+    parser.add_argument("--json", default=None, help="write the rows as JSON")
+    args = parser.parse_args()
+    keys, jobs = [], []
+    for engine in ENGINES:
+        for controller in args.controllers:
+            for label, search in variants(controller, engine):
+                keys.append((engine, controller, label))
+                jobs.append(search)
+    results = run_sweep(jobs, show_progress=False)
+    rows = []
+    for (engine, controller, label), result in zip(keys, results, strict=True):
+        checks = result.checks
+        rows.append(
+            {
+                "engine": engine,
+                "controller": controller,
+                "variant": label,
+                "max_impulse_Ns": result.max_impulse_Ns,
+                "fallbacks_recovered": checks.get("solver_failed_steps_recovered", 0),
+                "tipped_recovered_runs": checks.get("tipped_recovered_runs", 0),
+                "caveat": result.caveat,
+            }
+        )
+    print(f"{'engine':<9} {'controller':<13} {'variant':<11} {'limit':>6} {'fallbacks':>9} {'tipped':>6}")
+    for row in rows:
+        print(
+            f"{row['engine']:<9} {row['controller']:<13} {row['variant']:<11} {row['max_impulse_Ns']:>6.2f} "
+            f"{row['fallbacks_recovered']:>9} {row['tipped_recovered_runs']:>6}"
+        )
+    print(f"\n{'engine':<9} {'controller':<13} {'median':>6} {'min':>6} {'max':>6} {'spread':>7}  (N s)")
+    summary = []
+    for engine in ENGINES:
+        for controller in args.controllers:
+            limits = [r["max_impulse_Ns"] for r in rows if r["engine"] == engine and r["controller"] == controller]
+            median = statistics.median(limits)
+            spread = 100.0 * (max(limits) - min(limits)) / median if median > 0 else math.inf
+            summary.append({"engine": engine, "controller": controller, "median_Ns": median, "spread_pct": spread})
+            print(
+                f"{engine:<9} {controller:<13} {median:>6.2f} {min(limits):>6.2f} {max(limits):>6.2f} {spread:>6.1f}%"
+            )
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump({"rows": rows, "summary": summary}, handle, indent=2)
+
+
+if __name__ == "__main__":
+    main()

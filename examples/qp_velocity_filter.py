@@ -1,0 +1,85 @@
+"""What tips the QP's foot on MuJoCo's floor: its velocity filter, measured one setting at a time.
+
+``tulip-qp experiment --tables qp`` runs ``qp`` with :data:`tulip_qp.experiment.QP_HARDWARE`: ICP
+gain 10, no push observer, and joint velocities from the Kalman filter of ``tulip_qp/qp/estimator.py``
+(process noise 1 rad/s^2 on the QP's own planned accelerations, which hold the foot still). This
+runs tulip ``qp`` on the free foot with *no other effect* (torque sources, the true joint state, a
+Gaussian push of ``--impulse``) in both engines, with the default settings, the hardware settings,
+and the hardware settings with one thing changed: true velocities instead of the filter, the
+observer on, ICP gain 20, process noise 10 and 100 rad/s^2. It prints whether each run recovered
+and the largest foot pitch, and each process noise's filter bandwidth: the natural frequency of the
+steady-state filter's poles, eigenvalues of ``(I - K H) F`` for the estimator's own gains ``K``::
+
+    python examples/qp_velocity_filter.py [--impulse 1.0] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+from tulip_qp.controllers import make_controller
+from tulip_qp.experiment import QP_HARDWARE, Effects
+from tulip_qp.hardware.sensing import ENCODER_COUNTS
+from tulip_qp.model import load_robot
+from tulip_qp.push import GaussianPush
+from tulip_qp.qp.estimator import kalman_gains
+from tulip_qp.simulation import simulate
+
+VARIANTS = {
+    "default settings": {},
+    "hardware settings": dict(QP_HARDWARE),
+    "hardware, true velocities": {k: v for k, v in QP_HARDWARE.items() if k != "acceleration_noise"},
+    "hardware, observer on": {**QP_HARDWARE, "observe_push": True},
+    "hardware, ICP gain 20": {**QP_HARDWARE, "icp_gain": 20.0},
+    "hardware, process noise 10": {**QP_HARDWARE, "acceleration_noise": 10.0},
+    "hardware, process noise 100": {**QP_HARDWARE, "acceleration_noise": 100.0},
+}
+
+
+def filter_bandwidth(process_noise: float, dt: float = 1e-3) -> float:
+    """The steady-state filter's natural frequency (Hz): its poles' ``|ln z| / dt``."""
+    gains = kalman_gains(dt, 2.0 * math.pi / ENCODER_COUNTS / math.sqrt(12.0), process_noise)
+    transition = np.array([[1.0, dt], [0.0, 1.0]])
+    closed = (np.eye(2) - np.outer(gains, [1.0, 0.0])) @ transition
+    return float(np.abs(np.log(np.linalg.eigvals(closed.astype(complex)))).max() / dt / (2.0 * math.pi))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser.add_argument("--impulse", type=float, default=1.0, help="the Gaussian push (N s)")
+    parser.add_argument("--json", default=None, help="write the rows as JSON")
+    args = parser.parse_args()
+    robot = load_robot("tulip")
+    rows = []
+    for engine in ("mujoco", "pinocchio"):
+        for name, options in VARIANTS.items():
+            controller = make_controller("qp", robot, **options)
+            log = simulate(
+                robot, controller, GaussianPush.from_impulse(args.impulse), Effects(foot=True).config(engine)
+            )
+            row = {
+                "engine": engine,
+                "settings": name,
+                "recovered": bool(log.outcome.recovered),
+                "max_foot_pitch_rad": float(np.abs(log.foot_q[:, 2]).max()),
+                "reason": log.outcome.reason,
+            }
+            rows.append(row)
+            print(
+                f"{engine:<9} {name:<28} {'recovered' if row['recovered'] else 'fell':<9} "
+                f"foot pitch {1e3 * row['max_foot_pitch_rad']:6.1f} mrad  {row['reason']}",
+                flush=True,
+            )
+    for noise in (1.0, 10.0, 100.0):
+        print(f"process noise {noise:g} rad/s^2: filter bandwidth {filter_bandwidth(noise):.0f} Hz")
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(rows, handle, indent=2)
+
+
+if __name__ == "__main__":
+    main()
