@@ -28,12 +28,18 @@ def test_every_subcommand_has_help(command, capsys):
     "argv, message",
     [
         (["simulate", "--model", "missing.urdf"], "missing.urdf"),
-        (["simulate", "--impulse", "-3"], "impulse must be finite"),
+        (["simulate", "--impulse", "-3"], "push impulse must be a finite number in [0, 100] N s, got -3.0"),
         (["simulate", "--push-frame", "nose"], "push frame 'nose' not found"),
         (["info", "--model", "nowhere/robot.urdf"], "nowhere/robot.urdf"),
-        (["simulate", "--contact", "foot", "--friction", "nan"], "friction must be a positive number, got nan"),
-        (["simulate", "--contact", "foot", "--friction", "0"], "friction must be a positive number, got 0.0"),
-        (["simulate", "--substeps", "0"], "substeps must be a positive integer, got 0"),
+        (
+            ["simulate", "--contact", "foot", "--friction", "nan"],
+            "simulation friction must be a finite number in (0, 10]",
+        ),
+        (
+            ["simulate", "--contact", "foot", "--friction", "0"],
+            "simulation friction must be a finite number in (0, 10]",
+        ),
+        (["simulate", "--substeps", "0"], "simulation substeps must be an integer in [1, 1000]"),
         (
             ["simulate", "--engine", "mujoco", "--push-model", "thesis-printed"],
             "supports only push model 'force', got 'thesis-printed'",
@@ -44,9 +50,9 @@ def test_every_subcommand_has_help(command, capsys):
         ),
         (["simulate", "--disturbance", "rod", "--peak", "40"], "--peak does not apply to the rod"),
         (["simulate", "--disturbance", "rod", "--impulse", "30"], "rod impulse must be in"),
-        (["simulate", "--sensing-seed", "-1"], "sensing_seed must be an integer >= 0, got -1"),
+        (["simulate", "--sensing-seed", "-1"], "simulation sensing_seed must be an integer >= 0, got -1"),
         (["sweep", "--disturbance", "rod", "--max-impulse", "30"], "beyond what the rod's"),
-        (["experiment", "--workers", "0"], "workers must be a positive integer, got 0"),
+        (["experiment", "--workers", "0"], "sweep workers must be an integer >= 1, got 0"),
     ],
 )
 def test_bad_input_is_one_clear_line(argv, message, capsys):

@@ -75,7 +75,7 @@ def test_without_ipopt_the_command_says_so(monkeypatch, capsys):
     "argv, message",
     [
         (["bound", "--grid-ms", "0"], "--grid-ms values must be between 1 and 100 ms, got 0"),
-        (["bound", "--sigma", "-1"], "sigma must be a positive number, got -1.0"),
+        (["bound", "--sigma", "-1"], "bound sigma must be a finite number > 0, got -1.0"),
         (["bound", "--model", "missing.urdf"], "missing.urdf"),
         (["bound", "--push-frame", "nose"], "push frame 'nose' not found"),
     ],

@@ -82,10 +82,10 @@ def test_a_robot_that_cannot_stand_is_named(tmp_path):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"hip": "bent"}, "hip must be one of free, locked, got 'bent'"),
-        ({"sigma": -0.01}, "sigma must be a positive number, got -0.01"),
+        ({"hip": "bent"}, "bound hip must be one of free, locked, got 'bent'"),
+        ({"sigma": -0.01}, "bound sigma must be a finite number > 0, got -0.01"),
         ({"centre": 0.01}, "the push must start after t = 0"),
-        ({"min_normal_force": -1.0}, "min_normal_force must be >= 0 N, got -1.0"),
+        ({"min_normal_force": -1.0}, "bound min_normal_force must be a finite number >= 0 N, got -1.0"),
     ],
 )
 def test_bad_settings_are_named(kwargs, message):

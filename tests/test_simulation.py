@@ -186,7 +186,7 @@ def test_bad_state_and_push_are_caught(dipm):
         simulator.run(controller, GaussianPush(0.0), np.array([np.nan, 0.0]))
     with pytest.raises(ValueError, match="q0 must have 2 entries"):
         simulator.run(controller, GaussianPush(0.0), np.zeros(3))
-    with pytest.raises(ValueError, match="impulse must be finite and >= 0"):
+    with pytest.raises(ValueError, match="push impulse must be a finite number"):
         GaussianPush.from_impulse(-1.0)
     with pytest.raises(ValueError, match="push model"):
         GaussianPush(1.0, model="magic")

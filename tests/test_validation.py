@@ -177,8 +177,11 @@ def test_entry_point_refuses_a_zero_step_at_once(capsys):
     Run through ``main`` in this process (what ``python -m tulip_qp`` calls; ``test_cli`` runs that entry
     point for real), under this module's 20 s alarm: the whole of stderr, and exit code 2."""
     for argv, message in (
-        (["sweep", "--step", "0"], "tulip-qp sweep: error: step must be finite and > 0 N s, got 0.0\n"),
-        (["simulate", "--sigma", "0"], "tulip-qp simulate: error: push sigma must be finite and > 0 s, got 0.0\n"),
+        (["sweep", "--step", "0"], "tulip-qp sweep: error: sweep step must be a finite number > 0 N s, got 0.0\n"),
+        (
+            ["simulate", "--sigma", "0"],
+            "tulip-qp simulate: error: push sigma must be a finite number in (0, 1] s (a push, not a lean), got 0.0\n",
+        ),
     ):
         code, err = run(argv, capsys)
         assert code == 2 and err == message
@@ -200,7 +203,7 @@ def test_main_job_refuses_a_bad_search_option_in_one_line(monkeypatch, tmp_path,
         runpy.run_path(str(script), run_name="__main__")
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.strip().splitlines() == [
-        "tulip-qp compare: error: step must be finite and > 0 N s, got nan"
+        "tulip-qp compare: error: sweep step must be a finite number > 0 N s, got nan"
     ]
 
 

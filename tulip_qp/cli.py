@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import math
 import os
 import sys
 import tempfile
@@ -32,6 +31,7 @@ from tulip_qp.simulation import (
     simulate,
 )
 from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, write_csv, write_json
+from tulip_qp.validation import check_number
 
 #: Default largest scanned impulse by disturbance (N s): the rod's cables reach about 11.7 N s.
 ROD_MAXIMUM = {"rod": 10.0}
@@ -126,8 +126,8 @@ def _finite(args: argparse.Namespace, name: str, minimum: float, maximum: float)
     take unchecked.
     """
     value = getattr(args, name, None)
-    if value is not None and not (math.isfinite(value) and minimum <= value <= maximum):
-        raise ValueError(f"--{name.replace('_', '-')} must be finite and in [{minimum:g}, {maximum:g}], got {value}")
+    if value is not None:
+        check_number("", f"--{name.replace('_', '-')}", value, minimum, maximum)
     return value
 
 

@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from tulip_qp.dynamics import point_jacobian_x, push_forces
 from tulip_qp.model import ModelError, Robot
+from tulip_qp.validation import check_choice, check_number
 
 PUSH_MODELS = ("force", "thesis-printed")
 DEFAULT_SIGMA = 0.08 / 6.0
@@ -73,20 +74,15 @@ class GaussianPush:
 
     def __post_init__(self) -> None:
         _check_sigma(self.sigma)
-        if not (math.isfinite(self.peak) and self.peak >= 0.0):
-            raise ValueError(f"push peak force must be finite and >= 0 N, got {self.peak}")
-        if not math.isfinite(self.centre):
-            raise ValueError(f"push centre must be finite, got {self.centre} s")
-        if self.direction not in (1, -1):
-            raise ValueError(f"push direction must be +1 or -1, got {self.direction}")
-        if self.model not in PUSH_MODELS:
-            raise ValueError(f"push model must be one of {PUSH_MODELS}, got '{self.model}'")
+        check_number("push", "peak force", self.peak, 0, unit="N")
+        check_number("push", "centre", self.centre, why="s")
+        check_choice("push", "direction", self.direction, (1, -1))
+        check_choice("push", "model", self.model, PUSH_MODELS)
 
     @classmethod
     def from_impulse(cls, impulse: float, **kwargs) -> GaussianPush:
         """Push whose total impulse is ``impulse`` (N s): a = I / (sigma sqrt(2 pi))."""
-        if not (math.isfinite(impulse) and 0.0 <= impulse <= MAX_IMPULSE):
-            raise ValueError(f"push impulse must be finite and >= 0 N s and at most {MAX_IMPULSE:g} N s, got {impulse}")
+        check_number("push", "impulse", impulse, 0, MAX_IMPULSE, unit="N s")
         sigma = kwargs.get("sigma", DEFAULT_SIGMA)
         _check_sigma(sigma)  # before dividing by it: a bad sigma would otherwise surface as a bad peak
         return cls(peak=impulse / (sigma * math.sqrt(2.0 * math.pi)), **kwargs)
@@ -119,10 +115,7 @@ MAX_IMPULSE = 100.0
 
 def _check_sigma(sigma: float) -> None:
     """Raise ``ValueError`` naming ``sigma`` unless it is a finite width in (0, MAX_SIGMA] s."""
-    if not (math.isfinite(sigma) and sigma > 0.0):
-        raise ValueError(f"push sigma must be finite and > 0 s, got {sigma}")
-    if sigma > MAX_SIGMA:
-        raise ValueError(f"push sigma must be at most {MAX_SIGMA:g} s (a push, not a lean), got {sigma}")
+    check_number("push", "sigma", sigma, 0, MAX_SIGMA, strict_minimum=True, unit="s", why="a push, not a lean")
 
 
 def push_height(frame: str | float) -> float | None:

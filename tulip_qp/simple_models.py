@@ -66,6 +66,7 @@ from numba import njit
 
 from tulip_qp.model import GRAVITY
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
+from tulip_qp.validation import check_choice, check_number, check_numbers
 
 STEP = 1e-3
 FALL_ANGLE = 0.5
@@ -130,14 +131,11 @@ class SimpleModelParams:
     gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
-        for name in ("mass", "com_height", "tau_max", "theta_max", "flywheel_inertia", "gravity"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be finite and > 0, got {value}")
+        positive = ("mass", "com_height", "tau_max", "theta_max", "flywheel_inertia", "gravity")
+        check_numbers("simple model", positive, self, 0, strict_minimum=True)
         if not self.heel_x < self.icp_desired < self.toe_x:
             raise ValueError(f"need heel_x < icp_desired < toe_x, got {self.heel_x}, {self.icp_desired}, {self.toe_x}")
-        if not self.icp_gain >= 0.0:
-            raise ValueError(f"icp_gain must be >= 0, got {self.icp_gain}")
+        check_number("simple model", "icp_gain", self.icp_gain, 0)
 
     @property
     def omega(self) -> float:
@@ -420,8 +418,7 @@ def _run_batch(theta, dtheta, peak, push, params, flywheel, n_steps, step, fall_
 def _check_positive(**values: tuple[float, str]) -> None:
     """Raise ``ValueError`` naming the first of ``name=(value, unit)`` that is not finite and > 0."""
     for name, (value, unit) in values.items():
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name} must be finite and > 0 {unit}, got {value}")
+        check_number("simple model", name, value, 0, strict_minimum=True, unit=unit)
 
 
 def simulate_batch(
@@ -465,13 +462,11 @@ def simulate_batch(
         ``recovered``, ``fell`` (bool arrays), ``max_flywheel_angle`` (rad), and with
         ``record`` the keys of :class:`SimpleTrajectory` as (n_steps, batch) arrays.
     """
-    if model not in MODELS:
-        raise ValueError(f"model must be one of {MODELS}, got '{model}'")
+    check_choice("simple model", "model", model, MODELS)
     _check_positive(
         sigma=(sigma, "s"), settle_time=(settle_time, "s"), step=(step, "s"), fall_angle=(fall_angle, "rad")
     )
-    if not math.isfinite(centre):
-        raise ValueError(f"centre must be finite, got {centre} s")
+    check_number("simple model", "centre", centre, why="s")
     p = params
     x0, xd0, impulse = np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (com_x0, com_velocity0, impulse))

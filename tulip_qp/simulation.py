@@ -55,7 +55,6 @@ verdict.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -71,6 +70,7 @@ from tulip_qp.plants.contact import ContactParameters
 from tulip_qp.plants.stops import MechanicalStops
 from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.run_log import Outcome, RunLog, empty_log
+from tulip_qp.validation import check_choice, check_integer, check_number, check_numbers
 
 COP_LIMITS = ("true-fz", "thesis-mg")
 TORQUE_TOLERANCE = 1e-6  # N m: a command this far beyond the URDF effort counts as a violation
@@ -171,58 +171,39 @@ class SimulationConfig:
     sensing_seed: int = 0
 
     def __post_init__(self) -> None:
-        for name, value, known in (
-            ("cop_limit", self.cop_limit, COP_LIMITS),
-            ("contact", self.contact, CONTACTS),
-            ("contact_model", self.contact_model, CONTACT_MODELS),
-            ("engine", self.engine, ENGINES),
-            ("actuator", self.actuator, ACTUATORS),
-            ("sensing", self.sensing, SENSINGS),
+        for name, known in (
+            ("cop_limit", COP_LIMITS),
+            ("contact", CONTACTS),
+            ("contact_model", CONTACT_MODELS),
+            ("engine", ENGINES),
+            ("actuator", ACTUATORS),
+            ("sensing", SENSINGS),
         ):
-            if value not in known:
-                raise ValueError(f"{name} must be one of {', '.join(known)}, got '{value}'")
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be > 0 s, got {self.dt}")
+            check_choice("simulation", name, getattr(self, name), known)
+        check_number("simulation", "dt", self.dt, 0, strict_minimum=True, unit="s")
         if self.substeps is None:
             fine = self.contact == "foot" or self.engine == "mujoco"
             object.__setattr__(self, "substeps", 4 if fine else 1)
-        substeps = self.substeps
-        if isinstance(substeps, bool) or not (
-            isinstance(substeps, numbers.Real) and math.isfinite(substeps) and int(substeps) == substeps >= 1
-        ):
-            raise ValueError(f"substeps must be a positive integer, got {substeps}")
-        if substeps > MAX_SUBSTEPS:
-            raise ValueError(
-                f"substeps must be at most {MAX_SUBSTEPS} (a {self.dt / MAX_SUBSTEPS * 1e6:.1f} us step), "
-                f"got {substeps}"
-            )
-        for name in (
+        step = f"a {self.dt / MAX_SUBSTEPS * 1e6:.1f} us step at the most"
+        check_integer("simulation", "substeps", self.substeps, 1, MAX_SUBSTEPS, why=step)
+        check_number(
+            "simulation",
             "friction",
-            "foot_pitch_limit",
-            "settle_time",
-            "icp_tolerance",
-            "settled_icp",
-            "settled_speed",
-            "settled_hold",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
-        if self.friction > MAX_FRICTION:
-            raise ValueError(
-                f"friction must be at most {MAX_FRICTION:g} (rubber on concrete: about 1), got {self.friction}"
-            )
-        for name in ("stop_stiffness", "stop_damping", "stop_tolerance"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+            self.friction,
+            0,
+            MAX_FRICTION,
+            strict_minimum=True,
+            why="rubber on concrete: about 1",
+        )
+        judged = ("foot_pitch_limit", "settle_time", "icp_tolerance", "settled_icp", "settled_speed", "settled_hold")
+        check_numbers("simulation", judged, self, 0, strict_minimum=True)
+        check_numbers("simulation", ("stop_stiffness", "stop_damping", "stop_tolerance"), self, 0)
         for name in ("mujoco_solref", "mujoco_solimp"):
             if not np.all(np.isfinite(getattr(self, name))):
-                raise ValueError(f"{name} must be finite numbers, got {getattr(self, name)}")
-        if not isinstance(self.sensing_seed, int) or isinstance(self.sensing_seed, bool) or self.sensing_seed < 0:
-            raise ValueError(f"sensing_seed must be an integer >= 0, got {self.sensing_seed}")
-        if not 0.0 < self.hip_height_fraction < 1.0:
-            raise ValueError(f"hip_height_fraction must lie in (0, 1), got {self.hip_height_fraction}")
+                raise ValueError(f"simulation {name} must be finite numbers, got {getattr(self, name)}")
+        check_integer("simulation", "sensing_seed", self.sensing_seed, 0)
+        fraction = self.hip_height_fraction
+        check_number("simulation", "hip_height_fraction", fraction, 0, 1, strict_minimum=True, strict_maximum=True)
         self.contact_parameters  # noqa: B018 - validates the contact constants here, where they enter
 
     @property

@@ -42,6 +42,7 @@ from tulip_qp.push import DEFAULT_SIGMA, MAX_IMPULSE, MAX_SIGMA, PUSH_MODELS, Ga
 from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
 from tulip_qp.thesis import THESIS_TABLE_7_3
+from tulip_qp.validation import check_choice, check_integer, check_number
 
 #: A free foot "tipped" when a sole edge rose this far above the ground (m): far above the rigid
 #: contact's round-off, below a visible lift.
@@ -84,38 +85,30 @@ class SweepJob:
     def __post_init__(self) -> None:
         """Check every setting here, where it enters: a bad one would otherwise surface in a worker
         process or, for ``step`` and ``maximum``, make the search endless."""
-        for name, value, known in (
-            ("controller", self.controller, CONTROLLERS),
-            ("push_model", self.push_model, PUSH_MODELS),
-            ("disturbance", self.disturbance, DISTURBANCES),
-            ("direction", self.direction, (1, -1)),
+        for name, known in (
+            ("controller", CONTROLLERS),
+            ("push_model", PUSH_MODELS),
+            ("disturbance", DISTURBANCES),
+            ("direction", (1, -1)),
         ):
-            if value not in known:
-                raise ValueError(f"{name} must be one of {', '.join(map(str, known))}, got {value!r}")
+            check_choice("sweep", name, getattr(self, name), known)
         # a frame name or a height; whether the robot has that frame, or a trunk at that height, is
         # checked where the robot is loaded
         if isinstance(self.push_frame, bool) or not isinstance(self.push_frame, str | numbers.Real):
             raise ValueError(f"push_frame must be a frame name or a height in m, got {self.push_frame!r}")
-        if isinstance(self.push_frame, numbers.Real) and not math.isfinite(self.push_frame):
-            raise ValueError(f"push height must be finite (m above the hip), got {self.push_frame}")
+        if isinstance(self.push_frame, numbers.Real):
+            check_number("sweep", "push height", self.push_frame, why="m above the hip")
         # ``maximum`` is named as the command line's --max-impulse, as in the rod's message below
-        for name, label, unit in (
-            ("sigma", "sigma", "s"),
-            ("step", "step", "N s"),
-            ("maximum", "max impulse", "N s"),
-            ("tolerance", "tolerance", "N s"),
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{label} must be finite and > 0 {unit}, got {value}")
+        check_number(
+            "sweep", "sigma", self.sigma, 0, MAX_SIGMA, strict_minimum=True, unit="s", why="a push, not a lean"
+        )
+        check_number("sweep", "step", self.step, 0, strict_minimum=True, unit="N s")
+        check_number("sweep", "max impulse", self.maximum, 0, MAX_IMPULSE, strict_minimum=True, unit="N s")
+        check_number("sweep", "tolerance", self.tolerance, 0, strict_minimum=True, unit="N s")
         if self.step < self.tolerance:
             raise ValueError(
                 f"step {self.step} N s is below the tolerance {self.tolerance} N s: the start bracket must be wider"
             )
-        if self.sigma > MAX_SIGMA:
-            raise ValueError(f"sigma must be at most {MAX_SIGMA:g} s (a push, not a lean), got {self.sigma}")
-        if self.maximum > MAX_IMPULSE:
-            raise ValueError(f"max impulse must be at most {MAX_IMPULSE:g} N s (MAX_IMPULSE), got {self.maximum}")
         if self.maximum < self.step:
             raise ValueError(f"max impulse {self.maximum} N s is below the step {self.step} N s: nothing to search")
         if not isinstance(self.config, SimulationConfig):
@@ -491,8 +484,8 @@ def run_sweep(
     ValueError
         If ``workers`` is not a positive integer.
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be a positive integer, got {workers}")
+    if workers is not None:
+        check_integer("sweep", "workers", workers, 1)
     workers = workers or os.cpu_count() or 1
     searches = [_Search(job) for job in jobs]
     heads = {}  # family -> index of its first listed job

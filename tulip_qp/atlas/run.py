@@ -26,6 +26,7 @@ from tqdm import tqdm
 from tulip_qp.atlas.cache import load_entry, store_entry
 from tulip_qp.atlas.grid import AtlasJob, urdf_sha256
 from tulip_qp.sweep import largest_impulse
+from tulip_qp.validation import check_integer
 
 #: How a job ended: its search finished, raised (or its worker was lost), or ran past the time limit.
 STATUSES = ("ok", "error", "timeout")
@@ -59,8 +60,8 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     ImportError
         If Dask is not installed.
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"--workers must be a positive integer, got {workers}")
+    if workers is not None:
+        check_integer("", "--workers", workers, 1)
     if workers is not None and scheduler is not None:
         raise ValueError(f"--workers {workers} applies to the local cluster, not to --scheduler {scheduler}")
     distributed = require_dask()

@@ -50,7 +50,6 @@ per-step rows (CoP, friction, torque, joint range and viability) stay in charge.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -62,6 +61,7 @@ from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp.settings import QpGains
 from tulip_qp.qp.tasks import PlanTrackingTask
+from tulip_qp.validation import check_integer, check_numbers
 
 #: How far ahead (s) ``MpcController.preview`` takes the plan's joint configuration.
 PREVIEW_TIME = 0.2
@@ -103,21 +103,10 @@ class MpcSettings:
     detection_latency: float = 0.01
 
     def __post_init__(self) -> None:
-        for name in (
-            "tracking_weight",
-            "tracking_stiffness",
-            "tracking_damping",
-            "acceleration_blend",
-            "detection_force",
-            "detection_latency",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"MPC setting {name} must be a finite number >= 0, got {value!r}")
+        tracking = ("tracking_weight", "tracking_stiffness", "tracking_damping", "acceleration_blend")
+        check_numbers("MPC setting", (*tracking, "detection_force", "detection_latency"), self, 0)
         for name in ("cold_iterations", "warm_iterations"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"MPC setting {name} must be an integer >= 1, got {value!r}")
+            check_integer("MPC setting", name, getattr(self, name), 1)
         if not isinstance(self.plan, PlanSettings):
             raise ValueError(f"MPC setting plan must be a PlanSettings, got {self.plan!r}")
 

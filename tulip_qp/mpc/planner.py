@@ -60,7 +60,6 @@ and ``N (n + 7)`` rows.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import daqp
@@ -70,6 +69,7 @@ from numba import njit
 from tulip_qp.model import Robot
 from tulip_qp.mpc.node_rows import NodeRows
 from tulip_qp.mpc.terminal import TerminalIcp
+from tulip_qp.validation import check_integer, check_number
 
 #: Terminal slacks in the decision vector: the ICP's (m) and the trunk's rate's (rad/s).
 SLACKS = 2
@@ -154,12 +154,9 @@ class PlanSettings:
         for item in fields(self):
             value = getattr(self, item.name)
             if item.name in ("intervals", "fine_intervals"):
-                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                    raise ValueError(f"plan setting {item.name} must be an integer >= 0, got {value!r}")
-            elif not (value is None and item.name == "coarse_step") and not (
-                isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
-            ):
-                raise ValueError(f"plan setting {item.name} must be a finite number >= 0, got {value!r}")
+                check_integer("plan setting", item.name, value, 0)
+            elif not (value is None and item.name == "coarse_step"):
+                check_number("plan setting", item.name, value, 0)
         for name in ("step", "fine_step", "coarse_step", "friction", "intervals"):
             if getattr(self, name) == 0:
                 raise ValueError(f"plan setting {name} must be > 0, got 0")

@@ -7,11 +7,11 @@ limits the simulator enforces; they key the disk cache of computed bounds (:mod:
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA
 from tulip_qp.simulation import SimulationConfig
+from tulip_qp.validation import check_choice, check_number, check_numbers
 
 HIP_MODES = ("free", "locked")
 _DEFAULTS = SimulationConfig()
@@ -56,17 +56,12 @@ class BoundSettings:
     stop_joints: tuple[str, ...] = _DEFAULTS.stop_joints
 
     def __post_init__(self) -> None:
-        if self.hip not in HIP_MODES:
-            raise ValueError(f"hip must be one of {', '.join(HIP_MODES)}, got '{self.hip}'")
-        if self.direction not in (1, -1):
-            raise ValueError(f"direction must be +1 or -1, got {self.direction}")
-        for name in ("sigma", "friction", "icp_tolerance"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
-        if not (math.isfinite(self.min_normal_force) and self.min_normal_force >= 0.0):
-            raise ValueError(f"min_normal_force must be >= 0 N, got {self.min_normal_force}")
-        if not (math.isfinite(self.centre) and self.centre - 3.0 * self.sigma > 0.0):
+        check_choice("bound", "hip", self.hip, HIP_MODES)
+        check_choice("bound", "direction", self.direction, (1, -1))
+        check_numbers("bound", ("sigma", "friction", "icp_tolerance"), self, 0, strict_minimum=True)
+        check_number("bound", "min_normal_force", self.min_normal_force, 0, unit="N")
+        check_number("bound", "centre", self.centre)
+        if not self.centre - 3.0 * self.sigma > 0.0:
             raise ValueError(
                 f"the push must start after t = 0: centre {self.centre} s - 3 sigma ({3 * self.sigma:.4f} s) <= 0"
             )

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from tulip_qp.validation import check_numbers
+
 
 @njit(cache=True)
 def point_forces(points, velocities, anchors, ground_z, stiffness, damping, tangential_stiffness,
@@ -64,10 +66,8 @@ class ContactParameters:
     friction: float = 0.7
 
     def __post_init__(self) -> None:
-        for name in ("stiffness", "damping", "tangential_stiffness", "tangential_damping", "friction"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"contact {name} must be a positive number, got {value}")
+        names = ("stiffness", "damping", "tangential_stiffness", "tangential_damping", "friction")
+        check_numbers("contact", names, self, 0, strict_minimum=True)
 
 
 class CompliantContact:

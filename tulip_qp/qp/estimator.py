@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from tulip_qp.hardware.sensing import ENCODER_COUNTS
+from tulip_qp.validation import check_integer, check_number
 
 
 def kalman_gains(dt: float, measurement_noise: float, acceleration_noise: float) -> np.ndarray:
@@ -33,8 +34,7 @@ def kalman_gains(dt: float, measurement_noise: float, acceleration_noise: float)
         ("measurement_noise", measurement_noise),
         ("acceleration_noise", acceleration_noise),
     ):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive number, got {value}")
+        check_number("Kalman filter", name, value, 0, strict_minimum=True)
     transition = np.array([[1.0, dt], [0.0, 1.0]])
     input_map = np.array([[0.5 * dt * dt], [dt]])
     process = acceleration_noise**2 * input_map @ input_map.T
@@ -63,8 +63,7 @@ class JointVelocityEstimator:
     """
 
     def __init__(self, joints: int, dt: float, acceleration_noise: float, encoder_counts: int = ENCODER_COUNTS) -> None:
-        if not (isinstance(encoder_counts, int) and encoder_counts > 0):
-            raise ValueError(f"encoder_counts must be a positive integer, got {encoder_counts}")
+        check_integer("Kalman filter", "encoder_counts", encoder_counts, 1)
         self.dt = dt
         count = 2.0 * math.pi / encoder_counts
         self.gains = kalman_gains(dt, count / math.sqrt(12.0), acceleration_noise)

@@ -7,8 +7,9 @@ from a :class:`QpGains`. Units are SI; weights are per squared residual of the t
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
+
+from tulip_qp.validation import check_number, check_numbers
 
 
 @dataclass(frozen=True)
@@ -113,24 +114,14 @@ class QpGains:
 
     def __post_init__(self) -> None:
         flags = {"observe_push", "hold_margin", "stop_joints", "icp_desired", "acceleration_noise", "torque_rate"}
-        for item in fields(self):
-            if item.name in flags:
-                continue
-            value = getattr(self, item.name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"QP gain {item.name} must be a finite number >= 0, got {value!r}")
-        if self.icp_desired is not None and not math.isfinite(self.icp_desired):
-            raise ValueError(f"QP gain icp_desired must be finite, got {self.icp_desired!r}")
-        if self.acceleration_noise is not None and not (
-            math.isfinite(self.acceleration_noise) and self.acceleration_noise > 0
-        ):
-            raise ValueError(f"QP gain acceleration_noise must be a positive number, got {self.acceleration_noise!r}")
+        check_numbers("QP gain", (item.name for item in fields(self) if item.name not in flags), self, 0)
+        if self.icp_desired is not None:
+            check_number("QP gain", "icp_desired", self.icp_desired)
+        if self.acceleration_noise is not None:
+            check_number("QP gain", "acceleration_noise", self.acceleration_noise, 0, strict_minimum=True)
         if self.torque_rate is not None and len(self.torque_rate) != 3:
             raise ValueError(f"QP gain torque_rate must be (k_s, w_max, h), got {self.torque_rate!r}")
-        if not 0.0 < self.trunk_yield <= 1.0:
-            raise ValueError(f"QP gain trunk_yield must be in (0, 1], got {self.trunk_yield!r}")
-        if not 0.0 < self.friction_margin <= 1.0:
-            raise ValueError(f"QP gain friction_margin must be in (0, 1], got {self.friction_margin!r}")
+        check_numbers("QP gain", ("trunk_yield", "friction_margin"), self, 0, maximum=1, strict_minimum=True)
 
     def with_(self, **changes) -> QpGains:
         """A copy with some settings changed (unknown names raise ValueError naming them)."""

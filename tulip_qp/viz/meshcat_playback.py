@@ -58,6 +58,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from tulip_qp.controllers.base import MODES
 from tulip_qp.model import Robot
 from tulip_qp.simulation import RunLog
+from tulip_qp.validation import check_number
 from tulip_qp.viz.camera import SagittalFrame, robot_spacing, sagittal_frame, set_sagittal_camera
 from tulip_qp.viz.colours import FALLEN_COLOUR, MARKER_COLOURS, MODE_COLOURS, controller_colour, hex_to_int
 from tulip_qp.viz.fall import Tipping, tipping_motion
@@ -142,20 +143,14 @@ class PlaybackOptions:
     autoplay: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("fps", "speed"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be > 0, got {value}")
-        if self.fps > MAX_FPS:
-            raise ValueError(f"fps must be at most {MAX_FPS:g} (the logs hold one state per ms), got {self.fps}")
-        if self.speed > MAX_SPEED:
-            raise ValueError(f"speed must be at most {MAX_SPEED:g}, got {self.speed}")
-        if self.duration is not None and not (math.isfinite(self.duration) and 0.0 < self.duration <= MAX_DURATION):
-            raise ValueError(f"duration must be in (0, {MAX_DURATION:g}] s, got {self.duration}")
-        if not (math.isfinite(self.fall_time) and 0.0 <= self.fall_time <= MAX_DURATION):
-            raise ValueError(f"fall_time must be in [0, {MAX_DURATION:g}] s, got {self.fall_time}")
-        if self.spacing is not None and not (math.isfinite(self.spacing) and self.spacing > 0.0):
-            raise ValueError(f"spacing must be > 0 m, got {self.spacing}")
+        why = "the logs hold one state per ms"
+        check_number("playback", "fps", self.fps, 0, MAX_FPS, strict_minimum=True, why=why)
+        check_number("playback", "speed", self.speed, 0, MAX_SPEED, strict_minimum=True)
+        if self.duration is not None:
+            check_number("playback", "duration", self.duration, 0, MAX_DURATION, strict_minimum=True, unit="s")
+        check_number("playback", "fall_time", self.fall_time, 0, MAX_DURATION, unit="s")
+        if self.spacing is not None:
+            check_number("playback", "spacing", self.spacing, 0, strict_minimum=True, unit="m")
 
 
 @dataclass

@@ -14,9 +14,9 @@ torques that will act rather than for commands the springs cannot follow. Withou
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
+from tulip_qp.validation import check_number
 
 
 class TorqueRateConstraint:
@@ -40,8 +40,7 @@ class TorqueRateConstraint:
     def __init__(self, spring_stiffness: float, speed_limit: float, horizon: float) -> None:
         named = (("spring_stiffness", spring_stiffness), ("speed_limit", speed_limit), ("horizon", horizon))
         for label, value in named:
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"torque-rate {label} must be a positive number, got {value}")
+            check_number("torque-rate", label, value, 0, strict_minimum=True)
         self.reach = spring_stiffness * horizon  # N m per rad/s of motor-minus-joint speed
         self.speed_limit = speed_limit
         self.torque: np.ndarray | None = None
