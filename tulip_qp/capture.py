@@ -1,23 +1,12 @@
 """Capture-point quantities: CoM, ICP and CoP in the sagittal plane (thesis chapter 3).
 
-All positions are along x in the foot frame (m), velocities in m/s. The CoM
-comes from Pinocchio; the rest are the closed forms of the LIPM.
+All positions are along x in the foot frame (m), velocities in m/s; the CoM
+given (from Pinocchio), the rest are the closed forms of the LIPM.
 """
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
-import pinocchio as pin
-
-from tulip_qp.model import Robot
-
-
-def com_state(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CoM position (m) and velocity (m/s) in the foot frame, from Pinocchio."""
-    pin.centerOfMass(robot.model, data, q, v)
-    return np.array(data.com[0]), np.array(data.vcom[0])
 
 
 def omega(com_height: float, gravity: float) -> float:

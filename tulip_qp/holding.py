@@ -46,8 +46,6 @@ import pinocchio as pin
 
 from tulip_qp.model import Robot
 
-SIDES = ("lower", "upper")
-
 
 @dataclass(frozen=True)
 class HoldingSide:

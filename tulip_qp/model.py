@@ -39,7 +39,6 @@ URDF_DIR = next(
 PACKAGED_MODELS = ("dipm", "tulip")
 REQUIRED_FRAMES = ("toe", "heel", "push")
 REQUIRED_JOINTS = ("ankle_pitch", "hip_pitch")
-OPTIONAL_JOINTS = ("knee_pitch",)
 GRAVITY = 9.81  # m/s^2, the thesis's value; overrides Pinocchio's 9.81 default
 
 

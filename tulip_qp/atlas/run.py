@@ -28,9 +28,6 @@ from tulip_qp.atlas.grid import AtlasJob, urdf_sha256
 from tulip_qp.sweep import largest_impulse
 from tulip_qp.validation import check_integer
 
-#: How a job ended: its search finished, raised (or its worker was lost), or ran past the time limit.
-STATUSES = ("ok", "error", "timeout")
-
 
 def require_dask():
     """The ``distributed`` module; ``ImportError`` with the install command if Dask is missing."""

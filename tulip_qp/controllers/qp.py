@@ -229,21 +229,6 @@ class QpController:
         self.last_solution: np.ndarray | None = None
         self.contact_forces.forget()
 
-    def build(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        foot: tuple[np.ndarray, np.ndarray] | None = None,
-        external: np.ndarray | None = None,
-        external_force_x: float = 0.0,
-    ) -> QpProblem:
-        """Fill the QP of state (q, v) and foot, with an observed push ``external`` (exposed for tests)."""
-        foot_q, foot_v = (None, None) if foot is None else foot
-        self.state.update(q, v, foot_q, foot_v)
-        self.state.set_external(external, external_force_x)
-        self.problem.assemble(self.state)
-        return self.problem
-
     def __call__(
         self,
         q: np.ndarray,

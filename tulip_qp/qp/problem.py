@@ -66,11 +66,6 @@ class QpLayout:
         return slice(0, self.nq)
 
     @property
-    def stop_torques(self) -> slice:
-        """Columns of ``lambda``."""
-        return slice(self.nq, self.nq + self.stops)
-
-    @property
     def forces(self) -> slice:
         """Columns of ``f = [f_x_heel, f_z_heel, f_x_toe, f_z_toe]``."""
         return slice(self.nq + self.stops, self.nx)

@@ -118,8 +118,8 @@ class StepState:
     nonlinear, gravity_torque : ndarray
         ``h = C v + g`` and ``g`` of the floating model (N, N m).
     external : ndarray
-        The observed push's generalised force (floating coordinates), valid while ``external_set``
-        (:meth:`set_external`).
+        The observed push's generalised force (floating coordinates) last given to :meth:`set_external`;
+        :meth:`update` takes it out of ``bias`` until it is set again.
     bias, foot_bias : ndarray
         ``h_j - tau_ext,j`` (N m) and ``h_f - tau_ext,f``: ``tau = M_jj a_j + bias - S^T lambda`` and
         the foot rows ``M_fj a_j + foot_bias = B f``.
@@ -158,7 +158,6 @@ class StepState:
         self.nonlinear = np.zeros(nv)
         self.gravity_torque = np.zeros(nv)
         self.external = np.zeros(nv)
-        self.external_set = False
         self._foot_moved = False
         self._bias = np.zeros(nv)
         self.bias, self.foot_bias = self._bias[FOOT:], self._bias[:FOOT]
@@ -243,7 +242,6 @@ class StepState:
         )
         self.trunk_pitch, self.trunk_rate = float(scalars[0]), float(scalars[1])
         self.external_force_x = 0.0
-        self.external_set = False
         q_values = self.q_values = configuration[FOOT:].tolist()
         self.v_values = velocity[FOOT:].tolist()
         for index, joint in enumerate(self.stop_joints):
@@ -258,7 +256,6 @@ class StepState:
         else:
             self.external[:] = external
             np.subtract(self.nonlinear, external, out=self._bias)
-        self.external_set = external is not None
         self.external_force_x = float(force_x)
 
     def coriolis(self) -> np.ndarray:
