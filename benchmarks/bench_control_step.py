@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -217,8 +218,7 @@ def main(argv: list[str] | None = None) -> dict:
         "simulation_3s_qp_s": simulations,
     }
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(report, handle, indent=2)
+        Path(args.json).write_text(json.dumps(report, indent=2))
     return report
 
 

@@ -3,6 +3,7 @@ law, a run logs them per step, and a search names the constraints that bound its
 
 import numpy as np
 import pytest
+from wrapped_controller import WrappedController
 
 from tulip_qp.active_constraints import intervals, limited_by
 from tulip_qp.controllers import make_controller
@@ -71,24 +72,17 @@ def test_cop_at_toe_means_the_heel_carries_its_minimum(dipm):
     assert steps == pytest.approx([minimum] * len(steps), abs=1e-6)
 
 
-class _Checked:
+class _Checked(WrappedController):
     """A controller that calls ``check(controller)`` after each step."""
 
     def __init__(self, controller, check):
-        self._controller, self._check = controller, check
-        self.name, self.icp_desired = controller.name, controller.icp_desired
+        super().__init__(controller)
+        self._check = check
         self.constraint_names = controller.constraint_names
 
-    @property
-    def status(self):
-        return self._controller.status
-
-    def reset(self):
-        self._controller.reset()
-
     def __call__(self, q, v, foot=None, torque=None):
-        tau = self._controller(q, v, foot, torque)
-        self._check(self._controller)
+        tau = self.controller(q, v, foot, torque)
+        self._check(self.controller)
         return tau
 
 

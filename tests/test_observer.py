@@ -10,6 +10,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
+from wrapped_controller import WrappedController
 
 from tulip_qp.controllers import make_controller
 from tulip_qp.model import load_robot
@@ -96,19 +97,12 @@ def test_nudge_dies_out_on_mujoco_soft_floor(tmp_path, time_constant, foot_mass)
     _assert_settled(*_nudged(robot, config))
 
 
-class ObserverProbe:
+class ObserverProbe(WrappedController):
     """A QP controller that records its push estimate; ``forward_torque`` False hides the measured torque."""
 
     def __init__(self, controller, forward_torque):
-        self.controller, self.forward_torque, self.force_x = controller, forward_torque, []
-        self.name, self.icp_desired = controller.name, controller.icp_desired
-
-    @property
-    def status(self):
-        return self.controller.status
-
-    def reset(self):
-        self.controller.reset()
+        super().__init__(controller)
+        self.forward_torque, self.force_x = forward_torque, []
 
     def __call__(self, q, v, foot=None, torque=None):
         tau = self.controller(q, v, foot, torque if self.forward_torque else None)

@@ -18,6 +18,7 @@ import pytest
 from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 from urdf_variants import Variation, variations, write_variant
+from wrapped_controller import WrappedController
 
 from tulip_qp.cli import main
 from tulip_qp.controllers import make_controller
@@ -209,19 +210,15 @@ def test_heavy_trunk_keeps_its_hip_in_range(heavy):
     assert log.q[:, heavy.hip].min() >= heavy.lower[heavy.hip]
 
 
-class _Counting:
+class _Counting(WrappedController):
     """Passes a controller through and counts the steps it reports as failed (a fallback)."""
 
     def __init__(self, controller):
-        self.controller, self.fallbacks = controller, 0
-        self.name, self.icp_desired = controller.name, controller.icp_desired
-
-    @property
-    def status(self):
-        return self.controller.status
+        super().__init__(controller)
+        self.fallbacks = 0
 
     def reset(self):
-        self.controller.reset()
+        super().reset()
         self.fallbacks = 0
 
     def __call__(self, q, v, **options):

@@ -21,7 +21,7 @@ from tulip_qp.cli_options import add
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import preset
 from tulip_qp.model import ModelError, load_robot
-from tulip_qp.push import MAX_IMPULSE, GaussianPush, PushApplicator
+from tulip_qp.push import MAX_IMPULSE, GaussianPush
 from tulip_qp.simulation import (
     ACTUATORS,
     CONTACT_MODELS,
@@ -30,7 +30,7 @@ from tulip_qp.simulation import (
     SimulationConfig,
     simulate,
 )
-from tulip_qp.sweep import DISTURBANCES, SweepJob, format_table, run_sweep, write_csv, write_json
+from tulip_qp.sweep import DISTURBANCES, SweepJob, check_settings, format_table, run_sweep, write_csv, write_json
 from tulip_qp.validation import check_number
 
 #: Default largest scanned impulse by disturbance (N s): the rod's cables reach about 11.7 N s.
@@ -179,6 +179,11 @@ def search_cache(args: argparse.Namespace) -> str | None:
     return args.cache
 
 
+def _choice(parser: argparse.ArgumentParser, name: str, choices: tuple, default: str, meaning: str) -> None:
+    """Add option ``name`` taking one of ``choices``; its help is ``meaning`` and the default."""
+    parser.add_argument(name, default=default, choices=choices, help=f"{meaning} (default {default})")
+
+
 def _add_common(parser: argparse.ArgumentParser, command: str) -> None:
     add(parser, command, "--push-frame", "--push-model", "--sigma", "--direction", "--gains")
     parser.add_argument(
@@ -191,56 +196,55 @@ def _add_common(parser: argparse.ArgumentParser, command: str) -> None:
         "--transition-time", type=float, default=None, help="VMC lunge-to-lock transition in s (default 0.5)"
     )
     add(parser, command, "--solver")
-    parser.add_argument(
+    _choice(
+        parser,
         "--cop-limit",
-        default="true-fz",
-        choices=COP_LIMITS,
-        help="true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g (default true-fz)",
+        COP_LIMITS,
+        "true-fz",
+        "true-fz: CoP limit with the true F_z; thesis-mg: eq. 7-2 with F_z = m g",
     )
     parser.add_argument(
         "--substeps", type=int, default=None, help="physics steps per 1 ms control step (default 1, free foot 4)"
     )
     add(parser, command, "--contact", "--engine")
-    parser.add_argument(
+    _choice(
+        parser,
         "--contact-model",
-        default="rigid",
-        choices=CONTACT_MODELS,
-        help="Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers) (default rigid)",
+        CONTACT_MODELS,
+        "rigid",
+        "Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers)",
     )
     parser.add_argument("--friction", type=float, default=0.7, help="Coulomb friction coefficient (default 0.7)")
-    parser.add_argument(
-        "--actuator",
-        default="ideal",
-        choices=ACTUATORS,
-        help="ideal: torque sources; sea: TULip's series-elastic actuators (default ideal)",
-    )
-    parser.add_argument(
-        "--sensing",
-        default="ideal",
-        choices=SENSINGS,
-        help="ideal: the true state; thesis: encoders, filtered velocity, CoM drift (default ideal)",
+    _choice(parser, "--actuator", ACTUATORS, "ideal", "ideal: torque sources; sea: TULip's series-elastic actuators")
+    _choice(
+        parser, "--sensing", SENSINGS, "ideal", "ideal: the true state; thesis: encoders, filtered velocity, CoM drift"
     )
     add(parser, command, "--sensing-seed")
-    parser.add_argument(
+    _choice(
+        parser,
         "--disturbance",
-        default="gaussian",
-        choices=DISTURBANCES,
-        help="gaussian: eq. 4-3 push; rod: the thesis's rod, sized by its eq. 8-6 impulse (default gaussian)",
+        DISTURBANCES,
+        "gaussian",
+        "gaussian: eq. 4-3 push; rod: the thesis's rod, sized by its eq. 8-6 impulse",
     )
+
+
+#: The :class:`SimulationConfig` fields that ``simulate`` and ``sweep`` take as options of the same name.
+CONFIG_OPTIONS = (
+    "substeps",
+    "cop_limit",
+    "contact",
+    "engine",
+    "contact_model",
+    "friction",
+    "actuator",
+    "sensing",
+    "sensing_seed",
+)
 
 
 def _config(args: argparse.Namespace) -> SimulationConfig:
-    return SimulationConfig(
-        substeps=args.substeps,
-        cop_limit=args.cop_limit,
-        contact=args.contact,
-        engine=args.engine,
-        contact_model=args.contact_model,
-        friction=args.friction,
-        actuator=args.actuator,
-        sensing=args.sensing,
-        sensing_seed=args.sensing_seed,
-    )
+    return SimulationConfig(**{name: getattr(args, name) for name in CONFIG_OPTIONS})
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -301,30 +305,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     check_output(args.json, "--json")
     check_output(args.csv, "--csv")
     warn_unused_options(args, list(args.controllers), "sweep")
-    jobs = []
-    for model in args.models:
-        # fail here with a clear message, not in a worker process once the searches have started
-        robot = load_robot(model)
-        PushApplicator(robot, GaussianPush(0.0, frame=args.push_frame))
-        for controller in args.controllers:
-            make_controller(controller, robot, **_controller_options(args, controller))
-            jobs.append(
-                SweepJob(
-                    model=model,
-                    controller=controller,
-                    push_frame=args.push_frame,
-                    push_model=args.push_model,
-                    sigma=args.sigma,
-                    direction=args.direction,
-                    controller_options=tuple(sorted(_controller_options(args, controller).items())),
-                    step=args.step,
-                    maximum=args.max_impulse
-                    if args.max_impulse is not None
-                    else ROD_MAXIMUM.get(args.disturbance, 20.0),
-                    config=_config(args),
-                    disturbance=args.disturbance,
-                )
-            )
+    check_settings(
+        args.models, args.controllers, args.push_frame, lambda controller: _controller_options(args, controller)
+    )
+    maximum = args.max_impulse if args.max_impulse is not None else ROD_MAXIMUM.get(args.disturbance, 20.0)
+    jobs = [
+        SweepJob(
+            model=model,
+            controller=controller,
+            push_frame=args.push_frame,
+            push_model=args.push_model,
+            sigma=args.sigma,
+            direction=args.direction,
+            controller_options=tuple(sorted(_controller_options(args, controller).items())),
+            step=args.step,
+            maximum=maximum,
+            config=_config(args),
+            disturbance=args.disturbance,
+        )
+        for model in args.models
+        for controller in args.controllers
+    ]
     results = run_sweep(
         jobs,
         workers=args.workers,

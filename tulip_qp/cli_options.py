@@ -120,6 +120,21 @@ OWN_DEFAULTS: dict[tuple[str, str], tuple[object, str]] = {
 }
 
 
+def print_written(paths) -> None:
+    """One line ``wrote PATH`` per file written: what every subcommand prints of its outputs."""
+    for path in paths:
+        print(f"wrote {path}")
+
+
+def subcommand(subparsers, run, summary: str, description: str | None = None) -> argparse.ArgumentParser:
+    """Add the subcommand that ``run(args)`` runs (``cmd_simple_models``: ``simple-models``), with its
+    one-line ``summary`` (its ``--help`` line in the list) and ``description``; its parser, for the options."""
+    name = run.__name__.removeprefix("cmd_").replace("_", "-")
+    parser = subparsers.add_parser(name, help=summary, description=description)
+    parser.set_defaults(func=run)
+    return parser
+
+
 def add(parser: argparse.ArgumentParser, command: str, *names: str, **help_texts: str) -> None:
     """Add the vocabulary's options ``names`` to ``parser`` of subcommand ``command``.
 

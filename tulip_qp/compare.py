@@ -35,13 +35,13 @@ from dataclasses import asdict
 from pathlib import Path
 
 from tulip_qp.cli import add_search_options, search_cache
-from tulip_qp.cli_options import add
+from tulip_qp.cli_options import add, subcommand
 from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.model import load_robot
 from tulip_qp.optimal.cache import hip_mode
-from tulip_qp.push import GaussianPush, PushApplicator
+from tulip_qp.push import GaussianPush
 from tulip_qp.simulation import SimulationConfig, simulate
-from tulip_qp.sweep import SweepJob, format_table, run_sweep, write_json
+from tulip_qp.sweep import SweepJob, check_settings, format_table, run_sweep, write_json
 
 #: (contact, engine) columns of the table.
 SETTINGS = (("fixed", "pinocchio"), ("fixed", "mujoco"), ("foot", "pinocchio"), ("foot", "mujoco"))
@@ -49,10 +49,11 @@ SETTINGS = (("fixed", "pinocchio"), ("fixed", "mujoco"), ("foot", "pinocchio"), 
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``compare`` subcommand (the main job) to an argparse subparsers object."""
-    parser = subparsers.add_parser(
-        "compare",
-        help="the main job: every controller's largest push on both robots, fixed and free foot, both engines",
-        description=__doc__.split("\n")[0],
+    parser = subcommand(
+        subparsers,
+        cmd_compare,
+        "the main job: every controller's largest push on both robots, fixed and free foot, both engines",
+        __doc__.split("\n")[0],
     )
     add(parser, "compare", "--models", "--controllers", "--solver", "--push-frame", "--push-model", "--sigma")
     parser.add_argument(
@@ -65,7 +66,6 @@ def register(subparsers) -> argparse.ArgumentParser:
     add(parser, "compare", "--out", "--json", "--workers", out="output folder (default: compare_output)")
     parser.add_argument("--no-playback", action="store_true", help="skip the playback runs, plots and HTML")
     add(parser, "compare", "--engines", "--contacts")
-    parser.set_defaults(func=cmd_compare)
     return parser
 
 
@@ -263,11 +263,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_output(args.json, "--json")
     if args.impulse is not None:  # the playback's push, checked before the searches that precede it
         GaussianPush.from_impulse(args.impulse, sigma=args.sigma)
-    for model in args.models:  # a bad model, push frame or solver named here, not in a worker process
-        robot = load_robot(model)
-        PushApplicator(robot, GaussianPush(0.0, frame=args.push_frame))
-        for controller in args.controllers:
-            make_controller(controller, robot, **dict(controller_options(controller, args.solver)))
+    check_settings(args.models, args.controllers, args.push_frame, lambda c: dict(controller_options(c, args.solver)))
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from tulip_qp.cli_options import add
+from tulip_qp.cli_options import add, subcommand
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
@@ -50,13 +50,13 @@ def cmd_explain(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``explain`` subcommand to an argparse subparsers object."""
-    parser = subparsers.add_parser(
-        "explain",
-        help="each controller's active constraints beside the optimum's at the bound's impulse",
-        description="Run each controller at its stored bound's impulse (the hip-locked bound for *-ankle) and set "
+    parser = subcommand(
+        subparsers,
+        cmd_explain,
+        "each controller's active constraints beside the optimum's at the bound's impulse",
+        "Run each controller at its stored bound's impulse (the hip-locked bound for *-ankle) and set "
         "the constraints it had active, step by step, beside those of the optimal motion, up to its fall.",
     )
     add(parser, "explain", "--models", "--controllers", "--bound-dir", "--json")
     add(parser, "explain", "--out", out="folder for one timeline figure per (model, controller)")
-    parser.set_defaults(func=cmd_explain)
     return parser

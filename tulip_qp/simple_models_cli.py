@@ -81,19 +81,21 @@ def cmd_simple_models(args: argparse.Namespace) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(res, indent=2))
     if args.out:
-        for path in write_figures(params, args.out, limits=(res["ipm_Ns"], res["ipfm_Ns"]), sigma=args.sigma):
-            print(f"wrote {path}")
+        from tulip_qp.cli_options import print_written
+
+        print_written(write_figures(params, args.out, limits=(res["ipm_Ns"], res["ipfm_Ns"]), sigma=args.sigma))
     return 0
 
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``simple-models`` subcommand to an argparse subparsers object."""
-    from tulip_qp.cli_options import add
+    from tulip_qp.cli_options import add, subcommand
 
-    parser = subparsers.add_parser(
-        "simple-models",
-        help="thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
-        description="Largest forward push at the CoM of the IPM (ankle strategy) and IPFM (bang-bang flywheel), "
+    parser = subcommand(
+        subparsers,
+        cmd_simple_models,
+        "thesis chapter 5: LIPM/LIPFM regions, IPM/IPFM push limits, Appendix A",
+        "Largest forward push at the CoM of the IPM (ankle strategy) and IPFM (bang-bang flywheel), "
         "the LIPFM band and the locked-joint bound (eq. A-6), beside the thesis's Table 5-5.",
     )
     add(
@@ -107,5 +109,4 @@ def register(subparsers) -> argparse.ArgumentParser:
         sigma="Gaussian push width in s (default 0.08/6: +-3 sigma spans the thesis's 0.08 s push)",
         out="folder for figures 5-2, 5-8, 5-9 (PNG and PDF)",
     )
-    parser.set_defaults(func=cmd_simple_models)
     return parser

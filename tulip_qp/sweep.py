@@ -38,7 +38,7 @@ from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, distance_for_im
 from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket, stored_bracket
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
-from tulip_qp.push import DEFAULT_SIGMA, MAX_IMPULSE, MAX_SIGMA, PUSH_MODELS, GaussianPush
+from tulip_qp.push import DEFAULT_SIGMA, MAX_IMPULSE, MAX_SIGMA, PUSH_MODELS, GaussianPush, PushApplicator
 from tulip_qp.search import BracketSearch
 from tulip_qp.simulation import SimulationConfig, Simulator
 from tulip_qp.thesis import THESIS_TABLE_7_3
@@ -458,6 +458,17 @@ def _run_push(job: SweepJob, impulse: float, full_length: bool = False) -> tuple
     if key not in _EVALUATORS:
         _EVALUATORS[key] = _Evaluator(job, full_length)
     return _EVALUATORS[key](impulse)
+
+
+def check_settings(models, controllers, push_frame, options: Callable[[str], dict]) -> None:
+    """Load each of ``models``, find its ``push_frame`` and build each of ``controllers`` with
+    ``options(controller)``: a bad model, push frame or controller option fails here, with a clear
+    message, not in a worker process once the searches have started."""
+    for model in models:
+        robot = load_robot(model)
+        PushApplicator(robot, GaussianPush(0.0, frame=push_frame))
+        for controller in controllers:
+            make_controller(controller, robot, **options(controller))
 
 
 def run_sweep(

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from tulip_qp.atlas.grid import build_grid
-from tulip_qp.cli_options import add
+from tulip_qp.cli_options import add, print_written, subcommand
 from tulip_qp.controllers.gains import PRESETS
 
 
@@ -104,17 +104,17 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         f"atlas: {len(jobs)} jobs, {run.computed} computed, {run.cached} from the cache, {run.failed} failed, "
         f"{run.wall_s:.1f} s on {workers} worker{'s' if workers != 1 else ''}"
     )
-    for path in paths:
-        print(f"wrote {path}")
+    print_written(paths)
     return 0
 
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``atlas`` subcommand to an argparse subparsers object."""
-    parser = subparsers.add_parser(
-        "atlas",
-        help="largest allowable push over models, controllers, push heights, directions and gains (Dask)",
-        description="Every combination's largest allowable impulse, searched on a Dask cluster (a local one by "
+    parser = subcommand(
+        subparsers,
+        cmd_atlas,
+        "largest allowable push over models, controllers, push heights, directions and gains (Dask)",
+        "Every combination's largest allowable impulse, searched on a Dask cluster (a local one by "
         "default), cached in OUT/cache so that an interrupted atlas resumes and a rerun is free; writes "
         "OUT/atlas.csv (one row per combination), OUT/ranking.md, OUT/run.json and the figures. "
         "Needs Dask: pip install -e '.[atlas]'.",
@@ -157,5 +157,4 @@ def register(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--out", required=True, help="folder of atlas.csv, ranking.md, run.json and cache/")
     parser.add_argument("--figures", default=None, help="folder of the figures (default: --out)")
     add(parser, "atlas", "--json", "--quiet", json="also write the rows as a JSON list to this file")
-    parser.set_defaults(func=cmd_atlas)
     return parser

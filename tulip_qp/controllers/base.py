@@ -11,6 +11,9 @@ import numpy as np
 #: Controller modes logged per step (integers in the log, names in plots).
 MODES = ("ankle", "lunge", "transition", "fallback")
 
+#: The free foot's ``(pose, rates)`` a simulator passes a controller (:class:`Controller`); None: a fixed foot.
+FootState = tuple[np.ndarray, np.ndarray] | None
+
 
 @dataclass
 class ControllerStatus:

@@ -54,7 +54,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.controllers.base import ControllerStatus, FootState
 from tulip_qp.controllers.qp import QpController
 from tulip_qp.model import Robot
 from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
@@ -208,11 +208,7 @@ class MpcController:
         self.preview: np.ndarray | None = None
 
     def __call__(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        foot: tuple[np.ndarray, np.ndarray] | None = None,
-        torque: np.ndarray | None = None,
+        self, q: np.ndarray, v: np.ndarray, foot: FootState = None, torque: np.ndarray | None = None
     ) -> np.ndarray:
         """Joint torques (N m), as :meth:`QpController.__call__`; plans on every period's step."""
         step = self.step

@@ -60,7 +60,7 @@ import pinocchio as pin
 
 from tulip_qp.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.capture import cop_from_wrench
-from tulip_qp.controllers.base import ControllerStatus
+from tulip_qp.controllers.base import ControllerStatus, FootState
 from tulip_qp.model import Robot
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp.constraints import (
@@ -230,11 +230,7 @@ class QpController:
         self.contact_forces.forget()
 
     def __call__(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        foot: tuple[np.ndarray, np.ndarray] | None = None,
-        torque: np.ndarray | None = None,
+        self, q: np.ndarray, v: np.ndarray, foot: FootState = None, torque: np.ndarray | None = None
     ) -> np.ndarray:
         """Joint torques (N m) from (q, v), the foot's ``(pose, rates)`` (None: fixed foot) and the
         measured joint ``torque`` (None: the actuators applied what was sent).

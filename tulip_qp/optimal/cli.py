@@ -90,12 +90,13 @@ def cmd_bound(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> argparse.ArgumentParser:
     """Add the ``bound`` subcommand to an argparse subparsers object."""
-    from tulip_qp.cli_options import add
+    from tulip_qp.cli_options import add, subcommand
 
-    parser = subparsers.add_parser(
-        "bound",
-        help="largest push any torque history within the limits recovers from (trajectory optimisation)",
-        description="Maximise the push's impulse over every torque history within the robot's limits on the "
+    parser = subcommand(
+        subparsers,
+        cmd_bound,
+        "largest push any torque history within the limits recovers from (trajectory optimisation)",
+        "Maximise the push's impulse over every torque history within the robot's limits on the "
         "fixed foot (CasADi + IPOPT, direct multiple shooting on the simulator's RK4), refine the grid, and "
         "certify the optimum by replaying it in the simulator. Needs CasADi: pip install -e '.[bound]'.",
     )
@@ -122,5 +123,4 @@ def register(subparsers) -> argparse.ArgumentParser:
     add(parser, "bound", "--bound-dir", bound_dir="where to store the bound (default: the repository's results/bounds)")
     add(parser, "bound", "--no-cache", no_cache="do not store the bound")
     add(parser, "bound", "--json", "--quiet")
-    parser.set_defaults(func=cmd_bound)
     return parser

@@ -116,6 +116,19 @@ def _rebind(block) -> None:
         bind()
 
 
+def _stack(blocks, names: tuple[str, str, str], stacks: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    """Move each block's arrays ``names`` (``names[1]`` counts its rows) into consecutive rows of
+    ``stacks``: the values are copied there and the block's attributes become views of those rows."""
+    start = 0
+    for block in blocks:
+        rows = slice(start, start + len(getattr(block, names[1])))
+        for name, stack in zip(names, stacks, strict=True):
+            stack[rows] = getattr(block, name)
+            setattr(block, name, stack[rows])
+        _rebind(block)
+        start = rows.stop
+
+
 class _RowViews:
     """The equality and inequality rows of a problem with ``C``, ``lower``, ``upper`` and ``equality_rows``."""
 
@@ -173,13 +186,7 @@ class QpProblem(_RowViews):
         self.weights = np.zeros(task_rows + self.equality_rows)
         self.weights[task_rows:] = equality_weight
         self._penalty = slice(task_rows, task_rows + self.equality_rows)
-        start = 0
-        for task in self.tasks:
-            rows = slice(start, start + len(task.b))
-            self.A[rows], self.b[rows], self.weights[rows] = task.A, task.b, task.weights
-            task.A, task.b, task.weights = self.A[rows], self.b[rows], self.weights[rows]
-            _rebind(task)
-            start = rows.stop
+        _stack(self.tasks, ("A", "b", "weights"), (self.A, self.b, self.weights))
         constraint_rows = sum(len(c.lower) for c in self.constraints)
         self.C = np.zeros((constraint_rows, nx))
         # DAQP's order: the variable bounds first, then the rows, in one vector per side
@@ -187,13 +194,7 @@ class QpProblem(_RowViews):
         self.upper_all = np.full(nx + constraint_rows, np.inf)
         self.x_lower, self.x_upper = self.lower_all[:nx], self.upper_all[:nx]
         self.lower, self.upper = self.lower_all[nx:], self.upper_all[nx:]
-        start = 0
-        for constraint in self.constraints:
-            rows = slice(start, start + len(constraint.lower))
-            self.C[rows], self.lower[rows], self.upper[rows] = constraint.C, constraint.lower, constraint.upper
-            constraint.C, constraint.lower, constraint.upper = self.C[rows], self.lower[rows], self.upper[rows]
-            _rebind(constraint)
-            start = rows.stop
+        _stack(self.constraints, ("C", "lower", "upper"), (self.C, self.lower, self.upper))
         # constant blocks are filled once; the step only visits the others
         self._varying = [c for c in self.constraints if not getattr(c, "constant", False)]
         for bound in self.bounds:

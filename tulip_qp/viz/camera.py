@@ -23,11 +23,12 @@ the orbit controls turn about that centre.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib.resources import files
 
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
+
+from tulip_qp.viz import asset
 
 #: Distance (m) of the camera from the sagittal plane (orthographic: only the clipping planes depend on it).
 DISTANCE = 20.0
@@ -126,4 +127,4 @@ def set_sagittal_camera(vis: meshcat.Visualizer, frame: SagittalFrame) -> None:
 
 #: ``tulipFitCamera(viewer, frame, box, px, py, scale)``: frame the world box ``box`` = [x0, x1, z0, z1] so that its
 #: centre lands on pixel (px, py) at ``scale`` pixels per metre; the camera stays at ``frame.centre``.
-FIT_JS = files("tulip_qp.viz").joinpath("assets/camera.js").read_text(encoding="utf-8")
+FIT_JS = asset("camera.js")

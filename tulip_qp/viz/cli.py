@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from tulip_qp.cli import check_output
+from tulip_qp.cli_options import print_written
 from tulip_qp.simulation import RunLog
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
@@ -185,8 +186,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         "files": [{"path": path, "bytes": Path(path).stat().st_size} for path in files],
     }
     if args.json != "-":
-        for path in files:
-            print(f"wrote {path}")
+        print_written(files)
     _emit(summary, args.json)
     return EXIT_OK
 

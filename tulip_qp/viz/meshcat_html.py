@@ -23,7 +23,6 @@ from __future__ import annotations
 import base64
 import html
 import re
-from importlib.resources import files
 from pathlib import Path
 from string import Template
 
@@ -31,14 +30,15 @@ import meshcat
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
+from tulip_qp.viz import asset
 from tulip_qp.viz.meshcat_overlay import CSS, overlay_script
 
 VIEWER_SCRIPT = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
 
 #: The page (``$title``, ``$css``, ``$viewer``, ``$overlay``, ``$commands``) and one scene command's script
 #: (``$data``: the command's msgpack bytes in base64), package data under ``assets/``.
-PAGE = Template(files("tulip_qp.viz").joinpath("assets/page.html").read_text(encoding="utf-8"))
-COMMAND = Template(files("tulip_qp.viz").joinpath("assets/command.js").read_text(encoding="utf-8"))
+PAGE = Template(asset("page.html"))
+COMMAND = Template(asset("command.js"))
 
 
 class SceneRecorder:

@@ -32,8 +32,8 @@ rectangles of labels, legend, controls, force labels and robots) and
 from __future__ import annotations
 
 import json
-from importlib.resources import files
 
+from tulip_qp.viz import asset
 from tulip_qp.viz.camera import FIT_JS
 from tulip_qp.viz.time_plots import PLOTS_JS
 from tulip_qp.viz.traces import TRACES_JS
@@ -43,14 +43,8 @@ FONT = 15
 MIN_FONT = 9
 
 #: The layer's style sheet and script (``@FONT@`` and ``@MIN_FONT@`` filled in), package data under ``assets/``.
-CSS = files("tulip_qp.viz").joinpath("assets/overlay.css").read_text(encoding="utf-8")
-HUD_JS = (
-    files("tulip_qp.viz")
-    .joinpath("assets/overlay.js")
-    .read_text(encoding="utf-8")
-    .replace("@FONT@", str(FONT))
-    .replace("@MIN_FONT@", str(MIN_FONT))
-)
+CSS = asset("overlay.css")
+HUD_JS = asset("overlay.js", FONT=str(FONT), MIN_FONT=str(MIN_FONT))
 
 
 def overlay_script(spec: dict, commands: int | None) -> str:

@@ -18,11 +18,11 @@ gives the cursor's position for tests.
 from __future__ import annotations
 
 import math
-from importlib.resources import files
 
 import numpy as np
 
 from tulip_qp.run_log import RunLog
+from tulip_qp.viz import asset
 from tulip_qp.viz.run_info import fell
 
 #: The panels, top to bottom.
@@ -62,4 +62,4 @@ def plot_series(log: RunLog, fps: float, frames: int) -> dict:
     }
 
 
-PLOTS_JS = files("tulip_qp.viz").joinpath("assets/plots.js").read_text(encoding="utf-8")
+PLOTS_JS = asset("plots.js")

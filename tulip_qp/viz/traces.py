@@ -16,10 +16,10 @@ page script :data:`TRACES_JS` as fading ribbons in the marker plane:
 from __future__ import annotations
 
 import math
-from importlib.resources import files
 
 import numpy as np
 
+from tulip_qp.viz import asset
 from tulip_qp.viz.colours import MARKER_COLOURS
 
 #: Seconds of ICP / CoP history drawn under the ground.
@@ -84,11 +84,4 @@ def _rounded(values: np.ndarray) -> list:
 
 #: ``new TulipTraces(THREE, group, spec, background)``: the ribbons of every run of the page's ``spec``, added to
 #: the three.js ``group`` (meshcat's world frame); ``update(time)`` redraws them, ``show(index)`` shows one run's only.
-TRACES_JS = (
-    files("tulip_qp.viz")
-    .joinpath("assets/traces.js")
-    .read_text(encoding="utf-8")
-    .replace("@WINDOW@", repr(WINDOW))
-    .replace("@COM_FADE@", repr(COM_FADE))
-    .replace("@COM_MIN@", repr(COM_MIN_ALPHA))
-)
+TRACES_JS = asset("traces.js", WINDOW=repr(WINDOW), COM_FADE=repr(COM_FADE), COM_MIN=repr(COM_MIN_ALPHA))
