@@ -87,3 +87,29 @@ def test_the_trunk_task_yields_as_the_icp_nears_the_toe(dipm):
     assert constant.weights[0] == 0.1 and QpGains().trunk_yield == 1.0
     with pytest.raises(ValueError, match="trunk_yield"):
         QpGains(trunk_yield=0.0)
+
+
+def test_a_controller_composed_from_the_callers_tasks(dipm):
+    """``tasks=``: the caller's list replaces the QP's own. Exactly :func:`default_tasks` gives the
+    default controller's torques to the bit; without the posture task the QP still solves, differently."""
+    from tulip_qp.controllers.qp import default_tasks
+    from tulip_qp.qp.tasks import PostureTask
+
+    def without_posture(controller):
+        tasks = default_tasks(controller)
+        return [task for task in tasks if not isinstance(task, PostureTask)]
+
+    q = nominal_posture(dipm) + 0.05
+    v = np.full(dipm.nq, 0.3)
+    torques = {}
+    for label, options in (
+        ("default", {}),
+        ("explicit", {"tasks": default_tasks}),
+        ("mine", {"tasks": without_posture}),
+    ):
+        controller = make_controller("qp", dipm, **options)
+        torques[label] = [controller(q + 0.01 * step, v) for step in range(5)]
+        assert not controller.status.solver_failed, label
+    assert not any(isinstance(task, PostureTask) for task in controller.problem.tasks)
+    assert all(np.array_equal(a, b) for a, b in zip(torques["default"], torques["explicit"], strict=True))
+    assert not np.allclose(torques["default"][-1], torques["mine"][-1], atol=1e-6)

@@ -14,7 +14,8 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
 
     VMC options: ``gains`` (preset name or :class:`VmcGains`), ``dt``,
     ``icp_desired``, ``body_point``. QP options: ``gains`` (a :class:`QpGains`), ``solver``,
-    ``dt``, ``strict`` and any field of :class:`QpGains` (e.g. ``icp_gain=10.0``), which
+    ``dt``, ``strict``, ``tasks`` (:class:`tulip_qp.controllers.qp.QpController`'s: the caller's
+    composition of the QP's tasks) and any field of :class:`QpGains` (e.g. ``icp_gain=10.0``), which
     overrides ``gains``. MPC options: those of the QP, and ``settings`` (a
     :class:`tulip_qp.controllers.mpc.MpcSettings`) and ``record``.
     """
@@ -24,7 +25,7 @@ def make_controller(name: str, robot: Robot, **options) -> Controller:
         from tulip_qp.controllers.qp import QpController
         from tulip_qp.qp.settings import QpGains
 
-        arguments = {key: options.pop(key) for key in ("solver", "dt", "strict") if key in options}
+        arguments = {key: options.pop(key) for key in ("solver", "dt", "strict", "tasks") if key in options}
         gains = options.pop("gains", None) or QpGains()
         return QpController(robot, hip_locked=(name == "qp-ankle"), gains=gains.with_(**options), **arguments)
     if name in ("mpc", "mpc-ankle"):

@@ -33,6 +33,10 @@ Objective (:mod:`tulip_qp.qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
 ``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
 Every number is a field of :class:`tulip_qp.qp.settings.QpGains`.
 
+These tasks are :func:`default_tasks`; as in pink or TSID, a caller may compose the QP from its
+own (``QpController(..., tasks=builder)``, ``builder(controller)`` returning the task list, e.g.
+:func:`default_tasks` less one), the hard constraints staying those of :func:`default_constraints`.
+
 Failure handling, inside the loop nothing raises: if the backend reports
 anything but success, the step is re-solved with the other exact backends
 (counted in ``solver.retries``, not a failure). If that fails too, the problem
@@ -81,6 +85,97 @@ from tulip_qp.qp.solver import QpSolution, QpSolver
 from tulip_qp.qp.state import StepState
 from tulip_qp.qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
 
+#: What a caller gives ``QpController(tasks=...)``: a function of the controller (its ``robot``,
+#: ``layout``, ``gains``, ``state``, ``stop_joints``, ``icp_desired`` and ``hip_locked`` are set) returning
+#: the QP's tasks (:class:`tulip_qp.qp.tasks.Task`), e.g. :func:`default_tasks` or a selection of them.
+TaskBuilder = Callable[["QpController"], list]
+
+
+def default_tasks(controller: QpController) -> list:
+    """The tasks of ``qp`` and ``qp-ankle`` (module docstring): the ICP/momentum task, the trunk
+    orientation and posture PDs about the nominal standing posture, the regularisation and, hip
+    locked, the dominant hip lock; every weight and gain from ``controller.gains``.
+
+    The references are those of rest: the nominal posture, CoM above the desired ICP (this fills
+    ``controller.state`` with it, to read the trunk's pitch there)."""
+    robot, layout, gains, stops = controller.robot, controller.layout, controller.gains, controller.stop_joints
+    icp_desired = controller.icp_desired
+    momentum = IcpMomentumTask(
+        robot,
+        layout,
+        icp_desired,
+        gains.icp_gain,
+        gains.momentum_weight,
+        gains.vertical_weight,
+        gains.vertical_damping,
+    )
+    nominal = nominal_posture(robot, icp_desired)
+    controller.state.update(nominal, np.zeros(robot.nq))
+    posture_joints = [i for i in range(robot.nq) if i != robot.ankle]
+    tasks = [
+        momentum,
+        TrunkOrientationTask(
+            layout,
+            controller.state.trunk_row,
+            gains.trunk_weight,
+            gains.trunk_stiffness,
+            gains.trunk_damping,
+            controller.state.trunk_pitch,
+            gains.trunk_yield,
+            (icp_desired, robot.heel_x, robot.toe_x),
+            lambda: momentum.last_icp,
+        ),
+        PostureTask(
+            layout,
+            posture_joints,
+            nominal[posture_joints],
+            gains.posture_weight,
+            gains.posture_stiffness,
+            gains.posture_damping,
+            stops,
+        ),
+        RegularizationTask(
+            robot,
+            layout,
+            stops,
+            gains.acceleration_weight,
+            gains.torque_weight,
+            gains.stop_weight,
+            gains.force_split_weight,
+        ),
+    ]
+    if controller.hip_locked:
+        tasks.append(
+            PostureTask(
+                layout,
+                [robot.hip],
+                np.zeros(1),
+                gains.hip_lock_weight,
+                gains.hip_lock_stiffness,
+                gains.hip_lock_damping,
+                stops,
+            )
+        )
+    return tasks
+
+
+def default_constraints(
+    robot: Robot, layout: QpLayout, gains: QpGains, stops: tuple[int, ...], reach: TorqueRateConstraint | None
+) -> list:
+    """The hard constraints filled from the step's state (module docstring): the foot's equations of
+    motion, the knee-stop rows, the least normal force, friction and the torque limits (``reach``:
+    the series-elastic actuators' torque-rate limit, or None). The contact-force and joint-limit
+    bounds are the controller's, which feeds them between steps."""
+    return [
+        FootDynamics(layout),
+        MechanicalStopConstraint(
+            layout, stops, gains.stop_torque_minimum, gains.stop_damping, tuple(robot.joint_names)
+        ),
+        NormalForceConstraint(layout, gains.min_normal_force),
+        FrictionConstraint(layout, gains.mu, gains.friction_margin),
+        TorqueLimitConstraint(robot, layout, stops, reach=reach),
+    ]
+
 
 class QpController:
     """Momentum-based QP balance controller (module docstring).
@@ -103,6 +198,9 @@ class QpController:
         A function of the QP layout returning further tasks (:class:`tulip_qp.qp.tasks.Task`) after the
         QP's own, e.g. the plan tracking of
         :class:`tulip_qp.controllers.mpc.MpcController`; None: none.
+    tasks
+        The QP's own tasks, composed by the caller (:data:`TaskBuilder`); None: :func:`default_tasks`.
+        The first :class:`IcpMomentumTask` among them, if any, gives ``status.icp`` (else NaN).
     """
 
     def __init__(
@@ -114,6 +212,7 @@ class QpController:
         dt: float = 1e-3,
         strict: bool = False,
         extra_tasks: Callable[[QpLayout], list] | None = None,
+        tasks: TaskBuilder | None = None,
     ) -> None:
         gains = QpGains() if gains is None else gains
         self.robot = robot
@@ -136,80 +235,15 @@ class QpController:
         self.velocity_estimator = (
             None if gains.acceleration_noise is None else JointVelocityEstimator(robot.nq, dt, gains.acceleration_noise)
         )
-
-        self.momentum = IcpMomentumTask(
-            robot,
-            layout,
-            self.icp_desired,
-            gains.icp_gain,
-            gains.momentum_weight,
-            gains.vertical_weight,
-            gains.vertical_damping,
-        )
-        # references consistent with rest: the nominal standing posture (CoM above the desired ICP)
-        nominal = nominal_posture(robot, self.icp_desired)
-        self.state.update(nominal, np.zeros(robot.nq))
-        trunk_reference = self.state.trunk_pitch
-        posture_joints = [i for i in range(robot.nq) if i != robot.ankle]
-        tasks = [
-            self.momentum,
-            TrunkOrientationTask(
-                layout,
-                self.state.trunk_row,
-                gains.trunk_weight,
-                gains.trunk_stiffness,
-                gains.trunk_damping,
-                trunk_reference,
-                gains.trunk_yield,
-                (self.icp_desired, robot.heel_x, robot.toe_x),
-                lambda: self.momentum.last_icp,
-            ),
-            PostureTask(
-                layout,
-                posture_joints,
-                nominal[posture_joints],
-                gains.posture_weight,
-                gains.posture_stiffness,
-                gains.posture_damping,
-                stops,
-            ),
-            RegularizationTask(
-                robot,
-                layout,
-                stops,
-                gains.acceleration_weight,
-                gains.torque_weight,
-                gains.stop_weight,
-                gains.force_split_weight,
-            ),
-        ]
-        if hip_locked:
-            tasks.append(
-                PostureTask(
-                    layout,
-                    [robot.hip],
-                    np.zeros(1),
-                    gains.hip_lock_weight,
-                    gains.hip_lock_stiffness,
-                    gains.hip_lock_damping,
-                    stops,
-                )
-            )
+        all_tasks = list((default_tasks if tasks is None else tasks)(self))
+        self.momentum = next((task for task in all_tasks if isinstance(task, IcpMomentumTask)), None)
         if extra_tasks is not None:
-            tasks.extend(extra_tasks(layout))
+            all_tasks.extend(extra_tasks(layout))
         self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum, gains.hold_margin, stops)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
-        constraints = [
-            FootDynamics(layout),
-            MechanicalStopConstraint(
-                layout, stops, gains.stop_torque_minimum, gains.stop_damping, tuple(robot.joint_names)
-            ),
-            NormalForceConstraint(layout, gains.min_normal_force),
-            FrictionConstraint(layout, gains.mu, gains.friction_margin),
-            TorqueLimitConstraint(robot, layout, stops, reach=self.torque_rate),
-        ]
-        self.problem = QpProblem(layout, tasks, constraints, [self.contact_forces, self.joint_limits])
+        constraints = default_constraints(robot, layout, gains, stops, self.torque_rate)
+        self.problem = QpProblem(layout, all_tasks, constraints, [self.contact_forces, self.joint_limits])
         self.constraint_names = names_of(self.problem.labels)
         self._label_bits = label_bits(self.problem.labels, self.constraint_names)
         self._force_columns = layout.forces
@@ -271,9 +305,13 @@ class QpController:
             self.observer.commit(tau)
         active = 0 if failed or solution.active is None else active_mask(solution.active, *self._label_bits)
         self.status = ControllerStatus(
-            mode=mode, desired_cop=float(cop), icp=float(self.momentum.last_icp), solver_failed=failed, active=active
+            mode=mode, desired_cop=float(cop), icp=self._icp(), solver_failed=failed, active=active
         )
         return tau
+
+    def _icp(self) -> float:
+        """The ICP the momentum task used this step (m); NaN without one."""
+        return math.nan if self.momentum is None else float(self.momentum.last_icp)
 
     def _solve(self, q, v, foot_q, foot_v, torque) -> QpSolution:
         """Estimate, build and solve this step's QP; the relaxed problem if it has no solution.
