@@ -16,10 +16,11 @@ from tulip_qp.cli_options import add, subcommand
 
 def cmd_explain(args: argparse.Namespace) -> int:
     """Explain every (model, controller); print the differences, write the JSON and the figures."""
-    from tulip_qp.cli import check_input_folder, check_output
+    from tulip_qp.cli import check_output
     from tulip_qp.explain import explain, plot_timelines
 
-    check_input_folder(args.bound_dir, "--bound-dir")
+    if args.bound_dir is not None and not args.bound_dir.strip():  # a missing folder: no stored bound, below
+        raise ValueError("--bound-dir is empty: give the folder of the stored bounds")
     check_output(args.json, "--json")
     check_output(args.out, "--out", directory=True)
     results = []
