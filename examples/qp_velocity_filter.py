@@ -8,9 +8,12 @@ Gaussian push of ``--impulse``) in both engines, with the default settings, the 
 and the hardware settings with one thing changed: true velocities instead of the filter, the
 observer on, ICP gain 20, process noise 10 and 100 rad/s^2. It prints whether each run recovered
 and the largest foot pitch, and each process noise's filter bandwidth: the natural frequency of the
-steady-state filter's poles, eigenvalues of ``(I - K H) F`` for the estimator's own gains ``K``::
+steady-state filter's poles, eigenvalues of ``(I - K H) F`` for the estimator's own gains ``K``.
+``--searches`` also runs the experiment's largest-push searches of ``qp`` (every effect on, both
+engines; ``tulip_qp.experiment.job``) with the hardware settings' process noise at each of
+``--noises`` (about 5 minutes per search on one core)::
 
-    python examples/qp_velocity_filter.py [--impulse 1.0] [--json PATH]
+    python examples/qp_velocity_filter.py [--impulse 1.0] [--searches] [--noises 1 10] [--json PATH]
 """
 
 from __future__ import annotations
@@ -18,16 +21,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.experiment import QP_HARDWARE, Effects
+from tulip_qp.experiment import QP_HARDWARE, Effects, job
 from tulip_qp.hardware.sensing import ENCODER_COUNTS
 from tulip_qp.model import load_robot
 from tulip_qp.push import GaussianPush
 from tulip_qp.qp.estimator import kalman_gains
 from tulip_qp.simulation import simulate
+from tulip_qp.sweep import run_sweep
 
 VARIANTS = {
     "default settings": {},
@@ -48,9 +53,40 @@ def filter_bandwidth(process_noise: float, dt: float = 1e-3) -> float:
     return float(np.abs(np.log(np.linalg.eigvals(closed.astype(complex)))).max() / dt / (2.0 * math.pi))
 
 
+def searches(noises: list[float]) -> list[dict]:
+    """The experiment's ``qp`` searches, every effect on, both engines, at each process noise."""
+    keys, jobs = [], []
+    for engine in ("mujoco", "pinocchio"):
+        for noise in noises:
+            base = job("tulip", "qp", Effects.all(), engine)
+            options = tuple(sorted({**QP_HARDWARE, "acceleration_noise": noise}.items()))
+            keys.append((engine, noise))
+            jobs.append(replace(base, controller_options=options))
+    rows = []
+    for (engine, noise), result in zip(keys, run_sweep(jobs, show_progress=False), strict=True):
+        checks = result.checks
+        rows.append(
+            {
+                "engine": engine,
+                "process_noise": noise,
+                "max_impulse_Ns": result.max_impulse_Ns,
+                "tipped_recovered_runs": checks.get("tipped_recovered_runs", 0),
+                "fall_reason": result.fall_reason,
+            }
+        )
+        print(
+            f"every effect, {engine:<9} process noise {noise:g}: {result.max_impulse_Ns:.2f} N s, "
+            f"{rows[-1]['tipped_recovered_runs']} tipped recovered runs; first fall: {result.fall_reason}",
+            flush=True,
+        )
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     parser.add_argument("--impulse", type=float, default=1.0, help="the Gaussian push (N s)")
+    parser.add_argument("--searches", action="store_true", help="also the experiment-grade searches")
+    parser.add_argument("--noises", nargs="+", type=float, default=[1.0, 10.0], help="process noises (rad/s^2)")
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
     robot = load_robot("tulip")
@@ -76,6 +112,8 @@ def main() -> None:
             )
     for noise in (1.0, 10.0, 100.0):
         print(f"process noise {noise:g} rad/s^2: filter bandwidth {filter_bandwidth(noise):.0f} Hz")
+    if args.searches:
+        rows += searches(args.noises)
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(rows, handle, indent=2)
