@@ -89,3 +89,26 @@ def test_nan_state_does_not_raise(dipm):
 def test_unknown_backend_is_refused(dipm):
     with pytest.raises(ValueError, match="not installed"):
         make_controller("qp", dipm, solver="no-such-solver")
+
+
+def test_a_failed_warm_start_is_retried_by_daqp_from_scratch_the_same_every_time():
+    """A step of tulip ``qp`` (SEA, sensing, the rod) where DAQP's warm start from the previous
+    working set fails (``tests/reference/daqp_warm_start_failure.npz``). The retry is DAQP from
+    scratch, the same bits every time; ProxQP, the retry before, returned one of two answers a few
+    ulps apart for this problem, and the experiment's runs differed from one process to the next."""
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from tulip_qp.qp.solver import QpSolver
+
+    data = np.load(Path(__file__).parent / "reference" / "daqp_warm_start_failure.npz")
+    problem = SimpleNamespace(H=data["H"], g=data["g"], C=data["C"], lower_all=data["lower"], upper_all=data["upper"])
+    answers = set()
+    for _ in range(10):
+        solver = QpSolver("daqp")
+        solver._sense = np.zeros(len(data["lower"]), dtype=np.int32)
+        solver._active, solver._warm = data["active"].copy(), True  # the working set the run carried here
+        solution = solver.solve(problem)
+        assert (solution.status, solution.backend) == ("retried", "daqp")
+        answers.add(solution.x.tobytes())
+    assert len(answers) == 1

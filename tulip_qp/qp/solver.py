@@ -10,8 +10,10 @@ solution. Every other installed qpsolvers backend (``osqp``, ``quadprog``, ``cla
 through :func:`qpsolvers.solve_qp` with tight tolerances, for the cross-backend tests and the
 ``--solver`` option (OSQP through its own API with two-sided rows scaled to unit norm).
 
-A solve returns a :class:`QpSolution` with a status. If the backend fails, the other exact
-backends are tried (``retries`` counts the steps they rescued), except when DAQP has certified the
+A solve returns a :class:`QpSolution` with a status. If a warm-started DAQP fails, DAQP is tried
+again from scratch, then the other exact backends (``retries`` counts the steps they rescued; the
+order matters for determinism: ProxQP's dense solver returns one of two answers a few ulps apart for
+the same problem, from one call to the next), except when DAQP has certified the
 problem infeasible (its exit flag -1): an exact active-set method does not give false infeasibility
 answers, and a first-order retry of a truly infeasible problem costs hundreds of iterations, which a
 1 kHz loop cannot afford. Any exception a backend raises is a
@@ -169,9 +171,17 @@ class QpSolver:
         """Solve; on failure try the other exact backends if ``retry`` (module docstring)."""
         self._certified_infeasible = False
         self._multipliers = None
+        warm_started = self.backend == "daqp" and self._warm
         x = self._solve(self.backend, problem, warm=True)
         if x is not None:
             return self._solution(x, "solved", self.backend, problem)
+        if retry and warm_started and not self._certified_infeasible:
+            # DAQP from scratch first (its failed warm start was dropped): deterministic, where ProxQP
+            # returns one of two answers, a few ulps apart, for the same problem
+            x = self._solve(self.backend, problem, warm=True)
+            if x is not None:
+                self.retries += 1
+                return self._solution(x, "retried", self.backend, problem)
         if retry and not self._certified_infeasible:
             for backend in RETRY_ORDER:
                 if backend != self.backend and backend in available_backends():
