@@ -14,7 +14,7 @@ import time
 
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.rod import DisturbanceRod, distance_for_impulse
-from tulip_qp.sweep import _Evaluator
+from tulip_qp.sweep import Evaluator
 
 #: Rod impulses (N s, eq. 8-6) per controller: below, near and above its experiment-grade limit.
 IMPULSES = {"vmc-hip-ankle": (3.0, 4.0, 4.6), "qp": (1.0, 3.0, 4.6), "mpc": (3.0, 4.5)}
@@ -28,7 +28,7 @@ def main() -> None:
     for engine in args.engines:
         for controller, impulses in IMPULSES.items():
             search = job("tulip", controller, Effects.all(), engine)
-            evaluator = _Evaluator(search)
+            evaluator = Evaluator(search)
             for impulse in impulses:
                 logs, times = [], []
                 for decisive in (True, False):

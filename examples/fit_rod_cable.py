@@ -20,13 +20,13 @@ from pathlib import Path
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.fitting import fit_cable_length
 from tulip_qp.hardware.rod import DisturbanceRod, RodParameters, theoretical_impulse
-from tulip_qp.sweep import _Evaluator
+from tulip_qp.sweep import Evaluator
 from tulip_qp.thesis import TABLE_8_1
 
 CONTROLLER = "vmc-hip-ankle"
 
 
-def delivered_impulse(evaluator: _Evaluator, length: float, distance: float) -> float:
+def delivered_impulse(evaluator: Evaluator, length: float, distance: float) -> float:
     """Impulse (N s) of one hit from release distance ``distance`` with cables of ``length``."""
     rod = DisturbanceRod(distance, replace(RodParameters(), cable_length=length))
     evaluator.simulator.run(evaluator.controller, rod, evaluator.q0, duration=rod.end_time + 0.01)
@@ -37,7 +37,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--json", default="results/rod_cable_fit.json", help="where to write the fit")
     args = parser.parse_args()
-    evaluator = _Evaluator(job("tulip", CONTROLLER, Effects.all()))
+    evaluator = Evaluator(job("tulip", CONTROLLER, Effects.all()))
     length = fit_cable_length(lambda length, d: delivered_impulse(evaluator, length, d), bounds=(0.5, 3.0))
     parameters = replace(RodParameters(), cable_length=length)
     rows = []

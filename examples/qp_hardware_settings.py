@@ -19,7 +19,7 @@ import numpy as np
 
 from tulip_qp.experiment import Effects, job
 from tulip_qp.push import GaussianPush
-from tulip_qp.sweep import _Evaluator, run_sweep
+from tulip_qp.sweep import Evaluator, run_sweep
 
 NO_OBSERVER = {"observe_push": False}
 #: (engine, effects, QP options) of every search tried.
@@ -108,7 +108,7 @@ def main() -> None:
         print(f"| {engine} | {effects.label} | {options} | {impulse} | {tipped} | {result.fall_reason} |")
         rows.append({"engine": engine, "effects": effects.names, "options": options, "result": result.__dict__})
     for label, engine, effects, options, impulse, duration in RUNS:
-        evaluator = _Evaluator(replace(_job(engine, effects, options), disturbance="gaussian"))
+        evaluator = Evaluator(replace(_job(engine, effects, options), disturbance="gaussian"))
         log = evaluator.simulator.run(
             evaluator.controller, GaussianPush.from_impulse(impulse), evaluator.q0, duration=duration
         )

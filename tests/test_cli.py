@@ -125,7 +125,7 @@ def test_sweep_json_dash_is_standard_output(monkeypatch, capsys, tmp_path):
         def __call__(self, impulse):
             return impulse <= 5.0, "fell" if impulse > 5.0 else "ok", {}
 
-    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.setattr(sweep.schedule, "Evaluator", Threshold)
     monkeypatch.chdir(tmp_path)
     argv = ["sweep", "--models", "dipm", "--controllers", "vmc-ankle", "--quiet", "--workers", "1", "--json", "-"]
     assert main([*argv, "--no-cache"]) == 0

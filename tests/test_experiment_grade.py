@@ -11,7 +11,7 @@ from tulip_qp.hardware.actuators import SeaParameters
 from tulip_qp.hardware.rod import DisturbanceRod, RodParameters
 from tulip_qp.push import GaussianPush
 from tulip_qp.simulation import SimulationConfig, Simulator
-from tulip_qp.sweep import SweepJob, _Evaluator
+from tulip_qp.sweep import Evaluator, SweepJob
 
 COUNT = 2.0 * math.pi / 7500
 
@@ -42,7 +42,7 @@ class Recording:
 
 def _evaluator(controller, effects, **options):
     search = job("tulip", controller, effects)
-    evaluator = _Evaluator(search)
+    evaluator = Evaluator(search)
     if options:
         evaluator.controller = make_controller(controller, evaluator.robot, **options)
     return search, evaluator
@@ -116,7 +116,7 @@ def test_a_different_sensing_seed_changes_the_run(tulip):
     runs = []
     for seed in (0, 1):
         search = SweepJob(model="tulip", controller="vmc-ankle", config=Effects(sensing=True).config(seed=seed))
-        evaluator = _Evaluator(search)
+        evaluator = Evaluator(search)
         runs.append(
             evaluator.simulator.run(evaluator.controller, GaussianPush.from_impulse(1.0), evaluator.q0, duration=0.3)
         )

@@ -216,16 +216,16 @@ def test_a_failed_plan_keeps_the_last_one(monkeypatch):
 
 
 def test_the_sweep_counts_the_plans_of_a_planning_controller_only():
-    from tulip_qp.sweep import SweepJob, _Evaluator
+    from tulip_qp.sweep import Evaluator, SweepJob
 
-    evaluator = _Evaluator(SweepJob(model="dipm", controller="mpc"))
+    evaluator = Evaluator(SweepJob(model="dipm", controller="mpc"))
     ok, _, checks = evaluator(1.0)
     # a 1 N s push recovers; a plan every 20 ms over the run's 3.1 s and one at the push's detection,
     # none of them failed
     assert ok and len(evaluator.controller.detected_at) == 1
     assert checks["plans"] == len(_plan_steps(evaluator.controller, checks["steps"]))
     assert checks["plan_failures"] == checks["plan_failures_recovered"] == 0
-    _, _, qp_checks = _Evaluator(SweepJob(model="dipm", controller="qp"))(1.0)
+    _, _, qp_checks = Evaluator(SweepJob(model="dipm", controller="qp"))(1.0)
     assert "plans" not in qp_checks and "plan_failures" not in qp_checks
 
 

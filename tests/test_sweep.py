@@ -78,7 +78,7 @@ def test_a_fall_below_the_edge_is_found_by_a_guard_and_reported():
 
 
 def test_search_from_the_estimate_finds_the_edge(monkeypatch):
-    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.setattr(sweep.evaluate, "Evaluator", Threshold)
     Threshold.calls = []
     job = SweepJob("dipm", "vmc-ankle", tolerance=0.01)
     result = largest_impulse(job)
@@ -94,7 +94,7 @@ def test_search_from_the_estimate_finds_the_edge(monkeypatch):
 def test_a_stored_result_is_verified_at_both_ends(monkeypatch, tmp_path):
     """The second search of the same settings runs just the two ends of the first one's bracket, its
     guards' outcomes stored with it; a moved limit is found again from there, and guarded by runs."""
-    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.setattr(sweep.evaluate, "Evaluator", Threshold)
     job = SweepJob("dipm", "vmc-ankle")
     first = largest_impulse(job, cache=tmp_path)
     stored = stored_bracket(job, tmp_path)
@@ -119,7 +119,7 @@ def test_never_falling_reports_infinity(monkeypatch):
         def __call__(self, impulse):
             return True, "ok", {}
 
-    monkeypatch.setattr(sweep, "_Evaluator", Never)
+    monkeypatch.setattr(sweep.evaluate, "Evaluator", Never)
     result = largest_impulse(SweepJob("dipm", "vmc-ankle", step=1.0, maximum=8.0))
     assert result.max_impulse_Ns == 8.0 and result.first_fall_Ns == float("inf")
     assert "never fell" in result.fall_reason
@@ -132,11 +132,11 @@ def test_falling_at_every_push_says_the_limit_is_below_the_smallest(monkeypatch)
         def __call__(self, impulse):
             return False, "fell", {}
 
-    monkeypatch.setattr(sweep, "_Evaluator", Always)
+    monkeypatch.setattr(sweep.evaluate, "Evaluator", Always)
     result = largest_impulse(SweepJob("dipm", "vmc-ankle"))
     assert result.max_impulse_Ns == 0.0 and 0.0 < result.first_fall_Ns <= 0.01
     assert "fell at every push" in result.caveat and f"<{result.first_fall_Ns:.2f} Ns" in format_table([result])
-    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
+    monkeypatch.setattr(sweep.evaluate, "Evaluator", Threshold)
     assert largest_impulse(SweepJob("dipm", "vmc-ankle")).caveat == ""  # a closed bracket needs none
 
 
@@ -189,8 +189,8 @@ class RandomOrderPool:
 @pytest.mark.parametrize("workers, seed", [(2, 0), (2, 1), (3, 2), (5, 3), (8, 4)])
 def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, workers, seed):
     """The searched points, the run count and the checks do not depend on workers or completion order."""
-    monkeypatch.setattr(sweep, "_Evaluator", Threshold)
-    monkeypatch.setattr(sweep, "_EVALUATORS", {})
+    monkeypatch.setattr(sweep.schedule, "Evaluator", Threshold)
+    monkeypatch.setattr(sweep.schedule, "_EVALUATORS", {})
     free_foot = SimulationConfig(contact="foot")
     jobs = [
         SweepJob("dipm", "vmc-ankle", step=0.5),
@@ -204,8 +204,8 @@ def test_parallel_search_is_the_sequential_one_whatever_the_timing(monkeypatch, 
     assert sequential[2]["start_from"] == "result on fixed foot in pinocchio"
     assert sequential[2]["runs"] == 2 + len(GUARDS)
     pool = RandomOrderPool(seed)
-    monkeypatch.setattr(sweep, "ProcessPoolExecutor", pool)
-    monkeypatch.setattr(sweep, "wait", pool.wait)
+    monkeypatch.setattr(sweep.schedule, "ProcessPoolExecutor", pool)
+    monkeypatch.setattr(sweep.schedule, "wait", pool.wait)
     Threshold.calls = []
     parallel = [asdict(result) for result in sweep.run_sweep(jobs, workers=workers, show_progress=False)]
     assert parallel == sequential

@@ -35,7 +35,7 @@ from tulip_qp.hardware.rod import DisturbanceRod
 from tulip_qp.model import load_robot
 from tulip_qp.run_log import RunLog
 from tulip_qp.simulation import SimulationConfig
-from tulip_qp.sweep import SweepJob, SweepResult, _Evaluator, run_sweep
+from tulip_qp.sweep import Evaluator, SweepJob, SweepResult, run_sweep
 from tulip_qp.thesis import TABLE_8_1, TABLE_8_1_ANKLE, THESIS_TABLE_9_3
 
 EFFECTS = ("foot", "sea", "sensing", "rod")
@@ -270,7 +270,7 @@ def _count(checks: dict, name: str) -> str:
 def _hit(model: str, controller: str, effects: Effects, engine: str, distance: float) -> RunLog:
     """One rod hit from release distance ``distance`` (m) in the experiment-grade simulation."""
     search = job(model, controller, effects, engine)
-    evaluator = _Evaluator(search)
+    evaluator = Evaluator(search)
     return evaluator.simulator.run(evaluator.controller, DisturbanceRod(distance, search.rod), evaluator.q0)
 
 
