@@ -21,7 +21,7 @@ search's start, bracket and result), :mod:`~tulip_qp.sweep.evaluate` (pushes in 
 :mod:`~tulip_qp.sweep.schedule` (over processes) and :mod:`~tulip_qp.sweep.output` (table, JSON, CSV).
 """
 
-from tulip_qp.sweep.checks import TIP_HEIGHT, edge_at_cone
+from tulip_qp.sweep.checks import edge_at_cone
 from tulip_qp.sweep.evaluate import Evaluator, largest_impulse
 from tulip_qp.sweep.job import DISTURBANCES, SweepJob, check_settings
 from tulip_qp.sweep.output import format_table, write_csv, write_json
@@ -31,7 +31,6 @@ from tulip_qp.sweep.search import estimated_start
 
 __all__ = [
     "DISTURBANCES",
-    "TIP_HEIGHT",
     "Evaluator",
     "SweepJob",
     "SweepResult",
