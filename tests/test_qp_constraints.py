@@ -56,7 +56,7 @@ def _realised(robot, controller, q, v, tau, push):
     stops = _on_stop(robot, controller, q)
     total = tau.copy()
     for joint in stops:
-        target = -controller.gains.stop_damping * v[joint]
+        target = -controller.gains.stop_rate_gain * v[joint]
         a0 = pin.aba(robot.model, data, q, v, total, fext)[joint]
         unit = total.copy()
         unit[joint] += 1.0

@@ -169,7 +169,7 @@ def default_constraints(
     return [
         FootDynamics(layout),
         MechanicalStopConstraint(
-            layout, stops, gains.stop_torque_minimum, gains.stop_damping, tuple(robot.joint_names)
+            layout, stops, gains.stop_torque_minimum, gains.stop_rate_gain, tuple(robot.joint_names)
         ),
         NormalForceConstraint(layout, gains.min_normal_force),
         FrictionConstraint(layout, gains.mu, gains.friction_margin),

@@ -52,9 +52,10 @@ class QpGains:
         Inset of the URDF joint range (rad).
     stop_joints : tuple of str
         Joints whose lower limit is a mechanical stop (the TULip knee).
-    stop_band, stop_torque_minimum, stop_damping : float
+    stop_band, stop_torque_minimum, stop_rate_gain : float
         A stop joint rests on its stop within ``stop_band`` (rad) of it, pressed with at least
-        ``stop_torque_minimum`` (N m), its motion damped at ``stop_damping`` (1/s).
+        ``stop_torque_minimum`` (N m), its motion stopped as ``a = -stop_rate_gain v`` (1/s; the
+        plant's stop has its own ``SimulationConfig.stop_damping``, in N m s/rad).
     slack_weight : float
         Weight of the relaxed problem's slacks on the joint-range rows.
     saturation_tolerance, lunge_acceleration : float
@@ -102,7 +103,7 @@ class QpGains:
     stop_joints: tuple[str, ...] = ("knee_pitch",)
     stop_band: float = 0.01
     stop_torque_minimum: float = 2.0
-    stop_damping: float = 20.0
+    stop_rate_gain: float = 20.0
     slack_weight: float = 1e6
     saturation_tolerance: float = 1e-3
     lunge_acceleration: float = 1.0
