@@ -91,7 +91,11 @@ class ContactForceConstraint:
         self.drop[:] = 0.0
 
     def remember(self, x: np.ndarray, tau: np.ndarray) -> None:
-        """The step's solution ``x`` and the torques ``tau`` (N m) sent: what the plant holds until the next step."""
+        """The step's solution ``x`` and the torques ``tau`` (N m) sent: what the plant holds until the next step.
+
+        Without ``hold`` nothing is kept: the bounds are constant and this runs at every control step."""
+        if not self.hold:
+            return
         unit = self.layout.force_unit
         tangential = x[self._x_columns]
         total = float(tangential[0] + tangential[1])
