@@ -20,6 +20,8 @@ import math
 import statistics
 from dataclasses import replace
 
+from tulip_qp.cli import check_output
+from tulip_qp.controllers import CONTROLLERS
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.actuators import SeaParameters
 from tulip_qp.sweep import run_sweep
@@ -47,9 +49,13 @@ def variants(controller: str, engine: str) -> list[tuple[str, object]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    parser.add_argument("--controllers", nargs="+", default=["vmc-hip-ankle", "qp-ankle", "qp"])
+    parser.add_argument("--controllers", nargs="+", default=["vmc-hip-ankle", "qp-ankle", "qp"], choices=CONTROLLERS)
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
+    try:
+        check_output(args.json, "--json")
+    except ValueError as error:
+        parser.error(str(error))
     keys, jobs = [], []
     for engine in ENGINES:
         for controller in args.controllers:

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 import numpy as np
 
+from tulip_qp.cli import check_output
 from tulip_qp.controllers import make_controller
 from tulip_qp.experiment import EXPERIMENT_GAINS, Effects
 from tulip_qp.hardware.rod import DisturbanceRod, RodParameters
@@ -63,6 +65,13 @@ def main() -> None:
     parser.add_argument("--near", type=float, default=0.002, help="how near the toe counts as at it (m)")
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
+    try:
+        check_output(args.json, "--json")
+        DisturbanceRod(args.distance, RodParameters())
+        if not (math.isfinite(args.near) and 0.0 < args.near < 0.05):
+            raise ValueError(f"--near must be in (0, 0.05) m, got {args.near}")
+    except ValueError as error:
+        parser.error(str(error))
     rows = [measure(engine, args.distance, args.near) for engine in ("pinocchio", "mujoco")]
     for row in rows:
         lag = "never at the toe" if row["cop_lag_s"] is None else f"{1e3 * row['cop_lag_s']:.0f} ms"

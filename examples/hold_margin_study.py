@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from tulip_qp.cli import check_output
+from tulip_qp.model import ModelError, load_robot
 from tulip_qp.qp.settings import QpGains
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
@@ -29,6 +31,12 @@ def main() -> None:
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], help="packaged models or URDF paths")
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
+    try:
+        check_output(args.json, "--json")
+        for model in args.models:
+            load_robot(model)
+    except (ValueError, ModelError) as error:
+        parser.error(str(error))
     jobs, keys = [], []
     for model in args.models:
         for contact in CONTACTS:

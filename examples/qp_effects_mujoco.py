@@ -14,7 +14,10 @@ from __future__ import annotations
 import argparse
 import json
 
+from tulip_qp.cli import check_output
+from tulip_qp.controllers import CONTROLLERS
 from tulip_qp.experiment import EFFECTS, Effects, job
+from tulip_qp.simulation import ENGINES
 from tulip_qp.sweep import run_sweep
 
 
@@ -27,10 +30,14 @@ def effect_sets() -> list[Effects]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    parser.add_argument("--controllers", nargs="+", default=["qp", "qp-ankle", "vmc-hip-ankle"])
-    parser.add_argument("--engines", nargs="+", default=["mujoco", "pinocchio"])
+    parser.add_argument("--controllers", nargs="+", default=["qp", "qp-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
+    parser.add_argument("--engines", nargs="+", default=["mujoco", "pinocchio"], choices=ENGINES)
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
+    try:
+        check_output(args.json, "--json")
+    except ValueError as error:
+        parser.error(str(error))
     keys, jobs = [], []
     for engine in args.engines:
         for effects in effect_sets():

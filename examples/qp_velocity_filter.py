@@ -25,6 +25,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from tulip_qp.cli import check_output
 from tulip_qp.controllers import make_controller
 from tulip_qp.experiment import QP_HARDWARE, Effects, job
 from tulip_qp.hardware.sensing import ENCODER_COUNTS
@@ -89,6 +90,14 @@ def main() -> None:
     parser.add_argument("--noises", nargs="+", type=float, default=[1.0, 10.0], help="process noises (rad/s^2)")
     parser.add_argument("--json", default=None, help="write the rows as JSON")
     args = parser.parse_args()
+    try:
+        check_output(args.json, "--json")
+        GaussianPush.from_impulse(args.impulse)
+        for noise in args.noises:
+            if not (math.isfinite(noise) and 0.0 < noise <= 1e4):
+                raise ValueError(f"--noises must be in (0, 1e4] rad/s^2, got {noise}")
+    except ValueError as error:
+        parser.error(str(error))
     robot = load_robot("tulip")
     rows = []
     for engine in ("mujoco", "pinocchio"):
