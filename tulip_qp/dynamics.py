@@ -30,13 +30,32 @@ def push_forces(
     of ``model`` (default ``robot.model``; ``robot.floating_model`` for a free foot).
     """
     model = robot.model if model is None else model
-    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext = pin.StdVec_Force()
+    fext.extend(pin.Force.Zero() for _ in range(model.njoints))
     frame = model.frames[frame_id]
-    placement = data.oMi[frame.parentJoint] * frame.placement
+    set_push_force(data, frame.parentJoint, frame.placement, force_world, point_local, fext)
+    return fext
+
+
+def set_push_force(
+    data: pin.Data,
+    joint: int,
+    placement: pin.SE3,
+    force_world: np.ndarray,
+    point_local: np.ndarray | None,
+    fext: pin.StdVec_Force,
+) -> None:
+    """Write :func:`push_forces`' one non-zero entry into ``fext`` (a vector reused step after step).
+
+    ``joint`` and ``placement`` are the push frame's parent joint and its placement there. Each
+    access to a Pinocchio object from Python costs about 2 us, so the caller keeps them; and
+    Pinocchio takes a ``StdVec_Force`` as it is, where a Python list is converted on every call.
+    """
+    joint_placement = data.oMi[joint]
+    placement = joint_placement * placement
     point = placement.translation if point_local is None else placement.act(point_local)
     world = pin.Force(force_world, cross(point, force_world))
-    fext[frame.parentJoint] = data.oMi[frame.parentJoint].actInv(world)
-    return fext
+    fext[joint] = joint_placement.actInv(world)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -89,19 +108,21 @@ def ground_wrench(
         pin.rnea(model, data, q, v, a)
     else:
         pin.rnea(model, data, q, v, a, fext)
-    ankle_id = model.getJointId("ankle_pitch")
-    local = pin.Force(data.f[ankle_id])
+    ankle_id = robot.ankle_joint_id
+    local = data.f[ankle_id]
     if ankle_torque_correction:
         # the joint torque is axis . moment: remove the correction along the axis
+        local = pin.Force(local)
         local.angular = local.angular - ankle_torque_correction * _joint_axis(robot, robot.ankle)
     world = data.oMi[ankle_id].act(local)
-    return np.array([world.linear[0], world.linear[2], world.angular[1]]) + foot_weight_wrench(robot)
+    linear, angular = world.linear, world.angular
+    weight = robot.foot_weight_wrench
+    return np.array([linear[0] + weight[0], linear[2] + weight[1], angular[1] + weight[2]])
 
 
 def foot_weight_wrench(robot: Robot) -> np.ndarray:
     """Ground wrench ``[0, m_f g, -m_f g x_f]`` that holds the resting foot's weight (foot CoM at x_f)."""
-    weight = robot.foot_mass * robot.gravity
-    return np.array([0.0, weight, -weight * float(robot.foot_inertia.lever[0])])
+    return robot.foot_weight_wrench.copy()
 
 
 def _joint_axis(robot: Robot, index: int) -> np.ndarray:
@@ -119,15 +140,14 @@ def com_above_foot(
     ``[x, z] + R_y(pitch) l`` in closed form. Runs the forward kinematics of (q, v) on ``data``.
     """
     pin.centerOfMass(model, data, q, v)
-    foot = robot.foot_inertia
     foot_x, foot_z, pitch = q[:3].tolist()
     foot_vx, foot_vz, pitch_rate = v[:3].tolist()
-    lever_x, _, lever_z = foot.lever.tolist()
+    lever_x, lever_z = robot.foot_lever
     c, s = math.cos(pitch), math.sin(pitch)
     offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
     com_x, _, com_z = data.com[0].tolist()
     com_vx, _, com_vz = data.vcom[0].tolist()
-    foot_mass, mass = float(foot.mass), robot.mass
+    foot_mass, mass = robot.foot_mass, robot.mass
     total = mass + foot_mass
     com = (
         (total * com_x - foot_mass * (foot_x + offset_x)) / mass,

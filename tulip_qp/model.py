@@ -150,6 +150,25 @@ class Robot:
         """Mass of the trunk body (kg)."""
         return float(self.model.inertias[self.trunk_joint].mass)
 
+    @cached_property
+    def ankle_joint_id(self) -> int:
+        """Pinocchio joint id of ``ankle_pitch`` in :attr:`model` (the foot is its parent body)."""
+        return self.model.getJointId("ankle_pitch")
+
+    @cached_property
+    def foot_lever(self) -> tuple[float, float]:
+        """The foot's CoM ``(x, z)`` in the foot frame (m)."""
+        lever = self.foot_inertia.lever
+        return float(lever[0]), float(lever[2])
+
+    @cached_property
+    def foot_weight_wrench(self) -> np.ndarray:
+        """Ground wrench ``[0, m_f g, -m_f g x_f]`` (N, N, N m) that holds the resting foot (foot CoM at x_f)."""
+        weight = self.foot_mass * self.gravity
+        wrench = np.array([0.0, weight, -weight * float(self.foot_inertia.lever[0])])
+        wrench.flags.writeable = False  # shared by every caller
+        return wrench
+
     _axes: list[np.ndarray] = field(default_factory=list, repr=False)
 
 

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.dynamics import point_jacobian_x, push_forces
+from tulip_qp.dynamics import point_jacobian_x, push_forces, set_push_force
 from tulip_qp.model import ModelError, Robot
 from tulip_qp.validation import check_choice, check_number
 
@@ -213,6 +213,9 @@ class PushApplicator:
         self.robot = robot
         self.push = push
         self.floating_frame_id = robot.floating_model.getFrameId(model.frames[self.frame_id].name)
+        #: the push frame's parent joint and its placement there, in each model, read once
+        self.parent = _parent(model, self.frame_id)
+        self.floating_parent = _parent(robot.floating_model, self.floating_frame_id)
 
     def generalised_force(self, data: pin.Data, q: np.ndarray, force_x: float) -> np.ndarray:
         """Generalised force of the push (N m per joint) for the chosen push model.
@@ -234,25 +237,35 @@ class PushApplicator:
         """Generalised force J_x^T F of the horizontal force at the push point (N m per joint)."""
         return point_jacobian_x(self.robot, data, q, self.frame_id, self.point) * force_x
 
-    def external_forces(self, data: pin.Data, force_x: float) -> list:
-        """Pinocchio external forces of a horizontal force at the push point (needs forward kinematics)."""
-        return push_forces(self.robot, data, self.frame_id, np.array([force_x, 0.0, 0.0]), self.point)
+    def external_forces(self, data: pin.Data, force_x: float, out: pin.StdVec_Force | None = None):
+        """Pinocchio external forces of a horizontal force at the push point (needs forward kinematics).
 
-    def floating_external_forces(self, data: pin.Data, force_x: float) -> list:
+        ``out``: a vector of ``model.njoints`` forces, zero but at the push's joint, filled in place
+        (the plants reuse one) and returned; default a new one."""
+        force = np.array([force_x, 0.0, 0.0])
+        if out is None:
+            return push_forces(self.robot, data, self.frame_id, force, self.point)
+        set_push_force(data, *self.parent, force, self.point, out)
+        return out
+
+    def floating_external_forces(self, data: pin.Data, force_x: float, out: pin.StdVec_Force | None = None):
         """The same for ``robot.floating_model`` (free foot); ``data`` of that model with its kinematics."""
-        return push_forces(
-            self.robot,
-            data,
-            self.floating_frame_id,
-            np.array([force_x, 0.0, 0.0]),
-            self.point,
-            self.robot.floating_model,
-        )
+        model, force = self.robot.floating_model, np.array([force_x, 0.0, 0.0])
+        if out is None:
+            return push_forces(self.robot, data, self.floating_frame_id, force, self.point, model)
+        set_push_force(data, *self.floating_parent, force, self.point, out)
+        return out
 
     def point_world(self, data: pin.Data) -> np.ndarray:
         """World position of the push point (needs forward kinematics)."""
         frame = self.robot.model.frames[self.frame_id]
         return (data.oMi[frame.parentJoint] * frame.placement).act(self.point)
+
+
+def _parent(model: pin.Model, frame_id: int) -> tuple[int, pin.SE3]:
+    """The parent joint of frame ``frame_id`` and the frame's placement in it."""
+    frame = model.frames[frame_id]
+    return frame.parentJoint, pin.SE3(frame.placement)
 
 
 def _body_frame(robot: Robot) -> int:

@@ -415,20 +415,20 @@ class Simulator:
         com, com_velocity = com_above_foot(
             self.robot, model, data, np.concatenate([foot_q, q]), np.concatenate([foot_v, v])
         )
-        hip = np.array(data.oMi[self.hip_joint].translation)[[0, 2]]
-        frame = model.frames[applicator.floating_frame_id]
-        push_point = (data.oMi[frame.parentJoint] * frame.placement).act(applicator.point)[[0, 2]]
+        hip = data.oMi[self.hip_joint].translation
+        joint, placement = applicator.floating_parent
+        push_point = (data.oMi[joint] * placement).act(applicator.point)
         sole_height = np.array(
             [pin.updateFramePlacement(model, data, f).translation[2] - self.robot.sole_z for f in self.sole_frames]
         )
-        return com, com_velocity, hip, push_point, sole_height
+        return com, com_velocity, np.array((hip[0], hip[2])), np.array((push_point[0], push_point[2])), sole_height
 
     def _push_point_velocity(self, applicator: PushApplicator) -> float:
         """World x-velocity of the push point (m/s), from the kinematics of the last :meth:`_kinematics`."""
-        frame = self.model.frames[applicator.floating_frame_id]
-        lever = frame.placement.act(applicator.point)  # the point in its parent joint's frame
-        motion = self.data.v[frame.parentJoint]
-        velocity = self.data.oMi[frame.parentJoint].rotation @ (motion.linear + cross(motion.angular, lever))
+        joint, placement = applicator.floating_parent
+        lever = placement.act(applicator.point)  # the point in its parent joint's frame
+        motion = self.data.v[joint]
+        velocity = self.data.oMi[joint].rotation @ (motion.linear + cross(motion.angular, lever))
         return float(velocity[0])
 
     def _settled(self, log: dict, k: int, icp_desired: float) -> bool:

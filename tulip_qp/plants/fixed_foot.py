@@ -37,11 +37,15 @@ class PinocchioFixedFoot:
         self.config = config
         self.data = robot.data()
         self.stops = MechanicalStops(robot, config.stop_joints, config.stop_stiffness, config.stop_damping)
+        self._has_stops = bool(self.stops)
         self.q = np.zeros(robot.nq)
         self.v = np.zeros(robot.nq)
         self.applicator: PushApplicator | None = None
         self._start_torque: np.ndarray | None = None  # the torques of the last wrench, and their ABA
         self._start_acceleration = np.zeros(robot.nq)
+        # the push's external forces, zero but at its joint: one vector, filled in place
+        self._push_forces = pin.StdVec_Force()
+        self._push_forces.extend(pin.Force.Zero() for _ in range(robot.model.njoints))
 
     def reset(self, q: np.ndarray, v: np.ndarray, push: GaussianPush) -> None:
         """Start at joint state (q, v) with ``push`` to come."""
@@ -79,7 +83,7 @@ class PinocchioFixedFoot:
         if force_x == 0.0:  # ABA and RNEA need no placements; ground_wrench runs its own kinematics
             return None, None, None, 0.0
         pin.forwardKinematics(robot.model, data, q)
-        physical = applicator.external_forces(data, force_x)
+        physical = applicator.external_forces(data, force_x, self._push_forces)
         if applicator.push.model == "force":
             return None, physical, physical, 0.0
         printed = applicator.generalised_force(data, q, force_x)
@@ -87,11 +91,15 @@ class PinocchioFixedFoot:
         pin.forwardKinematics(robot.model, data, q)
         return printed, None, physical, float(printed[robot.ankle] - true[robot.ankle])
 
+    def _torque(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, extra: np.ndarray | None) -> np.ndarray:
+        """The joint torques with the stops' and the push's generalised torque ``extra`` (None: none) added."""
+        total = tau + self.stops.torque(q, v) if self._has_stops else tau
+        return total if extra is None else total + extra
+
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
         """Joint accelerations (rad/s^2) by ABA with the stops and the push at time t."""
         extra, fext, _, _ = self._inputs(q, self.applicator.push.force(t))
-        total = tau + self.stops.torque(q, v) if self.stops else tau
-        total = total if extra is None else total + extra
+        total = self._torque(q, v, tau, extra)
         if fext is None:
             return pin.aba(self.robot.model, self.data, q, v, total)
         return pin.aba(self.robot.model, self.data, q, v, total, fext)
@@ -100,8 +108,7 @@ class PinocchioFixedFoot:
         """Ground wrench [F_x, F_z, M_y] (N, N m) at state (q, v) with joint torques ``tau``."""
         robot, data, model = self.robot, self.data, self.robot.model
         extra, fext, fext_rnea, correction = self._inputs(q, self.applicator.push.force(t))
-        total = tau + self.stops.torque(q, v) if self.stops else tau
-        total = total if extra is None else total + extra
+        total = self._torque(q, v, tau, extra)
         a = pin.aba(model, data, q, v, total) if fext is None else pin.aba(model, data, q, v, total, fext)
         self._start_torque, self._start_acceleration = tau, a.copy()
         return ground_wrench(robot, data, q, v, a, fext_rnea, correction)

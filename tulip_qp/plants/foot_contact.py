@@ -102,7 +102,10 @@ class PinocchioFootContact:
         self._offsets = np.array([self.model.frames[frame].placement.translation for frame in self.points])
         if any(self.model.frames[frame].parentJoint != self.foot_joint for frame in self.points):
             raise ValueError("the heel and toe frames must be on the foot")
-        self._zero_forces = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        # external forces: the ground's alone, and the push's with the ground's; vectors filled in place
+        self._zero_forces, self._push_forces = pin.StdVec_Force(), pin.StdVec_Force()
+        for forces in (self._zero_forces, self._push_forces):
+            forces.extend(pin.Force.Zero() for _ in range(self.model.njoints))
         self.q = np.zeros(self.model.nq)
         self.v = np.zeros(self.model.nv)
         self.applicator: PushApplicator | None = None
@@ -181,14 +184,21 @@ class PinocchioFootContact:
             forces = self.contact.forces(points, velocities)[0]
         else:  # the push needs the placements only
             pin.forwardKinematics(model, data, q)
-        fext = self._zero_forces if force_x == 0.0 else self.applicator.floating_external_forces(data, force_x)
+        if force_x == 0.0:
+            fext = self._zero_forces
+        else:
+            fext = self.applicator.floating_external_forces(data, force_x, self._push_forces)
+        # the foot's entry: the push's (just written, if it acts on the foot's body) and the ground's;
+        # the vectors are reused, so an entry not written here is set
+        pushed_foot = fext is self._push_forces and self.applicator.floating_parent[0] == self.foot_joint
         if contact:
             # the ground's forces on heel and toe as one wrench in the foot joint's frame
             local = np.empty(6)
             local_wrench(data.oMi[self.foot_joint].rotation, self._offsets, forces, local)
             ground = pin.Force(local)
-            # the zero list's foot entry is overwritten each time; a push's list is the push's own
-            fext[self.foot_joint] = ground if fext is self._zero_forces else fext[self.foot_joint] + ground
+            fext[self.foot_joint] = fext[self.foot_joint] + ground if pushed_foot else ground
+        elif not pushed_foot:
+            fext[self.foot_joint] = pin.Force.Zero()
         return np.array(pin.aba(model, data, q, v, generalised, fext))
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
