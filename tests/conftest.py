@@ -16,6 +16,12 @@ import os
 import tempfile
 
 import pytest
+from hypothesis import settings
+
+# every property test draws the same examples on every run and machine (a test that passes once passes
+# always), stores nothing in .hypothesis/, and has no per-example deadline (a run takes what it takes)
+settings.register_profile("tulip_qp", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.load_profile("tulip_qp")
 
 # searches the command line runs store their brackets (tulip_qp.limit_cache): in the tests, in a folder
 # of this process's own, so no test reads what another test, or an earlier run, stored in results/limits
