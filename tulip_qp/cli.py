@@ -39,7 +39,7 @@ ROD_MAXIMUM = {"rod": 10.0}
 PLUGINS = (
     "tulip_qp.simple_models_cli",
     "tulip_qp.viz.cli",
-    "tulip_qp.experiment",
+    "tulip_qp.experiment.cli",
     "tulip_qp.optimal.cli",
     "tulip_qp.atlas.cli",
     "tulip_qp.explain_cli",
