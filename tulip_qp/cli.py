@@ -37,7 +37,7 @@ from tulip_qp.validation import check_number
 ROD_MAXIMUM = {"rod": 10.0}
 #: Modules that add their own subcommands through ``register(subparsers)``.
 PLUGINS = (
-    "tulip_qp.simple_models_cli",
+    "tulip_qp.simple_models.cli",
     "tulip_qp.viz.cli",
     "tulip_qp.experiment.cli",
     "tulip_qp.optimal.cli",
