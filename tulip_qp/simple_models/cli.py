@@ -1,4 +1,4 @@
-"""``tulip-qp simple-models``: Table 5-5 and Appendix A of the thesis from :mod:`tulip_qp.simple_models.models`."""
+"""``tulip-qp simple-models``: Table 5-5 and Appendix A of the thesis from :mod:`tulip_qp.simple_models`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from tulip_qp.push import DEFAULT_SIGMA
-from tulip_qp.simple_models.models import (
+from tulip_qp.simple_models import (
     SimpleModelParams,
     largest_impulse_ipfm,
     largest_impulse_ipm,

@@ -1,21 +1,4 @@
-"""Thesis chapter 5 and Appendix A: push limits of the simple models.
-
-Four models of a robot standing on one rigid foot, sagittal plane, world frame =
-foot frame (x forward, z up, origin at the ankle on the sole), SI units:
-
-- LIPM (eqs. 5-1 to 5-7): point mass m at constant height z_Gc with ankle torque
-  tau_a. Balance is possible iff the ICP x_G + xdot_G / omega_0 lies on the foot,
-  l_r < x_ICP < l_f (:func:`lipm_band`, figure 5-2).
-- LIPFM (eqs. 5-11 to 5-17): the point mass is a flywheel of inertia I_Gy driven
-  by a torque |tau_f| <= tau_max whose angle is limited to theta_max. A bang-bang
-  torque of duration T_max each way widens the band by P (:func:`lipfm_margin`,
-  :func:`lipfm_band`, figure 5-8).
-- IPM (eqs. 5-8 to 5-10): a rigid massless rod of length l = z_Gc from the ankle
-  to a point mass m, the ankle torque set by the ICP law
-  x_CoP_des = x_ICP - K_p,ICP (x_ICP_des - x_ICP), tau_a = m g x_CoP_des, clipped
-  to m g [l_r, l_f].
-- IPFM (section 5-2-2): the IPM whose point mass is the flywheel, with the
-  bang-bang flywheel torque of eq. 5-13 (see :func:`_flywheel_torque`).
+"""The nonlinear models IPM and IPFM (section 5-2): runs of a push, and the largest push each recovers.
 
 Equations of motion of the nonlinear models (theta: rod angle from the vertical,
 positive forward so that x_G = l sin(theta), z_G = l cos(theta); phi: absolute
@@ -43,17 +26,6 @@ run that does neither (it sits on a foot edge) counts as not recovered.
 The push is a horizontal Gaussian force at the CoM (:class:`tulip_qp.push.GaussianPush`,
 thesis eq. 4-3, centre 0.1 s), from rest with the CoM above x_ICP_des, as in the
 thesis's figures 5-4 and 5-10.
-
-Measured with the thesis's parameters (``tulip-qp simple-models``, 0.01 N s
-resolution): with the default sigma = 0.08/6 s (+-3 sigma spans the thesis's
-~0.08 s pushes) the IPM recovers up to 6.66 N s (thesis 6.58, +1.3 %) and the
-IPFM up to 8.71 N s (thesis 8.79, -0.9 %), +30.7 % (thesis +33.6 %); eq. A-6
-gives 6.23 N s. sigma matters: the longer the push, the more the saturated
-ankle torque works against it while it lasts. sigma = 0.0106 s reproduces 6.58
-(IPFM then 8.63) and sigma = 0.0162 s reproduces 8.79 (IPM then 6.75); no single
-sigma gives both, and the gain stays between +30 % and +32.5 % for sigma in
-0.002..0.04 s. The thesis's +33.6 % is close to the ratio of the linear bands,
-(l_f - x_ICP_des + P) / (l_f - x_ICP_des) = 1.332.
 """
 
 from __future__ import annotations
@@ -64,9 +36,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from tulip_qp.model import GRAVITY
 from tulip_qp.push import DEFAULT_CENTRE, DEFAULT_SIGMA, GaussianPush
-from tulip_qp.validation import check_choice, check_number, check_numbers
+from tulip_qp.simple_models.params import SimpleModelParams
+from tulip_qp.validation import check_choice, check_number
 
 STEP = 1e-3
 FALL_ANGLE = 0.5
@@ -91,168 +63,6 @@ TRAJECTORY_FIELDS = (
     "ankle_torque",
     "push_force",
 )
-
-
-@dataclass(frozen=True)
-class SimpleModelParams:
-    """Parameters of the LIPM/IPM and LIPFM/IPFM (thesis Tables 5-1 to 5-4).
-
-    Attributes
-    ----------
-    mass : float
-        Total mass m (kg).
-    com_height : float
-        CoM height above the sole z_Gc (m), also the pendulum length l of the IPM/IPFM.
-    toe_x, heel_x : float
-        Foot edges l_f and l_r along x (m, foot frame, ankle at 0).
-    icp_desired : float
-        Desired ICP x_ICP_des (m); the CoM starts above it at rest.
-    icp_gain : float
-        K_p,ICP of the ICP law (eq. 5-8), dimensionless.
-    tau_max : float
-        Largest flywheel torque (N m).
-    theta_max : float
-        Largest flywheel angle from its start (rad).
-    flywheel_inertia : float
-        Flywheel inertia I_Gy (kg m^2).
-    gravity : float
-        g (m/s^2).
-    """
-
-    mass: float
-    com_height: float
-    toe_x: float
-    heel_x: float
-    icp_desired: float
-    icp_gain: float
-    tau_max: float
-    theta_max: float
-    flywheel_inertia: float
-    gravity: float = GRAVITY
-
-    def __post_init__(self) -> None:
-        positive = ("mass", "com_height", "tau_max", "theta_max", "flywheel_inertia", "gravity")
-        check_numbers("simple model", positive, self, 0, strict_minimum=True)
-        if not self.heel_x < self.icp_desired < self.toe_x:
-            raise ValueError(f"need heel_x < icp_desired < toe_x, got {self.heel_x}, {self.icp_desired}, {self.toe_x}")
-        check_number("simple model", "icp_gain", self.icp_gain, 0)
-
-    @property
-    def omega(self) -> float:
-        """omega_0 = sqrt(g / z_Gc) (1/s)."""
-        return math.sqrt(self.gravity / self.com_height)
-
-    @classmethod
-    def thesis(cls) -> SimpleModelParams:
-        """Tables 5-1 to 5-4: 0.7 m, 17.94 kg, foot 0.138 / -0.048 m, ICP 0.045 m, K 3, 24 N m, 1.05 rad, 0.680."""
-        return cls(
-            mass=17.94,
-            com_height=0.7,
-            toe_x=0.138,
-            heel_x=-0.048,
-            icp_desired=0.045,
-            icp_gain=3.0,
-            tau_max=24.0,
-            theta_max=1.05,
-            flywheel_inertia=0.680,
-            gravity=GRAVITY,
-        )
-
-    @classmethod
-    def from_robot(cls, robot, icp_desired: float | None = None, icp_gain: float = 3.0) -> SimpleModelParams:
-        """Simple-model parameters of a loaded URDF robot (:class:`tulip_qp.model.Robot`).
-
-        - ``mass``: total mass of the URDF;
-        - ``com_height``: Pinocchio CoM height above the sole at the standing
-          posture :func:`tulip_qp.posture.nominal_posture` (hip straight, CoM
-          above ``icp_desired``);
-        - ``toe_x``, ``heel_x``: the URDF's ``toe`` and ``heel`` frames;
-        - ``icp_desired``: the foot middle unless given; ``icp_gain``: Table 5-2's 3;
-        - ``tau_max``: the hip's URDF effort limit;
-        - ``theta_max``: the smaller magnitude of the hip's URDF range
-          (the trunk starts at 0 and may have to lean either way);
-        - ``flywheel_inertia``: the trunk's pitch inertia **about the hip axis**,
-          I_yy,c + m_tr (c_x^2 + c_z^2) from the URDF inertial (Pinocchio).
-
-        Why the inertia about the hip: the flywheel stands for the trunk turned
-        by the hip motor. With the legs held, the hip torque tau_h turns the
-        trunk about the hip axis, phi'' = tau_h / I_hip, so the angle budget
-        theta_max is used up at the rate set by I_hip (eq. 5-17's T_max). The
-        inertia about the trunk's own CoM would be right only for a trunk
-        spinning about its CoM, which the hip cannot do. For Table 2-1 (trunk
-        11.46 kg, CoM 0.225 m above the hip, I_yy 0.20518 kg m^2 about its CoM)
-        this gives 0.20518 + 11.46 * 0.225^2 = 0.785 kg m^2 (tulip.urdf); with
-        Table 7-1's 0.250 m offset (dipm.urdf) 0.921 kg m^2. The thesis's
-        0.680 kg m^2 is neither these nor the 0.205 kg m^2 about the CoM, nor the
-        trunk's inertia about the whole-body CoM at the standing posture (0.57
-        for tulip.urdf, 0.65 for dipm.urdf); it would need a CoM offset of
-        0.204 m. :meth:`thesis` keeps 0.680 to reproduce Table 5-5.
-        """
-        import pinocchio as pin
-
-        from tulip_qp.posture import nominal_posture
-
-        icp_desired = robot.foot_middle_x if icp_desired is None else float(icp_desired)
-        q = nominal_posture(robot, icp_desired)
-        com = pin.centerOfMass(robot.model, robot.data(), q)
-        trunk = robot.model.inertias[robot.trunk_joint]
-        lever = np.asarray(trunk.lever)
-        inertia_hip = float(trunk.inertia[1, 1] + trunk.mass * (lever[0] ** 2 + lever[2] ** 2))
-        hip = robot.hip
-        return cls(
-            mass=float(robot.mass),
-            com_height=float(com[2] - robot.sole_z),
-            toe_x=float(robot.toe_x),
-            heel_x=float(robot.heel_x),
-            icp_desired=icp_desired,
-            icp_gain=float(icp_gain),
-            tau_max=float(robot.effort_limit[hip]),
-            theta_max=float(min(abs(robot.lower[hip]), abs(robot.upper[hip]))),
-            flywheel_inertia=inertia_hip,
-            gravity=float(robot.gravity),
-        )
-
-
-# --------------------------------------------------------------------------- analytic regions
-
-
-def lipm_band(params: SimpleModelParams) -> tuple[float, float]:
-    """Bounds (m) on the ICP x_G + xdot_G / omega_0 for the ankle strategy, eq. 5-7: (l_r, l_f)."""
-    return params.heel_x, params.toe_x
-
-
-def lipfm_margin(params: SimpleModelParams) -> tuple[float, float]:
-    """(P, T_max): the LIPFM band widening P (m, eq. 5-16) and the one-way torque time T_max (s, eq. 5-17).
-
-    T_max = sqrt(I_Gy theta_max / tau_max) (flywheel from rest at angle 0, full
-    torque for T_max then full reverse torque for T_max ends at rest at
-    theta_max); P = tau_max / (m g) (1 - exp(-omega_0 T_max))^2.
-    """
-    t_max = math.sqrt(params.flywheel_inertia * params.theta_max / params.tau_max)
-    shift = params.tau_max / (params.mass * params.gravity)
-    growth = math.exp(params.omega * t_max)
-    return shift * (growth - 1.0) ** 2 / growth**2, t_max
-
-
-def lipfm_band(params: SimpleModelParams) -> tuple[float, float]:
-    """Bounds (m) on the ICP for the hip-ankle strategy, eq. 5-15: (l_r - P, l_f + P)."""
-    margin, _ = lipfm_margin(params)
-    return params.heel_x - margin, params.toe_x + margin
-
-
-def locked_joint_impulse(params: SimpleModelParams) -> float:
-    """Appendix A eq. A-6: impulse (N s) that tips the locked robot over the toe.
-
-    I = m sqrt(2 g (sqrt(b^2 + h_1^2) - h_1)) with h_1 = z_Gc and b = l_f - x_ICP_des
-    (the CoM starts above the desired ICP): 6.23 N s for the thesis's numbers
-    (b = 0.093 m).
-    """
-    b = params.toe_x - params.icp_desired
-    h1 = params.com_height
-    return params.mass * math.sqrt(2.0 * params.gravity * (math.hypot(b, h1) - h1))
-
-
-# --------------------------------------------------------------------------- nonlinear models
 
 
 @dataclass
