@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from wrapped_controller import WrappedController
 
-from tulip_qp.active_constraints import intervals, limited_by
 from tulip_qp.controllers import make_controller
+from tulip_qp.explain.active_constraints import intervals, limited_by
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import GaussianPush
 from tulip_qp.run_log import RunLog

@@ -42,7 +42,7 @@ PLUGINS = (
     "tulip_qp.experiment.cli",
     "tulip_qp.optimal.cli",
     "tulip_qp.atlas.cli",
-    "tulip_qp.explain_cli",
+    "tulip_qp.explain.cli",
     "tulip_qp.compare",
 )
 

@@ -46,7 +46,7 @@ class RunLog:
     ``cop_desired`` and ``push_point`` x are relative to the foot's x, as the
     thesis measures them from the ankle. ``active``: per step the bit mask of the
     controller's constraints that were active (names in ``meta["constraint_names"]``,
-    :mod:`tulip_qp.active_constraints`; zeros in logs of older versions). ``plan_q``:
+    :mod:`tulip_qp.explain.active_constraints`; zeros in logs of older versions). ``plan_q``:
     a planning controller's joint configuration 0.2 s ahead in its current plan (rad;
     NaN without a plan, and in logs of older versions). ``cop_excess``: on the fixed
     foot, how far (m) the CoP at the end of the step's substeps lay beyond a sole edge

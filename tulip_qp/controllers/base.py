@@ -31,7 +31,7 @@ class ControllerStatus:
         True when an optimisation failed and a fallback action was used.
     active : int
         Bit mask of the controller's ``constraint_names`` active this step (bit i: name i;
-        :mod:`tulip_qp.active_constraints`); 0 on a failed step.
+        :mod:`tulip_qp.explain.active_constraints`); 0 on a failed step.
     """
 
     mode: str = "ankle"
@@ -53,7 +53,7 @@ class Controller(Protocol):
 
     name: str
     status: ControllerStatus
-    #: The names behind ``status.active``'s bits (:mod:`tulip_qp.active_constraints`).
+    #: The names behind ``status.active``'s bits (:mod:`tulip_qp.explain.active_constraints`).
     constraint_names: tuple[str, ...]
 
     def reset(self) -> None:

@@ -62,9 +62,9 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.capture import cop_from_wrench
 from tulip_qp.controllers.base import ControllerStatus, FootState
+from tulip_qp.explain.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.model import Robot
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp.constraints import (

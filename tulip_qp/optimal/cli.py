@@ -54,7 +54,7 @@ def cmd_bound(args: argparse.Namespace) -> int:
         report=report,
     )
     record = result.to_json()
-    # the optimum's active constraints in the controllers' vocabulary (tulip_qp.active_constraints)
+    # the optimum's active constraints in the controllers' vocabulary (tulip_qp.explain.active_constraints)
     from tulip_qp.explain import optimum_activity
     from tulip_qp.model import load_robot
 

@@ -201,7 +201,7 @@ class QpProblem(_RowViews):
             if getattr(bound, "constant", False):
                 self.x_lower[bound.variables], self.x_upper[bound.variables] = bound.compute(None)
         self._varying_bounds = [b for b in self.bounds if not getattr(b, "constant", False)]
-        # each entry of lower_all / upper_all named by side (tulip_qp.active_constraints), "" if unnamed
+        # each entry of lower_all / upper_all named by side (tulip_qp.explain.active_constraints), "" if unnamed
         self.labels = [("", "")] * (nx + constraint_rows)
         for bound in self.bounds:
             for variable, pair in zip(bound.variables.tolist(), getattr(bound, "labels", ()), strict=False):

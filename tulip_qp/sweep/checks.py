@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from tulip_qp.active_constraints import intervals
+from tulip_qp.explain.active_constraints import intervals
 from tulip_qp.hardware.rod import DisturbanceRod
 from tulip_qp.push import GaussianPush
 from tulip_qp.run_log import RunLog

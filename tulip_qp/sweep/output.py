@@ -8,7 +8,7 @@ import math
 from dataclasses import asdict
 from pathlib import Path
 
-from tulip_qp.active_constraints import describe
+from tulip_qp.explain.active_constraints import describe
 from tulip_qp.sweep.result import SweepResult
 
 

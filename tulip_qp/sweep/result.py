@@ -24,7 +24,7 @@ class SweepResult:
     ``caveat`` says when the bracket is open: the search never fell (the limit is at least
     ``max_impulse_Ns``) or fell at every push (the limit is below ``first_fall_Ns``).
     ``limited_by`` names the constraints that bound the limit, from the controller's active sets in the
-    first fallen and the last recovered run (:func:`tulip_qp.active_constraints.limited_by`): a list of
+    first fallen and the last recovered run (:func:`tulip_qp.explain.active_constraints.limited_by`): a list of
     ``{constraint, t_start_s, t_end_s, active_s}``, empty if no push fell.
     """
 

@@ -6,8 +6,8 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from tulip_qp.active_constraints import limited_by
 from tulip_qp.controllers import make_controller
+from tulip_qp.explain.active_constraints import limited_by
 from tulip_qp.hardware.rod import distance_for_impulse
 from tulip_qp.limit_cache import StoredSearch, linear_estimate, store_bracket
 from tulip_qp.model import load_robot
@@ -62,7 +62,7 @@ class Search:
 
     @staticmethod
     def _limited_by(activity: dict, low: float, high: float) -> list[dict]:
-        """:func:`tulip_qp.active_constraints.limited_by` of the first fall and the last recovered push."""
+        """:func:`tulip_qp.explain.active_constraints.limited_by` of the first fall and the last recovered push."""
         if high not in activity:
             return []
         fallen, fallen_until = activity[high]

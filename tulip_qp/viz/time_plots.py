@@ -9,7 +9,7 @@ scaled so that the limits are the panels' edges):
 - **heel and toe forces**: the normal force of each edge in units of the robot's weight (free
   foot; on a fixed foot the two from the ground wrench's CoP split).
 
-Below them, a strip per run of its active constraints (:mod:`tulip_qp.active_constraints`): dark
+Below them, a strip per run of its active constraints (:mod:`tulip_qp.explain.active_constraints`): dark
 where any constraint was active. A cursor marks the playback's time, and each run's fall is a red
 tick. The page's layer (:mod:`tulip_qp.viz.meshcat_overlay`) draws them on a canvas; ``tulip.plots()``
 gives the cursor's position for tests.

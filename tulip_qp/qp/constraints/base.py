@@ -17,7 +17,7 @@ class Constraint(Protocol):
     by views of its stacked arrays, so that :meth:`compute` writes the step's values in place. A
     row that does not apply this step has infinite bounds (or, for a variable forced to a value,
     equal ones). ``labels`` (optional) names each row's lower and upper side in the vocabulary of
-    :mod:`tulip_qp.active_constraints` (``""``: a row whose activity says nothing, e.g. an equality).
+    :mod:`tulip_qp.explain.active_constraints` (``""``: a row whose activity says nothing, e.g. an equality).
     """
 
     name: str

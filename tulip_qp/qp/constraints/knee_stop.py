@@ -40,7 +40,7 @@ class MechanicalStopConstraint:
     damping
         ``d`` (1/s).
     joint_names
-        The robot's joint names, for the rows' labels (:mod:`tulip_qp.active_constraints`).
+        The robot's joint names, for the rows' labels (:mod:`tulip_qp.explain.active_constraints`).
     """
 
     name = "knee_stop"

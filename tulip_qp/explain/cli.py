@@ -1,7 +1,7 @@
 """``tulip-qp explain``: each controller's active constraints beside the optimum's, at the bound's impulse.
 
 Registered through :data:`tulip_qp.cli.PLUGINS`; reads the bounds ``tulip-qp bound`` stored (no CasADi
-needed) and simulates each controller once (:mod:`tulip_qp.explain`).
+needed) and simulates each controller once (:mod:`tulip_qp.explain.optimum`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from tulip_qp.cli_options import add, subcommand
 def cmd_explain(args: argparse.Namespace) -> int:
     """Explain every (model, controller); print the differences, write the JSON and the figures."""
     from tulip_qp.cli import check_output
-    from tulip_qp.explain import explain, plot_timelines
+    from tulip_qp.explain.optimum import explain, plot_timelines
 
     if args.bound_dir is not None and not args.bound_dir.strip():  # a missing folder: no stored bound, below
         raise ValueError("--bound-dir is empty: give the folder of the stored bounds")

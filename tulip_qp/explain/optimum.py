@@ -2,7 +2,7 @@
 
 ``tulip-qp bound`` stores the optimal trajectory of the largest push any torque history survives
 (:mod:`tulip_qp.optimal`). Its active constraints are read from it in the vocabulary of
-:mod:`tulip_qp.active_constraints`, at each grid interval, with tolerances that match the
+:mod:`tulip_qp.explain.active_constraints`, at each grid interval, with tolerances that match the
 optimiser's (IPOPT's solutions sit on their bounds to about 1e-6 of them):
 
 - ``cop at toe`` / ``cop at heel``: the CoP within :data:`COP_TOLERANCE` of the sole's edge;
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tulip_qp.active_constraints import intervals
+from tulip_qp.explain.active_constraints import intervals
 from tulip_qp.model import Robot, load_robot
 
 COP_TOLERANCE = 5e-4  # m
@@ -41,7 +41,7 @@ NEAR_LIMIT = 0.05
 def optimum_activity(
     robot: Robot, trajectory, friction: float, min_normal_force: float, stop_joints: tuple[str, ...] = ()
 ) -> dict:
-    """The optimal trajectory's active constraints as :func:`tulip_qp.active_constraints.intervals`; a joint
+    """The optimal trajectory's active constraints as :func:`tulip_qp.explain.active_constraints.intervals`; a joint
     of ``stop_joints`` rests on its stop at its lower end, which is its ``stop``, not its range."""
     t = np.asarray(trajectory.t[:-1], dtype=float)
     flags: dict[str, np.ndarray] = {
