@@ -2,7 +2,7 @@
 
 The QP's heel and toe forces hold at each step's start; the torques are then held for the step
 while the state moves on, and an edge's force drifts (``tulip_qp.qp.constraints.contact_forces``).
-``QpGains.hold_margin`` raises each edge's least force by its drop over the last step. This study
+``QpSettings.hold_margin`` raises each edge's least force by its drop over the last step. This study
 searches the largest push of the four QP-based controllers on both models, fixed foot and free foot
 (Pinocchio), without and with the margin, and prints per search the limit, how far the CoP passed
 a sole edge at a substep's end in the recovered runs (fixed foot), the least edge force over the
@@ -18,7 +18,7 @@ import json
 
 from tulip_qp.cli import check_output
 from tulip_qp.model import ModelError, load_robot
-from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 
@@ -42,7 +42,7 @@ def main() -> None:
         for contact in CONTACTS:
             for controller in CONTROLLERS:
                 for hold in (False, True):
-                    options = (("gains", QpGains(hold_margin=hold)),)
+                    options = (("gains", QpSettings(hold_margin=hold)),)
                     config = SimulationConfig(contact=contact)
                     jobs.append(SweepJob(model, controller, controller_options=options, config=config))
                     keys.append((model, contact, controller, hold))

@@ -2,10 +2,10 @@
 
 ``tulip-qp explain`` shows the optimum holding the hip at its effort where ``qp`` never does. This
 study searches the largest push of ``qp`` (and ``qp-ankle``, ``mpc`` for comparison) with the QP's
-``trunk_weight`` (``QpGains``; the trunk task keeps the trunk upright against the lunge) at each
+``trunk_weight`` (``QpSettings``; the trunk task keeps the trunk upright against the lunge) at each
 given value, on the fixed foot and on the free foot in both engines, and prints each limit with
 its fallback steps and tipped runs among the recovered runs; ``--yields`` also tries a weight that
-yields as the ICP nears a sole edge (``QpGains.trunk_yield``)::
+yields as the ICP nears a sole edge (``QpSettings.trunk_yield``)::
 
     python examples/trunk_weight_study.py [--weights 0.1 0.01] [--yields 1.0 0.1] [--json PATH]
 """
@@ -16,7 +16,7 @@ import argparse
 import json
 from dataclasses import asdict, replace
 
-from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 
@@ -41,7 +41,7 @@ def main() -> None:
     jobs, keys = [], []
     for weight in args.weights:
         for share in args.yields:
-            gains = replace(QpGains(), trunk_weight=weight, trunk_yield=share)
+            gains = replace(QpSettings(), trunk_weight=weight, trunk_yield=share)
             for model, controller, contact, engine in CASES:
                 config = SimulationConfig(contact=contact, engine=engine)
                 jobs.append(SweepJob(model, controller, controller_options=(("gains", gains),), config=config))

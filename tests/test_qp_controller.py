@@ -64,7 +64,7 @@ def test_the_trunk_task_yields_as_the_icp_nears_the_toe(dipm):
     """With ``trunk_yield`` r the trunk task's weight is w at the ICP's target, r w at a sole edge and
     beyond, linear between; with the default (1) it never changes."""
     from tulip_qp.qp.problem import QpLayout
-    from tulip_qp.qp.settings import QpGains
+    from tulip_qp.qp.settings import QpSettings
     from tulip_qp.qp.tasks.trunk_orientation import TrunkOrientationTask
 
     icp = {"x": 0.0}
@@ -84,9 +84,9 @@ def test_the_trunk_task_yields_as_the_icp_nears_the_toe(dipm):
         assert task.weights[0] == pytest.approx(expected), x
     constant = TrunkOrientationTask(layout, np.ones(dipm.nq), 0.1, 10.0, 6.0, 0.0, 1.0, edges, lambda: dipm.toe_x)
     constant.compute(state)
-    assert constant.weights[0] == 0.1 and QpGains().trunk_yield == 1.0
+    assert constant.weights[0] == 0.1 and QpSettings().trunk_yield == 1.0
     with pytest.raises(ValueError, match="trunk_yield"):
-        QpGains(trunk_yield=0.0)
+        QpSettings(trunk_yield=0.0)
 
 
 def test_a_controller_composed_from_the_callers_tasks(dipm):

@@ -1,10 +1,10 @@
 """One check per kind of setting, one wording for every bad one.
 
 Each function raises ``ValueError("<owner> <name> must be <what>, got <value>")``: the owner (``QP
-gain``, ``plan setting``, ``push``; empty for a bare name), the setting's name and the bad value, so
+setting``, ``plan setting``, ``push``; empty for a bare name), the setting's name and the bad value, so
 a bad setting reads the same wherever it enters::
 
-    QP gain icp_gain must be a finite number >= 0, got -1.0
+    QP setting icp_gain must be a finite number >= 0, got -1.0
     push sigma must be a finite number in (0, 1] s (a push, not a lean), got 2.0
     MPC setting cold_iterations must be an integer >= 1, got 0
     simulation contact must be one of fixed, foot, got 'ice'

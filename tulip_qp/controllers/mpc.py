@@ -59,7 +59,7 @@ from tulip_qp.controllers.qp import QpController
 from tulip_qp.model import Robot
 from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
-from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.qp.tasks import PlanTrackingTask
 from tulip_qp.validation import check_integer, check_numbers
 
@@ -121,7 +121,7 @@ class MpcController:
     hip_locked
         True for ``mpc-ankle``, False for ``mpc``.
     gains
-        The 1 kHz QP's settings (:class:`QpGains`).
+        The 1 kHz QP's settings (:class:`QpSettings`).
     settings
         :class:`MpcSettings`.
     solver
@@ -138,7 +138,7 @@ class MpcController:
         self,
         robot: Robot,
         hip_locked: bool,
-        gains: QpGains | None = None,
+        gains: QpSettings | None = None,
         settings: MpcSettings | None = None,
         solver: str = "daqp",
         dt: float = 1e-3,
@@ -160,7 +160,7 @@ class MpcController:
                 f"the detection latency {settings.detection_latency} s must be a whole number of control periods"
                 f" {dt} s between one and the plan's step {settings.plan.step} s"
             )
-        gains = QpGains() if gains is None else gains
+        gains = QpSettings() if gains is None else gains
         stops = [robot.joint_names.index(name) for name in gains.stop_joints if name in robot.joint_names]
         torque_joints = [j for j in range(robot.nq) if j not in stops]
         planned = [robot.ankle] if hip_locked else torque_joints

@@ -31,7 +31,7 @@ Objective (:mod:`tulip_qp.qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
 
 ``qp-ankle`` adds a dominant-weight hip lock (posture PD on the hip, weight
 ``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
-Every number is a field of :class:`tulip_qp.qp.settings.QpGains`.
+Every number is a field of :class:`tulip_qp.qp.settings.QpSettings`.
 
 These tasks are :func:`default_tasks`; as in pink or TSID, a caller may compose the QP from its
 own (``QpController(..., tasks=builder)``, ``builder(controller)`` returning the task list, e.g.
@@ -80,7 +80,7 @@ from tulip_qp.qp.constraints import (
 from tulip_qp.qp.estimator import JointVelocityEstimator
 from tulip_qp.qp.observer import MomentumObserver
 from tulip_qp.qp.problem import QpLayout, QpProblem
-from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.qp.solver import QpSolution, QpSolver
 from tulip_qp.qp.state import StepState
 from tulip_qp.qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
@@ -160,7 +160,7 @@ def default_tasks(controller: QpController) -> list:
 
 
 def default_constraints(
-    robot: Robot, layout: QpLayout, gains: QpGains, stops: tuple[int, ...], reach: TorqueRateConstraint | None
+    robot: Robot, layout: QpLayout, gains: QpSettings, stops: tuple[int, ...], reach: TorqueRateConstraint | None
 ) -> list:
     """The hard constraints filled from the step's state (module docstring): the foot's equations of
     motion, the knee-stop rows, the least normal force, friction and the torque limits (``reach``:
@@ -187,7 +187,7 @@ class QpController:
     hip_locked
         True for ``qp-ankle`` (dominant hip lock), False for ``qp``.
     gains
-        Every weight, gain and option (:class:`QpGains`); default ``QpGains()``.
+        Every weight, gain and option (:class:`QpSettings`); default ``QpSettings()``.
     solver
         QP backend name (:func:`tulip_qp.qp.solver.available_backends`).
     dt
@@ -207,14 +207,14 @@ class QpController:
         self,
         robot: Robot,
         hip_locked: bool,
-        gains: QpGains | None = None,
+        gains: QpSettings | None = None,
         solver: str = "daqp",
         dt: float = 1e-3,
         strict: bool = False,
         extra_tasks: Callable[[QpLayout], list] | None = None,
         tasks: TaskBuilder | None = None,
     ) -> None:
-        gains = QpGains() if gains is None else gains
+        gains = QpSettings() if gains is None else gains
         self.robot = robot
         self.gains = gains
         self.hip_locked = hip_locked

@@ -2,7 +2,7 @@
 
 The tasks and constraints of :mod:`tulip_qp.qp.tasks` and :mod:`tulip_qp.qp.constraints` take their
 numbers as arguments without defaults; :class:`tulip_qp.controllers.qp.QpController` builds them
-from a :class:`QpGains`. Units are SI; weights are per squared residual of the task's unit.
+from a :class:`QpSettings`. Units are SI; weights are per squared residual of the task's unit.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from tulip_qp.validation import check_number, check_numbers
 
 
 @dataclass(frozen=True)
-class QpGains:
+class QpSettings:
     """Weights, gains, margins and options of ``qp`` and ``qp-ankle``.
 
     Attributes
@@ -115,16 +115,16 @@ class QpGains:
 
     def __post_init__(self) -> None:
         flags = {"observe_push", "hold_margin", "stop_joints", "icp_desired", "acceleration_noise", "torque_rate"}
-        check_numbers("QP gain", (item.name for item in fields(self) if item.name not in flags), self, 0)
+        check_numbers("QP setting", (item.name for item in fields(self) if item.name not in flags), self, 0)
         if self.icp_desired is not None:
-            check_number("QP gain", "icp_desired", self.icp_desired)
+            check_number("QP setting", "icp_desired", self.icp_desired)
         if self.acceleration_noise is not None:
-            check_number("QP gain", "acceleration_noise", self.acceleration_noise, 0, strict_minimum=True)
+            check_number("QP setting", "acceleration_noise", self.acceleration_noise, 0, strict_minimum=True)
         if self.torque_rate is not None and len(self.torque_rate) != 3:
-            raise ValueError(f"QP gain torque_rate must be (k_s, w_max, h), got {self.torque_rate!r}")
-        check_numbers("QP gain", ("trunk_yield", "friction_margin"), self, 0, maximum=1, strict_minimum=True)
+            raise ValueError(f"QP setting torque_rate must be (k_s, w_max, h), got {self.torque_rate!r}")
+        check_numbers("QP setting", ("trunk_yield", "friction_margin"), self, 0, maximum=1, strict_minimum=True)
 
-    def with_(self, **changes) -> QpGains:
+    def with_(self, **changes) -> QpSettings:
         """A copy with some settings changed (unknown names raise ValueError naming them)."""
         known = {item.name for item in fields(self)}
         unknown = sorted(set(changes) - known)
