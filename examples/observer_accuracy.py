@@ -76,7 +76,7 @@ def main() -> None:
             f"estimate off the push by at most {error.max():.1f} N (the lag of K_O = {observer.bandwidth:.0f} 1/s), "
             f"off its designed low-pass by {model_error.max():.2f} N; "
             f"DAQP re-solves {controller.controller.solver.retries}; F_z {log.wrench[:, 1].min():.1f}.."
-            f"{log.wrench[:, 1].max():.1f} N (m g = {robot.mass * robot.gravity:.1f} N); "
+            f"{log.wrench[:, 1].max():.1f} N (m g = {robot.mass_above_ankle * robot.gravity:.1f} N); "
             f"{'recovered' if log.outcome.recovered else 'fell'}"
         )
     robot = load_robot("dipm")

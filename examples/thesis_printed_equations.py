@@ -85,7 +85,7 @@ def recovered(model_name: str, controller_name: str, impulse: float, typos: str)
     data = robot.data()
     controller = make_controller(controller_name, robot)
     parameters = dipm_parameters(robot)
-    g, weight, dt = robot.gravity, robot.mass * robot.gravity, 1e-3
+    g, weight, dt = robot.gravity, robot.mass_above_ankle * robot.gravity, 1e-3
     q, v = equilibrium_posture(robot, controller), np.zeros(2)
     controller.reset()
     push = GaussianPush.from_impulse(impulse)

@@ -93,7 +93,7 @@ def test_com_over_the_foot_stays_put(dipm, tulip):
         assert not log.outcome.fell
         assert np.max(np.abs(log.foot_q - log.foot_q[0])) < 1e-6
         assert np.max(np.abs(log.q - q0)) < 1e-6
-        weight = (robot.mass + robot.foot_mass) * robot.gravity
+        weight = (robot.mass_above_ankle + robot.foot_mass) * robot.gravity
         assert log.wrench[-1, 1] == pytest.approx(weight, rel=1e-6)
 
 

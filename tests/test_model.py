@@ -24,13 +24,13 @@ def test_dipm_matches_table_7_1(dipm):
     assert joint_height(dipm, "hip_pitch") == pytest.approx(0.595)
     assert legs.lever[2] == pytest.approx(0.298) and trunk.lever[2] == pytest.approx(0.250)
     assert legs.inertia[1, 1] == pytest.approx(0.10186) and trunk.inertia[1, 1] == pytest.approx(0.20518)
-    assert dipm.mass == pytest.approx(17.94)
+    assert dipm.mass_above_ankle == pytest.approx(17.94)
 
 
 def test_tulip_matches_tables_2_1_and_2_2(tulip):
     lower, upper, trunk = (body_inertia(tulip, name) for name in ("ankle_pitch", "knee_pitch", "hip_pitch"))
     assert lower.mass == pytest.approx(2 * 1.10) and upper.mass == pytest.approx(2 * 2.14)
-    assert trunk.mass == pytest.approx(11.46) and tulip.mass == pytest.approx(17.94)
+    assert trunk.mass == pytest.approx(11.46) and tulip.mass_above_ankle == pytest.approx(17.94)
     assert joint_height(tulip, "knee_pitch") == pytest.approx(0.320)
     assert joint_height(tulip, "hip_pitch") == pytest.approx(0.275)
     assert (lower.lever[2], upper.lever[2], trunk.lever[2]) == pytest.approx((0.15, 0.097, 0.225))

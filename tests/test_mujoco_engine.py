@@ -118,7 +118,7 @@ def test_free_foot_at_rest_stays_put(name, posture, request):
     model, data = robot.floating_model, robot.floating_model.createData()
     configuration = np.concatenate([foot, q])
     tau = pin.computeGeneralizedGravity(model, data, configuration)[robot.base_dofs :]
-    weight = (robot.mass + robot.foot_mass) * robot.gravity
+    weight = (robot.mass_above_ankle + robot.foot_mass) * robot.gravity
     centre_of_mass = pin.centerOfMass(model, data, configuration)[0]
     for k in range(int(round(1.0 / plant.config.dt))):
         report = plant.step(tau, k * plant.config.dt)

@@ -84,17 +84,19 @@ def test_ground_wrench_sign_convention_by_centroidal_dynamics(name):
     momentum_rate = data.dhg.copy()  # about the CoM
     force_rate = momentum_rate.linear
     moment_rate_origin = momentum_rate.angular + np.cross(com, force_rate)
-    weight = np.array([0.0, 0.0, -robot.mass * robot.gravity])
+    weight = np.array([0.0, 0.0, -robot.mass_above_ankle * robot.gravity])
     force = force_rate - weight - push
     moment = moment_rate_origin - np.cross(com, weight) - np.cross(point, push)
     assert wrench == pytest.approx([force[0], force[2], moment[1]], abs=1e-8)
     # at rest, upright: F_z = m g and the CoP under the CoM
     q_rest = nominal_posture(robot)
     static = ground_wrench(robot, data, q_rest, np.zeros(robot.nq), np.zeros(robot.nq))
-    assert static[1] == pytest.approx((robot.mass + robot.foot_mass) * robot.gravity)
+    assert static[1] == pytest.approx((robot.mass_above_ankle + robot.foot_mass) * robot.gravity)
     # the CoP under the CoM of robot and foot (the foot's CoM lies at the foot's middle)
     foot_x = float(robot.foot_inertia.lever[0])
-    both = (robot.mass * robot.foot_middle_x + robot.foot_mass * foot_x) / (robot.mass + robot.foot_mass)
+    both = (robot.mass_above_ankle * robot.foot_middle_x + robot.foot_mass * foot_x) / (
+        robot.mass_above_ankle + robot.foot_mass
+    )
     assert cop_from_wrench(static, robot.sole_z) == pytest.approx(both, abs=1e-9)
 
 

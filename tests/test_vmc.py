@@ -36,7 +36,7 @@ def test_torques_are_jacobian_transpose_wrench(name, ankle, hip, ankle_rate, hip
     force_x, force_z, trunk_torque = controller.last_wrench
     lever_x, lever_z = point[0] - controller.status.desired_cop, point[2] - robot.sole_z
     assert -lever_z * force_x + lever_x * force_z + trunk_torque == pytest.approx(0.0, abs=1e-9)
-    assert force_z == pytest.approx(robot.mass * robot.gravity)
+    assert force_z == pytest.approx(robot.mass_above_ankle * robot.gravity)
 
 
 @settings(max_examples=30, deadline=None)
@@ -47,7 +47,9 @@ def test_ankle_torque_puts_cop_at_desired_cop(ankle, hip, ankle_rate):
     controller = make_controller("vmc-ankle", robot)
     q, v = np.array([ankle, hip]), np.array([ankle_rate, 0.0])
     tau = controller(q, v)
-    assert tau[robot.ankle] / (robot.mass * robot.gravity) == pytest.approx(controller.status.desired_cop, abs=1e-12)
+    assert tau[robot.ankle] / (robot.mass_above_ankle * robot.gravity) == pytest.approx(
+        controller.status.desired_cop, abs=1e-12
+    )
 
 
 def test_cop_from_rnea_follows_desired_cop_at_rest(dipm):

@@ -357,7 +357,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     info = {
         "name": robot.name,
         "urdf": str(robot.path),
-        "mass_kg": robot.mass,
+        "mass_kg": robot.mass_above_ankle,
         "joints": robot.joint_names,
         "lower_rad": robot.lower.tolist(),
         "upper_rad": robot.upper.tolist(),

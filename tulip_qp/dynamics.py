@@ -127,7 +127,7 @@ def com_above_foot(
     offset_x, offset_z = c * lever_x + s * lever_z, -s * lever_x + c * lever_z
     com_x, _, com_z = data.com[0].tolist()
     com_vx, _, com_vz = data.vcom[0].tolist()
-    foot_mass, mass = float(foot.mass), robot.mass
+    foot_mass, mass = float(foot.mass), robot.mass_above_ankle
     total = mass + foot_mass
     com = (
         (total * com_x - foot_mass * (foot_x + offset_x)) / mass,

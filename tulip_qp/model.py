@@ -66,8 +66,10 @@ class Robot:
         Joint ranges (rad), speed limits (rad/s) and torque limits (N m) from the URDF.
     toe_x, heel_x, sole_z : float
         Foot edges along x and the sole height (m, foot frame).
-    mass : float
-        Mass carried by the ankle (kg): every body above the foot, the thesis's m.
+    mass_above_ankle : float
+        Mass carried by the ankle (kg): the sum of every body's mass but the foot's (the robot's
+        mass less :attr:`foot_mass`), the thesis's m. Its weight is what the ankle and a welded foot
+        carry; a free foot's ground force carries the foot too.
     foot_inertia : pinocchio.Inertia
         The foot link's inertia in the foot frame (zero for a massless foot). The fixed-foot model
         leaves it to the ground; the foot-contact mode (:attr:`floating_model`) moves it.
@@ -95,7 +97,7 @@ class Robot:
     toe_x: float
     heel_x: float
     sole_z: float
-    mass: float
+    mass_above_ankle: float
     foot_inertia: pin.Inertia = field(default_factory=pin.Inertia.Zero)
     floating_model: pin.Model | None = None
     frame_ids: dict[str, int] = field(default_factory=dict)
@@ -329,7 +331,7 @@ def load_robot(model: str | Path = "dipm") -> Robot:
         toe_x=float(toe[0]),
         heel_x=float(heel[0]),
         sole_z=float(toe[2]),
-        mass=mass,
+        mass_above_ankle=mass,
         foot_inertia=pin.Inertia(pin_model.inertias[0]),
         floating_model=floating_model,
         frame_ids=frame_ids,

@@ -225,7 +225,7 @@ class QpController:
         self.data = robot.data()
         stops = tuple(i for i, name in enumerate(robot.joint_names) if name in gains.stop_joints)
         self.stop_joints = stops
-        self.layout = layout = QpLayout(robot.nq, len(stops), robot.mass * robot.gravity)
+        self.layout = layout = QpLayout(robot.nq, len(stops), robot.mass_above_ankle * robot.gravity)
         self.state = StepState(robot, stops, gains.stop_band)
         self.observer = (
             MomentumObserver(robot, dt, gains.observer_bandwidth, gains.observer_tolerance)

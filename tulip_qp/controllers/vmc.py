@@ -10,7 +10,8 @@ tilts backwards, about -y):
 3. Virtual torque on the trunk: hip lock tau_tr = K_pa (phi_h_des - phi_h) +
    K_da (phidot_h_des - phidot_h) (eq. 6-5), or, for ``vmc-hip-ankle`` while
    lunging, tau_tr = K_ph (x_ICP_des - x_ICP) (eq. 6-6).
-4. Gravity compensation f_z = m g (eq. 6-7), m the URDF's total mass.
+4. Gravity compensation f_z = m g (eq. 6-7), m the mass above the ankle
+   (:attr:`tulip_qp.model.Robot.mass_above_ankle`: the URDF's, less the foot's).
 5. VTP at the desired CoP: the virtual toe joint carries no torque, which by
    the top row of eq. (6-11) gives f_x = -(J_21 f_z + tau_tr) / J_11. (Eq.
    6-12 as printed is garbled: it multiplies a 2x2 matrix by a 2-vector and
@@ -156,7 +157,7 @@ class VmcController:
         cop_des = desired_cop(icp_x, self.icp_desired, self.gains.icp_gain, robot.heel_x, robot.toe_x)
         trunk_torque = self._trunk_torque(q, v, icp_x)
 
-        force_z = robot.mass * robot.gravity  # eq. (6-7)
+        force_z = robot.mass_above_ankle * robot.gravity  # eq. (6-7)
         jacobian, point = self.body_jacobian(q)
         lever_x, lever_z = point[0] - cop_des, point[2] - robot.sole_z
         # top row of eq. (6-11): 0 = J_11 f_x + J_21 f_z + tau_tr, J_11 = -lever_z, J_21 = lever_x

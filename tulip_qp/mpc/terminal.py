@@ -51,7 +51,7 @@ class TerminalIcp:
         self.omega = math.sqrt(robot.gravity / height)
         self.sole_z = robot.sole_z
         ankle_x = float(self.model.jointPlacements[self.model.getJointId("ankle_pitch")].translation[0])
-        ankle_reach = float(robot.effort_limit[robot.ankle]) / (robot.mass * robot.gravity)
+        ankle_reach = float(robot.effort_limit[robot.ankle]) / (robot.mass_above_ankle * robot.gravity)
         self.lower = max(robot.heel_x, ankle_x - ankle_reach) + margin
         self.upper = min(robot.toe_x, ankle_x + ankle_reach) - margin
 

@@ -209,7 +209,7 @@ class BoundProblem:
         for index in self.controls:
             tau[index] = u[self.controls.index(index)]
         stop = tau_needed - tau
-        weight = robot.mass * robot.gravity
+        weight = robot.mass_above_ankle * robot.gravity
         path, kinds = self._limit_rows(wrench, chain.com(q)[0], tau, stop, weight, margins)
         self.path_kinds = kinds
         load = sum((stop[i] / robot.effort_limit[i]) ** 2 for i in self.stops) if self.stops else ca.SX(0.0)

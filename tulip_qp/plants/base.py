@@ -133,7 +133,7 @@ def cop_limited(
     bound. ``"thesis-mg"``: clip tau_a to [m g heel_x, m g toe_x], the thesis's eq. (7-2).
     """
     if cop_limit == "thesis-mg":
-        weight = robot.mass * robot.gravity
+        weight = robot.mass_above_ankle * robot.gravity
         limited = tau.copy()
         limited[robot.ankle] = float(np.clip(tau[robot.ankle], weight * robot.heel_x, weight * robot.toe_x))
         return limited, wrench_of(limited), bool(limited[robot.ankle] != tau[robot.ankle])

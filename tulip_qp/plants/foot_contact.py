@@ -125,7 +125,7 @@ class PinocchioFootContact:
         # f_heel + f_toe = W and x_heel f_heel + x_toe f_toe = x_G W, sinking d_i = f_i / k; repeated
         # until the pitch settles, because the CoM moves with the pitch (a contraction: ~1e-3 per pass)
         robot, stiffness = self.robot, self.config.contact_parameters.stiffness
-        weight = (robot.mass + robot.foot_mass) * robot.gravity
+        weight = (robot.mass_above_ankle + robot.foot_mass) * robot.gravity
         height, pitch = 0.0, 0.0
         for _ in range(20):
             configuration = np.concatenate([[0.0, height, pitch], joints])

@@ -189,7 +189,7 @@ class StepState:
                 toe[2],
                 foot.lever[0],
                 foot.lever[2],
-                robot.mass,
+                robot.mass_above_ankle,
                 float(foot.mass),
                 self._rotation_pitch(np.zeros(nv)),
             ]

@@ -80,7 +80,7 @@ class SimpleModelParams:
     def from_robot(cls, robot, icp_desired: float | None = None, icp_gain: float = 3.0) -> SimpleModelParams:
         """Simple-model parameters of a loaded URDF robot (:class:`tulip_qp.model.Robot`).
 
-        - ``mass``: total mass of the URDF;
+        - ``mass``: the mass above the ankle (:attr:`tulip_qp.model.Robot.mass_above_ankle`);
         - ``com_height``: Pinocchio CoM height above the sole at the standing
           posture :func:`tulip_qp.posture.nominal_posture` (hip straight, CoM
           above ``icp_desired``);
@@ -118,7 +118,7 @@ class SimpleModelParams:
         inertia_hip = float(trunk.inertia[1, 1] + trunk.mass * (lever[0] ** 2 + lever[2] ** 2))
         hip = robot.hip
         return cls(
-            mass=float(robot.mass),
+            mass=float(robot.mass_above_ankle),
             com_height=float(com[2] - robot.sole_z),
             toe_x=float(robot.toe_x),
             heel_x=float(robot.heel_x),

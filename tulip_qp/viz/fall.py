@@ -115,7 +115,7 @@ def tipping_motion(
         forward = icp_x >= robot.foot_middle_x
         pivot_x = robot.toe_x if forward else robot.heel_x
         pivot = np.array([pivot_x, 0.0, robot.sole_z])
-        mass = robot.mass
+        mass = robot.mass_above_ankle
         pin.ccrba(model, data, q, v)
     else:
         model = robot.floating_model

@@ -438,7 +438,7 @@ def _draw_run(
         overlay_states=overlay_states,
         tipping=tipping,
         end_time=float(log.t[-1]),
-        weight=float((robot.mass + robot.foot_mass) * robot.gravity),
+        weight=float((robot.mass_above_ankle + robot.foot_mass) * robot.gravity),
         ghost=ghost,
         traces=traces,
         sole=sole,

@@ -68,12 +68,12 @@ class IcpMomentumTask:
         self.icp_desired = icp_desired
         self.icp_gain = icp_gain
         self.vertical_damping = vertical_damping
-        self.mass, self.gravity, self.sole_z = robot.mass, robot.gravity, robot.sole_z
-        self.carried = (robot.mass + robot.foot_mass) * robot.gravity / robot.mass
+        self.mass, self.gravity, self.sole_z = robot.mass_above_ankle, robot.gravity, robot.sole_z
+        self.carried = (robot.mass_above_ankle + robot.foot_mass) * robot.gravity / robot.mass_above_ankle
         self.A = np.zeros((2, layout.nx))
         for point in range(2):
-            self.A[0, layout.force(point, 0)] = layout.force_unit / robot.mass
-            self.A[1, layout.force(point, 1)] = layout.force_unit / robot.mass
+            self.A[0, layout.force(point, 0)] = layout.force_unit / robot.mass_above_ankle
+            self.A[1, layout.force(point, 1)] = layout.force_unit / robot.mass_above_ankle
         self.b = np.zeros(2)
         self.weights = np.array([weight, vertical_weight])
         self.last_icp = math.nan

@@ -54,7 +54,7 @@ class RegularizationTask:
         self.bind()
         for column, joint in enumerate(stop_joints):
             self.A[2 * nq + column, nq + column] = 1.0 / robot.effort_limit[joint]
-        split = layout.force_unit / (robot.mass * robot.gravity)
+        split = layout.force_unit / (robot.mass_above_ankle * robot.gravity)
         self.A[-1, layout.force(0, 0)], self.A[-1, layout.force(1, 0)] = split, -split
         self.b = np.zeros(len(self.A))
         self.weights = np.array(
