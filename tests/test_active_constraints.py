@@ -59,7 +59,7 @@ def test_cop_at_toe_means_the_heel_carries_its_minimum(dipm):
     controller = make_controller("qp-ankle", dipm)
     simulator = Simulator(dipm)
     q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
-    minimum = controller.gains.contact_force_minimum
+    minimum = controller.gains.min_edge_force
     heel = controller.layout.force(0, 1)
     steps = []
 

@@ -253,7 +253,7 @@ class MpcController:
         the 1 kHz QP's model is worst at: it holds a joint on its mechanical stop as rigid
         (:mod:`tulip_qp.qp.constraints.knee_stop`), while the stop is a stiff spring-damper that must
         move to change its torque, so the wrench of a torque step differs from the QP's (the CoP
-        by 2 mm on TULip at 5.5 N s, beyond the 1 mm the contact-force minimum leaves, and the
+        by 2 mm on TULip at 5.5 N s, beyond the 1 mm the least edge force leaves, and the
         plant clipped the ankle). The reference therefore adds the decaying difference
         ``Delta (1 - s / T_b)`` for ``s < T_b`` after the switch, integrated into ``v_r`` and ``q_r``
         so the reference stays a motion (``v_r += Delta (s - s^2 / (2 T_b))``,

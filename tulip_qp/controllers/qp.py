@@ -239,7 +239,7 @@ class QpController:
         self.momentum = next((task for task in all_tasks if isinstance(task, IcpMomentumTask)), None)
         if extra_tasks is not None:
             all_tasks.extend(extra_tasks(layout))
-        self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum, gains.hold_margin, stops)
+        self.contact_forces = ContactForceConstraint(layout, gains.min_edge_force, gains.hold_margin, stops)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = default_constraints(robot, layout, gains, stops, self.torque_rate)
@@ -352,7 +352,7 @@ class QpController:
 
     def _mode(self, heel_z: float, toe_z: float, x: np.ndarray) -> str:
         """``"lunge"`` if heel or toe is at its least force (N) and the hip accelerates, else ``"ankle"``."""
-        floor = self.gains.contact_force_minimum + self.gains.saturation_tolerance * (heel_z + toe_z)
+        floor = self.gains.min_edge_force + self.gains.saturation_tolerance * (heel_z + toe_z)
         saturated = heel_z <= floor or toe_z <= floor
         hip_used = abs(x[self.robot.hip]) > self.gains.lunge_acceleration
         return "lunge" if saturated and hip_used else "ankle"

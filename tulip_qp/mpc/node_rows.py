@@ -54,7 +54,7 @@ class NodeRows:
         Indices in q of the joints the plan moves; the others are held at their position.
     torque_joints
         Indices in q of the joints with a torque row (those without a mechanical stop).
-    contact_force_minimum, min_normal_force
+    min_edge_force, min_normal_force
         ``f_min`` at heel and toe and ``F_min`` for F_z (N).
     friction
         ``mu'``, the friction coefficient the plan may use (-).
@@ -67,7 +67,7 @@ class NodeRows:
         robot: Robot,
         planned: list[int],
         torque_joints: list[int],
-        contact_force_minimum: float,
+        min_edge_force: float,
         min_normal_force: float,
         friction: float,
         nodes: int,
@@ -93,9 +93,7 @@ class NodeRows:
         self.rows = len(wrench_map)
         effort = robot.effort_limit[torque_joints]
         inf = np.inf
-        self.lower = np.concatenate(
-            [-effort, [contact_force_minimum, contact_force_minimum, -inf, -inf, min_normal_force]]
-        )
+        self.lower = np.concatenate([-effort, [min_edge_force, min_edge_force, -inf, -inf, min_normal_force]])
         self.upper = np.concatenate([effort, [inf, inf, 0.0, 0.0, inf]])
         self._values = (np.zeros(model.nv), np.zeros(model.nv), np.zeros(model.nv))
         self._configuration = np.zeros((nodes, model.nv))

@@ -19,7 +19,7 @@ CoP at ``omega``, about 4 /s), so the early intervals decide what the plan can c
 fine part spans about ``1 / omega``. Measured (tests/test_mpc.py's pushed state, the ankle at rest
 above the foot): the uniform 20 ms grid captured ICPs up to 0 (dipm) / 1 mm (tulip) beyond the
 ankle's reach, this grid 1.5 / 2.5 mm, with as many variables. Longer horizons capture less, not
-more: every margin of the plan (the CoP inset of the contact-force minimum, the range and ICP
+more: every margin of the plan (the CoP inset of the least edge force, the range and ICP
 insets) is a CoP loss the ICP amplifies by ``exp(omega T)``; from the bound's own state after the push
 (``results/bounds``, 0.16 s) with the QP's margins the terminal ICP's slack was 21 mm on a uniform
 0.8 s grid and 244 mm on a uniform 1.5 s one (the first plan of a long uniform horizon from rest
@@ -124,7 +124,7 @@ class PlanSettings:
         Linear (per m) and quadratic (per m^2) cost of the terminal slack (module docstring).
     rest_scale : float
         Metres of ICP a terminal rate of 1 rad/s costs as much as (m s / rad).
-    contact_force_minimum, min_normal_force : float
+    min_edge_force, min_normal_force : float
         Least normal force at heel and toe, and least F_z (N).
     friction : float
         Friction coefficient the plan may use (-).
@@ -146,7 +146,7 @@ class PlanSettings:
     slack_penalty: float = 1e4
     slack_weight: float = 1e4
     rest_scale: float = 0.1
-    contact_force_minimum: float = 2.0
+    min_edge_force: float = 2.0
     min_normal_force: float = 20.0
     friction: float = 0.6
 
@@ -235,7 +235,7 @@ class BalancePlanner:
         self.h = h
         self.times = np.concatenate([[0.0], np.cumsum(h)])
         self.node = NodeRows(
-            robot, self.planned, torque_joints, s.contact_force_minimum, s.min_normal_force, s.friction, 2 * N
+            robot, self.planned, torque_joints, s.min_edge_force, s.min_normal_force, s.friction, 2 * N
         )
         m = self.node.rows
         # condensing coefficients: q_k = q_0 + t_k v_0 + sum_j C[k, j] a_j, v_k = v_0 + sum_j D[k, j] a_j,

@@ -37,7 +37,7 @@ class QpSettings:
         The dominant hip lock of ``qp-ankle``.
     acceleration_weight, torque_weight, stop_weight, force_split_weight : float
         Regularisation: accelerations, torques / effort, stop torques / effort, heel-toe split of F_x.
-    contact_force_minimum : float
+    min_edge_force : float
         Least normal force at heel and at toe (N): the CoP condition.
     min_normal_force : float
         Least total F_z (N).
@@ -93,7 +93,7 @@ class QpSettings:
     torque_weight: float = 1e-4
     stop_weight: float = 1e-1
     force_split_weight: float = 1e-3
-    contact_force_minimum: float = 1.0
+    min_edge_force: float = 1.0
     min_normal_force: float = 10.0
     hold_margin: bool = False
     mu: float = 0.7
