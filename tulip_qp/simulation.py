@@ -278,28 +278,10 @@ class Simulator:
         Raises ``ValueError`` if the initial state is not finite or has the
         wrong size; nothing raises inside the loop.
         """
-        robot, config, plant = self.robot, self.config, self.plant
-        q = np.array(q0, dtype=float)
-        v = np.zeros(robot.nq) if v0 is None else np.array(v0, dtype=float)
-        for name, value in (("q0", q), ("v0", v)):
-            if value.shape != (robot.nq,):
-                raise ValueError(f"{name} must have {robot.nq} entries, got shape {value.shape}")
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} is not finite: {value}")
+        robot, config, plant, actuators = self.robot, self.config, self.plant, self.actuators
+        q, v = self._initial_state(q0, v0)
         applicator = PushApplicator(robot, push)
-        plant.reset(q, v, push)
-        controller.reset()
-        actuators, sensing = self.actuators, self.sensing
-        # the actuators start holding the robot still: the joints' static torques less the stops' share
-        static = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q) - self.stop_torque(q, 0 * v)
-        actuators.reset(np.clip(static, -robot.effort_limit, robot.effort_limit))
-        sensing.reset(q, v)
-        # a series-elastic actuator measures its spring torque; the controller then needs it (an
-        # ideal actuator applies what was sent, which the controller knows)
-        feedback = config.actuator != "ideal"
-        if hasattr(push, "reset"):  # the disturbance rod: its impact position is the push point at rest
-            foot_q, foot_v = plant.foot_state()
-            push.reset(float(self._kinematics(foot_q, foot_v, q, v, applicator)[3][0]))
+        self._reset(controller, push, applicator, q, v)
         end_time = push.end_time + config.settle_time if duration is None else duration
         steps = int(round(end_time / config.dt)) + 1
         log = empty_log(steps, robot.nq)
@@ -312,90 +294,149 @@ class Simulator:
             t = k * config.dt
             q, v = plant.joint_state()
             foot_q, foot_v = plant.foot_state()
-            q_seen, v_seen = sensing.measure(t, q, v)
-            options = {"foot": (foot_q, foot_v)} if plant.free_foot else {}
-            if feedback:
-                options["torque"] = sensing.torque(actuators.torque, actuators.torque_resolution)
-            try:
-                raw = controller(q_seen, v_seen, **options)
-                command = np.asarray(raw, dtype=float)
-                if command.shape != (robot.nq,) or not math.isfinite(float(command.sum())):
-                    raise ValueError("controller returned a non-finite torque")
-            except Exception:  # noqa: BLE001 - a controller bug must not stop the run; it is logged
-                command = np.zeros(robot.nq)
-                log["solver_failed"][k] = True
-            status = getattr(controller, "status", None)
+            command = self._command(controller, t, q, v, foot_q, foot_v, log, k)
             limited = np.minimum(np.maximum(command, -robot.effort_limit), robot.effort_limit)
             # beyond the effort by more than a QP solver's tolerance (1e-6 N m)
             log["torque_saturated"][k] = bool(np.any(np.abs(command - limited) > TORQUE_TOLERANCE))
-            com, com_velocity, hip, push_point, sole_height = self._kinematics(foot_q, foot_v, q, v, applicator)
+            kinematics = self._kinematics(foot_q, foot_v, q, v, applicator)
+            hip, push_point = kinematics[2], kinematics[3]
             hip_height0 = hip[1] if hip_height0 is None else hip_height0
             if hasattr(push, "update"):
                 push.update(t, float(push_point[0]), self._push_point_velocity(applicator), config.dt)
             report = plant.step(actuators.step(limited, v, config.dt), t)
-            wrench = report.wrench
-            origin = foot_q[0]  # logged positions are relative to the foot, as the thesis's
-            log["t"][k] = t
-            log["q"][k], log["v"][k] = q, v
-            log["foot_q"][k], log["foot_v"][k] = foot_q, foot_v
-            log["tau_command"][k], log["tau_applied"][k] = command, report.tau_applied
-            log["wrench"][k] = wrench
-            log["contact_forces"][k] = report.contact_forces
-            log["sole_height"][k] = sole_height
-            log["com"][k] = com[0] - origin, com[1]
-            log["com_velocity"][k] = com_velocity
-            log["icp"][k] = icp(com[0], com_velocity[0], omega(com[1] - robot.sole_z, robot.gravity)) - origin
-            log["cop"][k] = cop_from_wrench(wrench, robot.sole_z) - origin
-            log["cop_desired"][k] = status.desired_cop if status is not None else math.nan
-            log["mode"][k] = MODES.index(status.mode) if status is not None and status.mode in MODES else 0
-            log["solver_failed"][k] |= bool(status.solver_failed) if status is not None else False
-            log["active"][k] = getattr(status, "active", 0)
-            preview = getattr(controller, "preview", None)
-            if preview is not None:
-                log["plan_q"][k] = preview
-            log["push_force"][k] = push.force(t)
-            log["push_point"][k] = push_point[0] - origin, push_point[1]
-            log["ankle_saturated"][k] = report.ankle_saturated
-            log["cop_excess"][k] = report.cop_excess
-            log["edge_force_min"][k] = (
-                report.contact_forces[1::2] if report.edge_force_min is None else report.edge_force_min
-            )
-            log["lift_off"][k] = wrench[1] <= 0.0
-            log["slipping"][k] = _slipping(wrench, config.friction)
-            outcome = self._fall(q, log["com"][k], wrench, foot_q, hip[1], hip_height0, t)
+            self._record(log, k, t, (q, v, foot_q, foot_v), command, report, kinematics, controller, push)
+            outcome = self._fall(q, log["com"][k], report.wrench, foot_q, hip[1], hip_height0, t)
             if outcome is not None:
                 break
             if decisive and t >= push.end_time:
-                if not self._settled(log, k, icp_desired):
-                    settled_since = math.inf
-                elif t - min(settled_since, t) >= config.settled_hold - 1e-9:
-                    error = abs(log["icp"][k] - icp_desired)
-                    reason = f"settled: ICP {error * 100:.1f} cm from desired, at rest since t = {settled_since:.2f} s"
-                    outcome = Outcome(True, f"{reason} (decided at t = {t:.2f} s)", t)
+                settled_since, outcome = self._settling(log, k, t, icp_desired, settled_since)
+                if outcome is not None:
                     break
-                else:
-                    settled_since = min(settled_since, t)
             q_next, v_next = plant.joint_state()
             if not math.isfinite(float(q_next.sum() + v_next.sum())):
                 outcome = Outcome(False, "state became non-finite", t, True)
                 break
         count = k + 1
         if outcome is None:
-            error = abs(log["icp"][count - 1] - icp_desired)
-            recovered = bool(error <= config.icp_tolerance)
-            reason = (
-                f"ICP {error * 100:.1f} cm from desired at t = {log['t'][count - 1]:.2f} s"
-                if recovered
-                else f"ICP still {error * 100:.1f} cm from desired at t = {log['t'][count - 1]:.2f} s"
-            )
-            outcome = Outcome(recovered, reason, float(log["t"][count - 1]))
+            outcome = self._outcome_at_end(log, count, icp_desired)
         trimmed = {name: value[:count] for name, value in log.items()}
-        meta = {
+        return RunLog(meta=self._meta(controller, push, outcome, icp_desired), **trimmed)
+
+    def _initial_state(self, q0: np.ndarray, v0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """``(q0, v0)`` as float arrays (v0 None: at rest); ``ValueError`` if of the wrong size or not finite."""
+        nq = self.robot.nq
+        q = np.array(q0, dtype=float)
+        v = np.zeros(nq) if v0 is None else np.array(v0, dtype=float)
+        for name, value in (("q0", q), ("v0", v)):
+            if value.shape != (nq,):
+                raise ValueError(f"{name} must have {nq} entries, got shape {value.shape}")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} is not finite: {value}")
+        return q, v
+
+    def _reset(self, controller, push: GaussianPush, applicator: PushApplicator, q: np.ndarray, v: np.ndarray) -> None:
+        """Put the plant, the controller, the actuators, the sensing and a rod at the start of a run at (q, v)."""
+        robot, plant = self.robot, self.plant
+        plant.reset(q, v, push)
+        controller.reset()
+        # the actuators start holding the robot still: the joints' static torques less the stops' share
+        static = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q) - self.stop_torque(q, 0 * v)
+        self.actuators.reset(np.clip(static, -robot.effort_limit, robot.effort_limit))
+        self.sensing.reset(q, v)
+        if hasattr(push, "reset"):  # the disturbance rod: its impact position is the push point at rest
+            foot_q, foot_v = plant.foot_state()
+            push.reset(float(self._kinematics(foot_q, foot_v, q, v, applicator)[3][0]))
+
+    def _command(self, controller, t: float, q, v, foot_q, foot_v, log: dict, k: int) -> np.ndarray:
+        """The controller's torques at step ``k`` from what the sensing shows it; zeros, and the step
+        logged as a failed solve, if it raises or returns a wrong or non-finite torque."""
+        sensing, actuators = self.sensing, self.actuators
+        q_seen, v_seen = sensing.measure(t, q, v)
+        options = {"foot": (foot_q, foot_v)} if self.plant.free_foot else {}
+        # a series-elastic actuator measures its spring torque; the controller then needs it (an
+        # ideal actuator applies what was sent, which the controller knows)
+        if self.config.actuator != "ideal":
+            options["torque"] = sensing.torque(actuators.torque, actuators.torque_resolution)
+        try:
+            raw = controller(q_seen, v_seen, **options)
+            command = np.asarray(raw, dtype=float)
+            if command.shape != (self.robot.nq,) or not math.isfinite(float(command.sum())):
+                raise ValueError("controller returned a non-finite torque")
+        except Exception:  # noqa: BLE001 - a controller bug must not stop the run; it is logged
+            command = np.zeros(self.robot.nq)
+            log["solver_failed"][k] = True
+        return command
+
+    def _record(self, log: dict, k: int, t: float, state, command, report, kinematics, controller, push) -> None:
+        """Step ``k`` into ``log``: the joint and foot ``state`` (q, v, foot q, foot v), the torques, the
+        plant's ``report``, the :meth:`_kinematics`, the controller's status and the push."""
+        robot = self.robot
+        q, v, foot_q, foot_v = state
+        com, com_velocity, _, push_point, sole_height = kinematics
+        status = getattr(controller, "status", None)
+        wrench = report.wrench
+        origin = foot_q[0]  # logged positions are relative to the foot, as the thesis's
+        log["t"][k] = t
+        log["q"][k], log["v"][k] = q, v
+        log["foot_q"][k], log["foot_v"][k] = foot_q, foot_v
+        log["tau_command"][k], log["tau_applied"][k] = command, report.tau_applied
+        log["wrench"][k] = wrench
+        log["contact_forces"][k] = report.contact_forces
+        log["sole_height"][k] = sole_height
+        log["com"][k] = com[0] - origin, com[1]
+        log["com_velocity"][k] = com_velocity
+        log["icp"][k] = icp(com[0], com_velocity[0], omega(com[1] - robot.sole_z, robot.gravity)) - origin
+        log["cop"][k] = cop_from_wrench(wrench, robot.sole_z) - origin
+        log["cop_desired"][k] = status.desired_cop if status is not None else math.nan
+        log["mode"][k] = MODES.index(status.mode) if status is not None and status.mode in MODES else 0
+        log["solver_failed"][k] |= bool(status.solver_failed) if status is not None else False
+        log["active"][k] = getattr(status, "active", 0)
+        preview = getattr(controller, "preview", None)
+        if preview is not None:
+            log["plan_q"][k] = preview
+        log["push_force"][k] = push.force(t)
+        log["push_point"][k] = push_point[0] - origin, push_point[1]
+        log["ankle_saturated"][k] = report.ankle_saturated
+        log["cop_excess"][k] = report.cop_excess
+        log["edge_force_min"][k] = (
+            report.contact_forces[1::2] if report.edge_force_min is None else report.edge_force_min
+        )
+        log["lift_off"][k] = wrench[1] <= 0.0
+        log["slipping"][k] = _slipping(wrench, self.config.friction)
+
+    def _settling(
+        self, log: dict, k: int, t: float, icp_desired: float, settled_since: float
+    ) -> tuple[float, Outcome | None]:
+        """A decisive run after the push: since when it has stood settled, and its outcome once it has
+        stood so for ``settled_hold`` (None before)."""
+        if not self._settled(log, k, icp_desired):
+            return math.inf, None
+        if t - min(settled_since, t) >= self.config.settled_hold - 1e-9:
+            error = abs(log["icp"][k] - icp_desired)
+            reason = f"settled: ICP {error * 100:.1f} cm from desired, at rest since t = {settled_since:.2f} s"
+            return settled_since, Outcome(True, f"{reason} (decided at t = {t:.2f} s)", t)
+        return min(settled_since, t), None
+
+    def _outcome_at_end(self, log: dict, count: int, icp_desired: float) -> Outcome:
+        """The outcome of a run that neither fell nor settled: recovered if its last ICP is within tolerance."""
+        error = abs(log["icp"][count - 1] - icp_desired)
+        recovered = bool(error <= self.config.icp_tolerance)
+        reason = (
+            f"ICP {error * 100:.1f} cm from desired at t = {log['t'][count - 1]:.2f} s"
+            if recovered
+            else f"ICP still {error * 100:.1f} cm from desired at t = {log['t'][count - 1]:.2f} s"
+        )
+        return Outcome(recovered, reason, float(log["t"][count - 1]))
+
+    def _meta(self, controller, push: GaussianPush, outcome: Outcome, icp_desired: float) -> dict:
+        """The run log's ``meta``: the robot, the controller, the push, the settings and the outcome."""
+        robot = self.robot
+        return {
             "model": str(robot.path),
             "model_name": robot.name,
             "controller": getattr(controller, "name", type(controller).__name__),
             "push": push.describe() if hasattr(push, "describe") else {**asdict(push), "impulse": push.impulse},
-            "config": asdict(config),
+            "config": asdict(self.config),
             "outcome": asdict(outcome),
             "joint_names": robot.joint_names,
             "hip_index": robot.hip,
@@ -407,7 +448,6 @@ class Simulator:
             "icp_desired": float(icp_desired),
             "constraint_names": list(getattr(controller, "constraint_names", ())),
         }
-        return RunLog(meta=meta, **trimmed)
 
     def _kinematics(self, foot_q, foot_v, q, v, applicator: PushApplicator):
         """World CoM [x, z] and velocity of the bodies above the foot, hip [x, z], push point, sole heights."""
