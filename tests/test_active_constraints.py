@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from wrapped_controller import WrappedController
 
-from tulip_qp.active_constraints import intervals, limited_by
 from tulip_qp.controllers import make_controller
+from tulip_qp.explain.active_constraints import intervals, limited_by
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import GaussianPush
 from tulip_qp.run_log import RunLog
@@ -59,7 +59,7 @@ def test_cop_at_toe_means_the_heel_carries_its_minimum(dipm):
     controller = make_controller("qp-ankle", dipm)
     simulator = Simulator(dipm)
     q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
-    minimum = controller.gains.contact_force_minimum
+    minimum = controller.gains.min_edge_force
     heel = controller.layout.force(0, 1)
     steps = []
 

@@ -37,12 +37,12 @@ from tulip_qp.validation import check_number
 ROD_MAXIMUM = {"rod": 10.0}
 #: Modules that add their own subcommands through ``register(subparsers)``.
 PLUGINS = (
-    "tulip_qp.simple_models_cli",
+    "tulip_qp.simple_models.cli",
     "tulip_qp.viz.cli",
-    "tulip_qp.experiment",
+    "tulip_qp.experiment.cli",
     "tulip_qp.optimal.cli",
     "tulip_qp.atlas.cli",
-    "tulip_qp.explain_cli",
+    "tulip_qp.explain.cli",
     "tulip_qp.compare",
 )
 
@@ -357,7 +357,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     info = {
         "name": robot.name,
         "urdf": str(robot.path),
-        "mass_kg": robot.mass,
+        "mass_kg": robot.mass_above_ankle,
         "joints": robot.joint_names,
         "lower_rad": robot.lower.tolist(),
         "upper_rad": robot.upper.tolist(),

@@ -31,7 +31,7 @@ Objective (:mod:`tulip_qp.qp.tasks`), weights in (m/s^2)^-2 or (rad/s^2)^-2
 
 ``qp-ankle`` adds a dominant-weight hip lock (posture PD on the hip, weight
 ``hip_lock_weight`` >> ``w_lin``), the QP twin of the VMC's ankle strategy.
-Every number is a field of :class:`tulip_qp.qp.settings.QpGains`.
+Every number is a field of :class:`tulip_qp.qp.settings.QpSettings`.
 
 These tasks are :func:`default_tasks`; as in pink or TSID, a caller may compose the QP from its
 own (``QpController(..., tasks=builder)``, ``builder(controller)`` returning the task list, e.g.
@@ -62,9 +62,9 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.capture import cop_from_wrench
 from tulip_qp.controllers.base import ControllerStatus, FootState
+from tulip_qp.explain.active_constraints import active_mask, label_bits, names_of
 from tulip_qp.model import Robot
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp.constraints import (
@@ -80,7 +80,7 @@ from tulip_qp.qp.constraints import (
 from tulip_qp.qp.estimator import JointVelocityEstimator
 from tulip_qp.qp.observer import MomentumObserver
 from tulip_qp.qp.problem import QpLayout, QpProblem
-from tulip_qp.qp.settings import QpGains
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.qp.solver import QpSolution, QpSolver
 from tulip_qp.qp.state import StepState
 from tulip_qp.qp.tasks import IcpMomentumTask, PostureTask, RegularizationTask, TrunkOrientationTask
@@ -160,7 +160,7 @@ def default_tasks(controller: QpController) -> list:
 
 
 def default_constraints(
-    robot: Robot, layout: QpLayout, gains: QpGains, stops: tuple[int, ...], reach: TorqueRateConstraint | None
+    robot: Robot, layout: QpLayout, gains: QpSettings, stops: tuple[int, ...], reach: TorqueRateConstraint | None
 ) -> list:
     """The hard constraints filled from the step's state (module docstring): the foot's equations of
     motion, the knee-stop rows, the least normal force, friction and the torque limits (``reach``:
@@ -187,7 +187,7 @@ class QpController:
     hip_locked
         True for ``qp-ankle`` (dominant hip lock), False for ``qp``.
     gains
-        Every weight, gain and option (:class:`QpGains`); default ``QpGains()``.
+        Every weight, gain and option (:class:`QpSettings`); default ``QpSettings()``.
     solver
         QP backend name (:func:`tulip_qp.qp.solver.available_backends`).
     dt
@@ -207,14 +207,14 @@ class QpController:
         self,
         robot: Robot,
         hip_locked: bool,
-        gains: QpGains | None = None,
+        gains: QpSettings | None = None,
         solver: str = "daqp",
         dt: float = 1e-3,
         strict: bool = False,
         extra_tasks: Callable[[QpLayout], list] | None = None,
         tasks: TaskBuilder | None = None,
     ) -> None:
-        gains = QpGains() if gains is None else gains
+        gains = QpSettings() if gains is None else gains
         self.robot = robot
         self.gains = gains
         self.hip_locked = hip_locked
@@ -225,7 +225,7 @@ class QpController:
         self.data = robot.data()
         stops = tuple(i for i, name in enumerate(robot.joint_names) if name in gains.stop_joints)
         self.stop_joints = stops
-        self.layout = layout = QpLayout(robot.nq, len(stops), robot.mass * robot.gravity)
+        self.layout = layout = QpLayout(robot.nq, len(stops), robot.mass_above_ankle * robot.gravity)
         self.state = StepState(robot, stops, gains.stop_band)
         self.observer = (
             MomentumObserver(robot, dt, gains.observer_bandwidth, gains.observer_tolerance)
@@ -239,7 +239,7 @@ class QpController:
         self.momentum = next((task for task in all_tasks if isinstance(task, IcpMomentumTask)), None)
         if extra_tasks is not None:
             all_tasks.extend(extra_tasks(layout))
-        self.contact_forces = ContactForceConstraint(layout, gains.contact_force_minimum, gains.hold_margin, stops)
+        self.contact_forces = ContactForceConstraint(layout, gains.min_edge_force, gains.hold_margin, stops)
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = default_constraints(robot, layout, gains, stops, self.torque_rate)
@@ -352,7 +352,7 @@ class QpController:
 
     def _mode(self, heel_z: float, toe_z: float, x: np.ndarray) -> str:
         """``"lunge"`` if heel or toe is at its least force (N) and the hip accelerates, else ``"ankle"``."""
-        floor = self.gains.contact_force_minimum + self.gains.saturation_tolerance * (heel_z + toe_z)
+        floor = self.gains.min_edge_force + self.gains.saturation_tolerance * (heel_z + toe_z)
         saturated = heel_z <= floor or toe_z <= floor
         hip_used = abs(x[self.robot.hip]) > self.gains.lunge_acceleration
         return "lunge" if saturated and hip_used else "ankle"
