@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from tulip_qp import sweep
 from tulip_qp.limit_cache import stored_bracket
+from tulip_qp.push import DEFAULT_SIGMA
 from tulip_qp.search import GUARDS, BracketSearch
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, format_table, largest_impulse, write_csv, write_json
@@ -89,6 +90,17 @@ def test_search_from_the_estimate_finds_the_edge(monkeypatch):
     assert result.monotonic
     assert result.thesis_Ns == 7.82
     assert result.runs == len(Threshold.calls) == result.checks["steps"]
+
+
+def test_the_thesis_column_is_only_for_the_thesis_simulation():
+    """Table 7-3 was simulated on the DIPM's fixed foot, pushed forward at the trunk's CoM: no other row gets
+    it, in either engine."""
+    from tulip_qp.thesis import table_7_3_reference
+
+    thesis = ("dipm", "vmc-ankle", "fixed", "push", 1, DEFAULT_SIGMA)
+    assert table_7_3_reference(*thesis) == 7.82
+    for index, other in enumerate(("tulip", "qp", "foot", 0.2, -1, 2 * DEFAULT_SIGMA)):
+        assert table_7_3_reference(*thesis[:index], other, *thesis[index + 1 :]) is None
 
 
 def test_a_stored_result_is_verified_at_both_ends(monkeypatch, tmp_path):

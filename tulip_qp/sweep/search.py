@@ -16,7 +16,7 @@ from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep.checks import add_up, significant
 from tulip_qp.sweep.job import SweepJob
 from tulip_qp.sweep.result import SweepResult, caveat_of
-from tulip_qp.thesis import THESIS_TABLE_7_3
+from tulip_qp.thesis import table_7_3_reference
 
 
 class Search:
@@ -95,7 +95,14 @@ class Search:
             first_fall_Ns=round(delivered[high], 4) if math.isfinite(high) else math.inf,
             runs=len(path),
             fall_reason=reason or f"never fell up to the largest impulse tried, {job.maximum:g} N s",
-            thesis_Ns=THESIS_TABLE_7_3.get(job.controller) if job.model == "dipm" else None,
+            thesis_Ns=table_7_3_reference(
+                job.model,
+                job.controller,
+                job.config.contact,
+                job.push_frame,
+                job.direction,
+                job.sigma,
+            ),
             contact=job.config.contact,
             engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
