@@ -180,6 +180,23 @@ def test_holds_still_at_rest(hip_locked):
     assert controller.plan_count == (len(log.t) - 1) // controller.period_steps + 1  # one at every period's step
 
 
+def test_stands_on_a_light_foot_on_a_stiff_floor_with_ideal_torque_sources():
+    """The ankle is tracked as the leg's angle to the ground: measured from a 0.3 kg foot on 2e5 N/m
+    edges, the foot's own pitch rate made the ankle torque alternate between the CoP's ends at every
+    1 kHz step (2.5 rad/s of foot rate) until the robot fell."""
+    from tulip_qp.simulation import SimulationConfig
+
+    robot = ROBOTS["dipm"]
+    controller = MpcController(robot, False)
+    config = SimulationConfig(contact="foot", contact_model="compliant", contact_stiffness=2e5)
+    simulator = Simulator(robot, config)
+    q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
+    log = simulator.run(controller, GaussianPush(0.0), q0, duration=0.3)
+    assert not log.outcome.fell
+    assert np.abs(log.foot_v[50:, 2]).max() < 0.01  # rad/s: no chatter
+    assert np.abs(np.diff(log.tau_command[50:, robot.ankle])).max() < 0.1  # N m per step
+
+
 def test_failed_plans_fall_back_without_raising(monkeypatch):
     """With every plan failing, nothing raises, every plan is counted as failed, the QP runs on its own ICP
     task (the same torques as ``qp``) and ``status.solver_failed`` stays the 1 kHz QP's."""

@@ -168,7 +168,13 @@ class MpcController:
 
         def tracking_task(layout) -> list:
             self.tracking = PlanTrackingTask(
-                layout, planned, settings.tracking_weight, settings.tracking_stiffness, settings.tracking_damping
+                layout,
+                planned,
+                settings.tracking_weight,
+                settings.tracking_stiffness,
+                settings.tracking_damping,
+                robot.ankle,
+                robot.pitch_sign(robot.ankle),
             )
             return [self.tracking]
 
@@ -223,7 +229,7 @@ class MpcController:
         else:
             reference = self.reference(step)
             self.last_acceleration = reference[2]
-            self.tracking.set_reference(*reference)
+            self.tracking.set_reference(*reference, foot_pitch=self.plan.foot_pitch)
         tau = self.qp(q, v, foot, torque)
         self.status = self.qp.status
         observer, threshold = self.qp.observer, self.settings.detection_force

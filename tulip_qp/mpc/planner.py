@@ -188,6 +188,7 @@ class Plan:
     a: np.ndarray
     times: np.ndarray
     multipliers: np.ndarray | None = None
+    foot_pitch: float = 0.0  # the foot's pitch (rad about +y) the plan holds, from which it measures the ankle
 
     def reference(self, elapsed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, v, a)`` of the plan ``elapsed`` seconds after its start; at rest at its end after the horizon."""
@@ -349,6 +350,8 @@ class BalancePlanner:
                 break
             plan, guess = step, step.a[:, self.planned]
         self.guess = self.shift(guess)
+        if plan is not None:
+            plan.foot_pitch = float(self.node.foot[2])
         return plan
 
     def shift(self, accelerations: np.ndarray) -> np.ndarray:

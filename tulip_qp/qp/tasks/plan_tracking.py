@@ -9,6 +9,18 @@ the feedforward acceleration of the plan and a PD on the plan's error (computed-
 Weighted above the QP's ICP task, it sets the motion while a plan is active; the QP's hard rows
 (CoP, friction, torque, joint range) still decide what is done. Without a plan its rows are zero
 (:meth:`PlanTrackingTask.clear`) and the QP's own tasks act alone.
+
+The ankle is tracked as the leg's angle to the ground. The plan holds the foot still at the pitch
+it had at the plan's start, and measures the ankle from that foot; a foot that pitches by ``p``
+(about +y, rate ``p'``) turns the leg as the ankle angle ``q - s p`` on a flat foot would (``s``
+the ankle's :meth:`tulip_qp.model.Robot.pitch_sign`). So the ankle's errors are
+
+    (q_r - s p_r) - (q - s p),   v_r - (v - s p'),
+
+with ``p_r`` the plan's foot pitch. Measured from the foot alone, a light foot on a stiff floor
+put its own pitch rate into the ankle's damping term with the whole leg's inertia behind it, and
+the ankle torque alternated between the CoP's two ends from one 1 kHz step to the next
+(``python examples/compliant_floor_chatter.py``). On the fixed foot ``p = p_r = 0``.
 """
 
 from __future__ import annotations
@@ -32,22 +44,37 @@ class PlanTrackingTask:
         Task weight (per (rad/s^2)^2).
     stiffness, damping
         K_p (1/s^2) and K_d (1/s).
+    ankle, pitch_sign
+        Index of the ankle in q and its pitch sign ``s`` (module docstring).
     """
 
     name = "plan_tracking"
 
-    def __init__(self, layout: QpLayout, joints: list[int], weight: float, stiffness: float, damping: float) -> None:
+    def __init__(
+        self,
+        layout: QpLayout,
+        joints: list[int],
+        weight: float,
+        stiffness: float,
+        damping: float,
+        ankle: int = 0,
+        pitch_sign: float = 1.0,
+    ) -> None:
         self.joints = list(joints)
         self.stiffness = stiffness
         self.damping = damping
+        self.ankle, self.pitch_sign = ankle, pitch_sign
         self.A = np.zeros((len(self.joints), layout.nx))
         self.b = np.zeros(len(self.joints))
         self.weights = np.full(len(self.joints), weight)
         self.reference: tuple[list[float], list[float], list[float]] | None = None
+        self.foot_pitch = 0.0
 
-    def set_reference(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
-        """The plan's ``(q_r, v_r, a_r)`` of this step (rad, rad/s, rad/s^2; all joints)."""
+    def set_reference(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, foot_pitch: float = 0.0) -> None:
+        """The plan's ``(q_r, v_r, a_r)`` of this step (rad, rad/s, rad/s^2; all joints) and the foot
+        pitch ``p_r`` (rad) the plan holds."""
         self.reference = (q.tolist(), v.tolist(), a.tolist())
+        self.foot_pitch = float(foot_pitch)
 
     def clear(self) -> None:
         """No plan: the rows become zero."""
@@ -63,7 +90,10 @@ class PlanTrackingTask:
         q, v = state.q_values, state.v_values
         for row, joint in enumerate(self.joints):
             self.A[row, joint] = 1.0
-            self.b[row] = (
-                a_ref[joint] + self.stiffness * (q_ref[joint] - q[joint]) + self.damping * (v_ref[joint] - v[joint])
-            )
+            position_error, velocity_error = q_ref[joint] - q[joint], v_ref[joint] - v[joint]
+            if joint == self.ankle:  # the leg's angle to the ground (module docstring)
+                sign = self.pitch_sign
+                position_error += sign * (float(state.foot_q[2]) - self.foot_pitch)
+                velocity_error += sign * float(state.foot_v[2])
+            self.b[row] = a_ref[joint] + self.stiffness * position_error + self.damping * velocity_error
         return self.A, self.b
