@@ -289,8 +289,12 @@ class MpcController:
             acceleration = self.reference(step)[2]
         q += h * v + 0.5 * h * h * acceleration
         v += h * acceleration
-        # the foot where it will be at the plan's start, at its present rates (the QP holds it still)
+        # the foot where it will be at the plan's start, at its present rates; the plan holds it still
+        # there, so the ankle starts at the leg's rate to the ground, not at its rate to a foot that
+        # rocks on a stiff floor (q is already the ankle angle to the foot at that pitch;
+        # tulip_qp.qp.tasks.plan_tracking)
         foot = state.foot_q + h * state.foot_v
+        v[self.robot.ankle] -= self.robot.pitch_sign(self.robot.ankle) * state.foot_v[2]
         observer = self.qp.observer
         external = np.zeros(self.robot.floating_model.nv) if observer is None else observer.estimate
         settings = self.settings
