@@ -144,19 +144,21 @@ def default_tasks(controller: QpController) -> list:
             gains.force_split_weight,
         ),
     ]
-    if controller.hip_locked:
-        tasks.append(
-            PostureTask(
-                layout,
-                [robot.hip],
-                np.zeros(1),
-                gains.hip_lock_weight,
-                gains.hip_lock_stiffness,
-                gains.hip_lock_damping,
-                stops,
-            )
-        )
-    return tasks
+    return [*tasks, hip_lock_task(controller)] if controller.hip_locked else tasks
+
+
+def hip_lock_task(controller: QpController) -> PostureTask:
+    """``qp-ankle``'s dominant hip lock: a posture task holding the hip at 0 (eq. 6-5)."""
+    gains = controller.gains
+    return PostureTask(
+        controller.layout,
+        [controller.robot.hip],
+        np.zeros(1),
+        gains.hip_lock_weight,
+        gains.hip_lock_stiffness,
+        gains.hip_lock_damping,
+        controller.stop_joints,
+    )
 
 
 def default_constraints(

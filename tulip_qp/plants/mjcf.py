@@ -138,26 +138,31 @@ def mjcf_from_robot(
         for root in roots:
             lines += _body(model, root, "    ")
     else:
-        # The contact pair is mixed from both geoms' parameters: give both the same so they are exact.
-        contact = (
-            f'condim="3" friction="{_numbers([friction, 0.005, 0.0001])}" '
-            f'solref="{_numbers(solref)}" solimp="{_numbers(solimp)}"'
-        )
-        centre = [0.5 * (robot.toe_x + robot.heel_x), 0.0, robot.sole_z + 0.5 * SOLE_HEIGHT]
-        size = [0.5 * (robot.toe_x - robot.heel_x), SOLE_HALF_WIDTH, 0.5 * SOLE_HEIGHT]
-        # contype/conaffinity: the sole (1/0) collides with the floor (0/1) and nothing else collides at all
-        lines += [
-            f'    <geom name="floor" type="plane" pos="0 0 {robot.sole_z!r}" size="0 0 1" '
-            f'contype="0" conaffinity="1" {contact}/>',
-            f'    <body name="{FOOT_BODY}" pos="0 0 0">',
-            f"      {_inertial(robot.foot_inertia)}",
-            f'      <joint name="{FOOT_JOINTS[0]}" type="slide" axis="1 0 0"/>',
-            f'      <joint name="{FOOT_JOINTS[1]}" type="slide" axis="0 0 1"/>',
-            f'      <joint name="{FOOT_JOINTS[2]}" type="hinge" axis="0 1 0"/>',
-            f'      <geom name="sole" type="box" pos="{_numbers(centre)}" size="{_numbers(size)}" '
-            f'contype="1" conaffinity="0" {contact}/>',
-        ]
-        for root in roots:
-            lines += _body(model, root, "      ")
-        lines.append("    </body>")
+        lines += _floor_and_foot(robot, roots, friction, solref, solimp)
     return "\n".join(lines + ["  </worldbody>", "</mujoco>", ""])
+
+
+def _floor_and_foot(robot: Robot, roots: list[int], friction: float, solref, solimp) -> list[str]:
+    """The floor plane and the free foot body on it, the chain's ``roots`` inside it (MJCF lines)."""
+    # The contact pair is mixed from both geoms' parameters: give both the same so they are exact.
+    contact = (
+        f'condim="3" friction="{_numbers([friction, 0.005, 0.0001])}" '
+        f'solref="{_numbers(solref)}" solimp="{_numbers(solimp)}"'
+    )
+    centre = [0.5 * (robot.toe_x + robot.heel_x), 0.0, robot.sole_z + 0.5 * SOLE_HEIGHT]
+    size = [0.5 * (robot.toe_x - robot.heel_x), SOLE_HALF_WIDTH, 0.5 * SOLE_HEIGHT]
+    # contype/conaffinity: the sole (1/0) collides with the floor (0/1) and nothing else collides at all
+    lines = [
+        f'    <geom name="floor" type="plane" pos="0 0 {robot.sole_z!r}" size="0 0 1" '
+        f'contype="0" conaffinity="1" {contact}/>',
+        f'    <body name="{FOOT_BODY}" pos="0 0 0">',
+        f"      {_inertial(robot.foot_inertia)}",
+        f'      <joint name="{FOOT_JOINTS[0]}" type="slide" axis="1 0 0"/>',
+        f'      <joint name="{FOOT_JOINTS[1]}" type="slide" axis="0 0 1"/>',
+        f'      <joint name="{FOOT_JOINTS[2]}" type="hinge" axis="0 1 0"/>',
+        f'      <geom name="sole" type="box" pos="{_numbers(centre)}" size="{_numbers(size)}" '
+        f'contype="1" conaffinity="0" {contact}/>',
+    ]
+    for root in roots:
+        lines += _body(robot.model, root, "      ")
+    return lines + ["    </body>"]

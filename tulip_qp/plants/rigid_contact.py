@@ -49,73 +49,93 @@ def mode_impulses(
     Compiled (numba): the enumeration was 80 % of a free-foot step in Python (about 130 us a mode).
     Returns False if no mode satisfies every condition (``impulses`` is then left as it is).
     """
-    slack = 1e-12
     basis = np.zeros((4, 4))
     rows = np.zeros(4, dtype=np.int64)
     targets = np.zeros(4)
     for heel in range(4):
         for toe in range(4):
             modes = (heel, toe)
-            n = 0
-            basis[:, :] = 0.0
-            # unknowns: l_z of each point not off, and l_x of each sticking point; l_x = -+mu l_z when sliding
-            for point in range(2):
-                mode = modes[point]
-                if mode == 1:  # off
-                    continue
-                tangential, normal = 2 * point, 2 * point + 1
-                basis[normal, n] = 1.0
-                if mode == 2:  # slide+
-                    basis[tangential, n] = -mu
-                elif mode == 3:  # slide-
-                    basis[tangential, n] = mu
-                rows[n] = normal
-                targets[n] = c_min[point]
-                n += 1
-                if mode == 0:  # stick
-                    basis[tangential, n] = 1.0
-                    rows[n] = tangential
-                    targets[n] = 0.0
-                    n += 1
-            trial = np.zeros(4)
-            if n > 0:
-                system = np.zeros((n, n))
-                right = np.zeros(n)
-                for i in range(n):
-                    right[i] = targets[i] - free_velocity[rows[i]]
-                    for j in range(n):
-                        for k in range(4):
-                            system[i, j] += delassus[rows[i], k] * basis[k, j]
-                # both edges sticking constrain a rigid foot's x twice (G has rank 3): the least-norm
-                # impulses share the tangential one equally instead of squeezing the sole
-                unknowns = np.linalg.lstsq(system, right, rcond=1e-10)[0]
-                for k in range(4):
-                    for j in range(n):
-                        trial[k] += basis[k, j] * unknowns[j]
-            velocity = free_velocity + delassus @ trial
-            valid = True
-            for i in range(n):  # the mode's equations have no solution if lstsq returned a best fit
-                if abs(velocity[rows[i]] - targets[i]) > 1e-9:
-                    valid = False
-            for point in range(2):
-                if not valid:
-                    break
-                mode = modes[point]
-                tangential, normal = 2 * point, 2 * point + 1
-                if mode == 1:
-                    valid = velocity[normal] >= c_min[point] - slack
-                elif trial[normal] < -slack:
-                    valid = False
-                elif mode == 0:
-                    valid = abs(trial[tangential]) <= mu * trial[normal] + slack
-                elif mode == 2:
-                    valid = velocity[tangential] >= -slack
-                else:
-                    valid = velocity[tangential] <= slack
-            if valid:
+            n = _mode_unknowns(modes, c_min, mu, basis, rows, targets)
+            trial = _mode_solution(delassus, free_velocity, basis, rows, targets, n)
+            if _mode_holds(modes, delassus, free_velocity, c_min, mu, rows, targets, n, trial):
                 impulses[:] = trial
                 return True
     return False
+
+
+@njit(cache=True)
+def _mode_unknowns(modes, c_min, mu, basis, rows, targets) -> int:
+    """The unknowns of the contact ``modes`` (heel's, toe's): l_z of each point not off, and l_x of each
+    sticking point (l_x = -+mu l_z when sliding), as the columns of ``basis`` (impulses per unknown), the
+    velocity ``rows`` they fix and the ``targets`` of those rows; returns their number."""
+    n = 0
+    basis[:, :] = 0.0
+    for point in range(2):
+        mode = modes[point]
+        if mode == 1:  # off
+            continue
+        tangential, normal = 2 * point, 2 * point + 1
+        basis[normal, n] = 1.0
+        if mode == 2:  # slide+
+            basis[tangential, n] = -mu
+        elif mode == 3:  # slide-
+            basis[tangential, n] = mu
+        rows[n] = normal
+        targets[n] = c_min[point]
+        n += 1
+        if mode == 0:  # stick
+            basis[tangential, n] = 1.0
+            rows[n] = tangential
+            targets[n] = 0.0
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _mode_solution(delassus, free_velocity, basis, rows, targets, n) -> np.ndarray:
+    """The impulses of a mode of ``n`` unknowns (:func:`_mode_unknowns`) that bring its rows to their targets."""
+    trial = np.zeros(4)
+    if n > 0:
+        system = np.zeros((n, n))
+        right = np.zeros(n)
+        for i in range(n):
+            right[i] = targets[i] - free_velocity[rows[i]]
+            for j in range(n):
+                for k in range(4):
+                    system[i, j] += delassus[rows[i], k] * basis[k, j]
+        # both edges sticking constrain a rigid foot's x twice (G has rank 3): the least-norm
+        # impulses share the tangential one equally instead of squeezing the sole
+        unknowns = np.linalg.lstsq(system, right, rcond=1e-10)[0]
+        for k in range(4):
+            for j in range(n):
+                trial[k] += basis[k, j] * unknowns[j]
+    return trial
+
+
+@njit(cache=True)
+def _mode_holds(modes, delassus, free_velocity, c_min, mu, rows, targets, n, trial) -> bool:
+    """The mode's impulses ``trial`` solve its equations and meet every condition of the module docstring."""
+    slack = 1e-12
+    velocity = free_velocity + delassus @ trial
+    for i in range(n):  # the mode's equations have no solution if lstsq returned a best fit
+        if abs(velocity[rows[i]] - targets[i]) > 1e-9:
+            return False
+    for point in range(2):
+        mode = modes[point]
+        tangential, normal = 2 * point, 2 * point + 1
+        if mode == 1:
+            valid = velocity[normal] >= c_min[point] - slack
+        elif trial[normal] < -slack:
+            valid = False
+        elif mode == 0:
+            valid = abs(trial[tangential]) <= mu * trial[normal] + slack
+        elif mode == 2:
+            valid = velocity[tangential] >= -slack
+        else:
+            valid = velocity[tangential] <= slack
+        if not valid:
+            return False
+    return True
 
 
 @njit(cache=True)

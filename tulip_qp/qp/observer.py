@@ -197,6 +197,16 @@ def observer_kernel(
     if not has_previous or not finite:
         residual[:] = 0.0
         return OBSERVER_RESET if has_previous else OBSERVER_FRESH, 0.0
+    return OBSERVER_ESTIMATE, _fitted_push(trunk_jacobian, residual, ankle, hip, on_stop, estimate)
+
+
+@njit(cache=True)
+def _fitted_push(
+    trunk_jacobian: np.ndarray, residual: np.ndarray, ankle: int, hip: int, on_stop: np.ndarray, estimate: np.ndarray
+) -> float:
+    """The joint residuals as a horizontal push F on the trunk (returned, N) and the generalised force it
+    implies, written to ``estimate``: on the foot's rows and a joint on its stop the implied one, on the
+    other joints their residual."""
     # a horizontal force F at height dz above the hip gives coordinate k the force F (dx/dq_k + dtheta/dq_k dz)
     lever, hip_arm = trunk_jacobian[0, ankle], trunk_jacobian[4, hip]
     if abs(lever) < 1e-6 or abs(hip_arm) < 1e-12:
@@ -206,7 +216,7 @@ def observer_kernel(
         force_x = (residual[ankle - FOOT] - trunk_jacobian[4, ankle] * force_times_height) / lever
     # foot rows from the fitted force: their measured rows hold the ground's forces; a joint on
     # its stop keeps the fitted value too, its row mixes the push with the stop's torque
-    for k in range(nv):
+    for k in range(len(estimate)):
         implied = force_x * trunk_jacobian[0, k] + trunk_jacobian[4, k] * force_times_height
         estimate[k] = implied if k < FOOT or on_stop[k - FOOT] else residual[k - FOOT]
-    return OBSERVER_ESTIMATE, force_x
+    return force_x

@@ -74,36 +74,16 @@ def run_sweep(
                     begin(search, stored[index], finished)
                 if search.done and index not in reported:
                     reported.add(index)
-                    if index == head:
-                        low, high, _ = search.final_bracket()
-                        config = search.job.config
-                        setting = f"result on {config.contact} foot in {config.engine}"
-                        finished[family(search.job)] = (low, high, setting)
-                    if cache is not None:
-                        search.store(cache)
-                    if on_result is not None:
-                        bar.clear()
-                        on_result(index, search.result())
+                    _report(index, search, index == head, finished, cache, on_result, bar)
             active = [search for search in searches if search.bracket is not None and not search.done]
             if not active and len(reported) == len(searches):
                 break
             waiting = sum(search.bracket is None for search in searches)
             bar.total = bar.n + sum(search.bracket.remaining() for search in active) + 7 * waiting
             bar.refresh()
-            for search, impulse in _pick(active, workers - len(running)):
-                search.bracket.running.add(impulse)
-                if pool is None:
-                    outcome = _run_push(search.job, impulse, full_length)
-                    search.bracket.record(impulse, *outcome)
-                    bar.update(1)
-                else:
-                    running[pool.submit(_run_push, search.job, impulse, full_length)] = (search, impulse)
+            _dispatch(_pick(active, workers - len(running)), pool, running, full_length, bar)
             if pool is not None and running:
-                done, _ = wait(list(running), return_when=FIRST_COMPLETED)
-                for future in done:
-                    search, impulse = running.pop(future)
-                    bar.update(1)
-                    search.bracket.record(impulse, *future.result())
+                _collect(running, bar)
     finally:
         bar.close()
         if pool is not None:
@@ -111,6 +91,42 @@ def run_sweep(
                 future.cancel()
             pool.shutdown(wait=True, cancel_futures=True)
     return [search.result() for search in searches]
+
+
+def _report(index: int, search: Search, head: bool, finished: dict, cache, on_result, bar) -> None:
+    """A search has ended: as its family's ``head`` (first listed job) its bracket is where the rest of
+    the family starts (``finished``); its bracket is stored in ``cache``, its result given to ``on_result``."""
+    if head:
+        low, high, _ = search.final_bracket()
+        config = search.job.config
+        finished[family(search.job)] = (low, high, f"result on {config.contact} foot in {config.engine}")
+    if cache is not None:
+        search.store(cache)
+    if on_result is not None:
+        bar.clear()
+        on_result(index, search.result())
+
+
+def _dispatch(picked: list[tuple[Search, float]], pool, running: dict, full_length: bool, bar) -> None:
+    """Run the ``picked`` (search, impulse) pushes: in this process without a ``pool``, else submitted to
+    it and kept in ``running`` (future -> (search, impulse))."""
+    for search, impulse in picked:
+        search.bracket.running.add(impulse)
+        if pool is None:
+            outcome = _run_push(search.job, impulse, full_length)
+            search.bracket.record(impulse, *outcome)
+            bar.update(1)
+        else:
+            running[pool.submit(_run_push, search.job, impulse, full_length)] = (search, impulse)
+
+
+def _collect(running: dict, bar) -> None:
+    """Wait for the first of the ``running`` pushes (future -> (search, impulse)) to end; record every ended one."""
+    done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+    for future in done:
+        search, impulse = running.pop(future)
+        bar.update(1)
+        search.bracket.record(impulse, *future.result())
 
 
 def _pick(active: list[Search], free: int) -> list[tuple[Search, float]]:
