@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import fields
 
 
 def _named(owner: str, name: str) -> str:
@@ -73,6 +74,52 @@ def check_numbers(owner: str, names: Iterable[str], source, minimum: float | Non
     """:func:`check_number` on each attribute ``names`` of ``source`` (a dataclass's fields)."""
     for name in names:
         check_number(owner, name, getattr(source, name), minimum, **options)
+
+
+def check_fields(
+    owner: str,
+    source,
+    minimum: float | None = None,
+    *,
+    integers: Iterable[str] = (),
+    optional: Iterable[str] = (),
+    skip: Iterable[str] = (),
+    **options,
+) -> None:
+    """:func:`check_number` on every field of the dataclass ``source``, in their order, with ``minimum``
+    and ``options``: :func:`check_integer` (with ``minimum``) on those of ``integers``; those of
+    ``optional`` may also be None; those of ``skip`` are left to the caller."""
+    integers, optional, skip = set(integers), set(optional), set(skip)
+    for item in fields(source):
+        value = getattr(source, item.name)
+        if item.name in skip or (value is None and item.name in optional):
+            continue
+        if item.name in integers:
+            check_integer(owner, item.name, value, minimum)
+        else:
+            check_number(owner, item.name, value, minimum, **options)
+
+
+def fields_checked(owner: str, minimum: float | None = None, **options) -> Callable[[type], type]:
+    """Class decorator, under ``@dataclass``: the class's ``__post_init__`` is :func:`check_fields` with
+    these arguments, so a dataclass of numbers states its bounds once, at its head::
+
+        @dataclass(frozen=True)
+        @fields_checked("contact", 0, strict_minimum=True)
+        class ContactParameters: ...
+    """
+
+    def decorate(cls: type) -> type:
+        if "__dataclass_fields__" in vars(cls):  # @dataclass ran first: it would never call the check
+            raise TypeError(f"@fields_checked goes under @dataclass, not above it ({cls.__name__})")
+
+        def __post_init__(self) -> None:  # noqa: N807 - the dataclass hook's own name
+            check_fields(owner, self, minimum, **options)
+
+        cls.__post_init__ = __post_init__
+        return cls
+
+    return decorate
 
 
 def check_integer(

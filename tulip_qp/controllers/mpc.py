@@ -61,7 +61,7 @@ from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
 from tulip_qp.qp.settings import QpSettings
 from tulip_qp.qp.tasks import PlanTrackingTask
-from tulip_qp.validation import check_integer, check_numbers
+from tulip_qp.validation import check_fields, check_integer
 
 #: How far ahead (s) ``MpcController.preview`` takes the plan's joint configuration.
 PREVIEW_TIME = 0.2
@@ -103,8 +103,7 @@ class MpcSettings:
     detection_latency: float = 0.01
 
     def __post_init__(self) -> None:
-        tracking = ("tracking_weight", "tracking_stiffness", "tracking_damping", "acceleration_blend")
-        check_numbers("MPC setting", (*tracking, "detection_force", "detection_latency"), self, 0)
+        check_fields("MPC setting", self, 0, skip=("plan", "cold_iterations", "warm_iterations"))
         for name in ("cold_iterations", "warm_iterations"):
             check_integer("MPC setting", name, getattr(self, name), 1)
         if not isinstance(self.plan, PlanSettings):

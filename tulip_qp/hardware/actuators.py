@@ -34,16 +34,18 @@ than the ~0.1 s of section 10-1-2.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from tulip_qp.hardware.sensing import ENCODER_COUNTS  # the joint encoder also reads the spring deflection
+from tulip_qp.validation import fields_checked
 
 ACTUATORS = ("ideal", "sea")
 
 
 @dataclass(frozen=True)
+@fields_checked("SEA", 0, strict_minimum=True)
 class SeaParameters:
     """Series-elastic actuator parameters, joint side, the same for every joint (SI units).
 
@@ -66,12 +68,6 @@ class SeaParameters:
     motor_speed_limit: float = 1.67
     motor_time_constant: float = 0.002
     motor_acceleration_limit: float = 75.0
-
-    def __post_init__(self) -> None:
-        for field in fields(self):
-            value = getattr(self, field.name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"SeaParameters.{field.name} must be finite and > 0, got {value!r}")
 
 
 def _clip(x: np.ndarray, low: np.ndarray | float, high: np.ndarray | float) -> np.ndarray:

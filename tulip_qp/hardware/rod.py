@@ -26,6 +26,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from tulip_qp.model import GRAVITY
+from tulip_qp.validation import check_number, check_numbers
 
 G = GRAVITY  # m/s^2
 ROD_MASS = 2.9  # kg, thesis chapter 8
@@ -70,12 +71,9 @@ class RodParameters:
     contact_time: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("mass", "cable_length", "contact_stiffness", "contact_damping", "contact_time"):
-            value = getattr(self, name)
-            positive = value >= 0.0 if name == "contact_damping" else value > 0.0
-            if not (math.isfinite(value) and positive):
-                bound = ">= 0" if name == "contact_damping" else "> 0"
-                raise ValueError(f"RodParameters.{name} must be finite and {bound}, got {value}")
+        check_numbers("rod", ("mass", "cable_length", "contact_stiffness"), self, 0, strict_minimum=True)
+        check_number("rod", "contact_damping", self.contact_damping, 0)
+        check_number("rod", "contact_time", self.contact_time, 0, strict_minimum=True)
 
 
 def release_height(distance: float, parameters: RodParameters) -> float:

@@ -60,7 +60,7 @@ and ``N (n + 7)`` rows.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import daqp
 import numpy as np
@@ -69,7 +69,7 @@ from numba import njit
 from tulip_qp.model import Robot
 from tulip_qp.mpc.node_rows import NodeRows
 from tulip_qp.mpc.terminal import TerminalIcp
-from tulip_qp.validation import check_integer, check_number
+from tulip_qp.validation import check_fields
 
 #: Terminal slacks in the decision vector: the ICP's (m) and the trunk's rate's (rad/s).
 SLACKS = 2
@@ -151,12 +151,7 @@ class PlanSettings:
     friction: float = 0.6
 
     def __post_init__(self) -> None:
-        for item in fields(self):
-            value = getattr(self, item.name)
-            if item.name in ("intervals", "fine_intervals"):
-                check_integer("plan setting", item.name, value, 0)
-            elif not (value is None and item.name == "coarse_step"):
-                check_number("plan setting", item.name, value, 0)
+        check_fields("plan setting", self, 0, integers=("intervals", "fine_intervals"), optional=("coarse_step",))
         for name in ("step", "fine_step", "coarse_step", "friction", "intervals"):
             if getattr(self, name) == 0:
                 raise ValueError(f"plan setting {name} must be > 0, got 0")

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from tulip_qp.validation import check_numbers
+from tulip_qp.validation import fields_checked
 
 
 @njit(cache=True)
@@ -56,6 +56,7 @@ def point_forces(points, velocities, anchors, ground_z, stiffness, damping, tang
 
 
 @dataclass(frozen=True)
+@fields_checked("contact", 0, strict_minimum=True)
 class ContactParameters:
     """Per-point contact constants (SI): normal and tangential stiffness (N/m) and damping (N s/m), mu (-)."""
 
@@ -64,10 +65,6 @@ class ContactParameters:
     tangential_stiffness: float = 2e5
     tangential_damping: float = 300.0
     friction: float = 0.7
-
-    def __post_init__(self) -> None:
-        names = ("stiffness", "damping", "tangential_stiffness", "tangential_damping", "friction")
-        check_numbers("contact", names, self, 0, strict_minimum=True)
 
 
 class CompliantContact:

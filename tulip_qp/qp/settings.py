@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
-from tulip_qp.validation import check_number, check_numbers
+from tulip_qp.validation import check_fields, check_number, check_numbers
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ class QpSettings:
 
     def __post_init__(self) -> None:
         flags = {"observe_push", "hold_margin", "stop_joints", "icp_desired", "acceleration_noise", "torque_rate"}
-        check_numbers("QP setting", (item.name for item in fields(self) if item.name not in flags), self, 0)
+        check_fields("QP setting", self, 0, skip=flags)
         if self.icp_desired is not None:
             check_number("QP setting", "icp_desired", self.icp_desired)
         if self.acceleration_noise is not None:
