@@ -14,21 +14,28 @@ Prints each limit, and per (engine, controller) the median, the range and the sp
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import statistics
 from dataclasses import replace
 
-from tulip_qp.cli import check_output
 from tulip_qp.controllers import CONTROLLERS
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.sweep import run_sweep
 
 SEEDS = (0, 1, 2, 3, 4)
 FACTORS = (0.8, 1.2)
 ENGINES = ("pinocchio", "mujoco")
+LIMITS = Table(
+    {"engine": "<9", "controller": "<13", "variant": "<11", "limit": ">6.2f", "fallbacks": ">9", "tipped": ">6"}
+)
+#: The row's entries in the columns of :data:`LIMITS`.
+LIMIT_KEYS = ("engine", "controller", "variant", "max_impulse_Ns", "fallbacks_recovered", "tipped_recovered_runs")
+SPREADS = Table(
+    {"engine": "<9", "controller": "<13", "median": ">6.2f", "min": ">6.2f", "max": ">6.2f", "spread": ">7"},
+    last="(N s)",
+)
 
 
 def variants(controller: str, engine: str) -> list[tuple[str, object]]:
@@ -48,14 +55,9 @@ def variants(controller: str, engine: str) -> list[tuple[str, object]]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--controllers", nargs="+", default=["vmc-hip-ankle", "qp-ankle", "qp"], choices=CONTROLLERS)
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
-    try:
-        check_output(args.json, "--json")
-    except ValueError as error:
-        parser.error(str(error))
+    args = parse_study(parser)
     keys, jobs = [], []
     for engine in ENGINES:
         for controller in args.controllers:
@@ -77,13 +79,10 @@ def main() -> None:
                 "caveat": result.caveat,
             }
         )
-    print(f"{'engine':<9} {'controller':<13} {'variant':<11} {'limit':>6} {'fallbacks':>9} {'tipped':>6}")
+    print(LIMITS.header)
     for row in rows:
-        print(
-            f"{row['engine']:<9} {row['controller']:<13} {row['variant']:<11} {row['max_impulse_Ns']:>6.2f} "
-            f"{row['fallbacks_recovered']:>9} {row['tipped_recovered_runs']:>6}"
-        )
-    print(f"\n{'engine':<9} {'controller':<13} {'median':>6} {'min':>6} {'max':>6} {'spread':>7}  (N s)")
+        print(LIMITS.line(*(row[key] for key in LIMIT_KEYS)))
+    print(f"\n{SPREADS.header}")
     summary = []
     for engine in ENGINES:
         for controller in args.controllers:
@@ -91,12 +90,8 @@ def main() -> None:
             median = statistics.median(limits)
             spread = 100.0 * (max(limits) - min(limits)) / median if median > 0 else math.inf
             summary.append({"engine": engine, "controller": controller, "median_Ns": median, "spread_pct": spread})
-            print(
-                f"{engine:<9} {controller:<13} {median:>6.2f} {min(limits):>6.2f} {max(limits):>6.2f} {spread:>6.1f}%"
-            )
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"rows": rows, "summary": summary}, handle, indent=2)
+            print(SPREADS.line(engine, controller, median, min(limits), max(limits), f"{spread:.1f}%"))
+    write_json({"rows": rows, "summary": summary}, args.json)
 
 
 if __name__ == "__main__":

@@ -17,18 +17,16 @@ recovered d_2 of ``tulip-qp experiment``'s Table 1, 0.599 m) in both engines and
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import numpy as np
 
-from tulip_qp.cli import check_output
 from tulip_qp.controllers import make_controller
 from tulip_qp.experiment import EXPERIMENT_GAINS, Effects
 from tulip_qp.hardware.rod import DisturbanceRod, RodParameters
 from tulip_qp.model import load_robot
 from tulip_qp.simulation import simulate
+from tulip_qp.study import parse_study, study_parser, write_json
 from tulip_qp.thesis import THESIS_RISE_TIME
 
 
@@ -59,19 +57,18 @@ def measure(engine: str, distance: float, near: float) -> dict:
     }
 
 
+def check(args) -> None:
+    """The rod's release distance and how near the toe counts as at it, before any run."""
+    DisturbanceRod(args.distance, RodParameters())
+    if not (math.isfinite(args.near) and 0.0 < args.near < 0.05):
+        raise ValueError(f"--near must be in (0, 0.05) m, got {args.near}")
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--distance", type=float, default=0.599, help="the rod's release distance d_2 (m)")
     parser.add_argument("--near", type=float, default=0.002, help="how near the toe counts as at it (m)")
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
-    try:
-        check_output(args.json, "--json")
-        DisturbanceRod(args.distance, RodParameters())
-        if not (math.isfinite(args.near) and 0.0 < args.near < 0.05):
-            raise ValueError(f"--near must be in (0, 0.05) m, got {args.near}")
-    except ValueError as error:
-        parser.error(str(error))
+    args = parse_study(parser, check)
     rows = [measure(engine, args.distance, args.near) for engine in ("pinocchio", "mujoco")]
     for row in rows:
         lag = "never at the toe" if row["cop_lag_s"] is None else f"{1e3 * row['cop_lag_s']:.0f} ms"
@@ -83,9 +80,7 @@ def main() -> None:
     print(
         f"thesis (TULip): the CoP about {1e3 * THESIS_RISE_TIME:.0f} ms behind (Fig. 9-6a), the ankle torque's rise too"
     )
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+    write_json(rows, args.json)
 
 
 if __name__ == "__main__":

@@ -13,30 +13,33 @@ substeps of the recovered runs (free foot) and the fallback steps in the recover
 
 from __future__ import annotations
 
-import argparse
-import json
-
-from tulip_qp.cli import check_output
-from tulip_qp.model import ModelError, load_robot
+from tulip_qp.model import load_robot
 from tulip_qp.qp.settings import QpSettings
 from tulip_qp.simulation import SimulationConfig
+from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.sweep import SweepJob, run_sweep
 
 CONTROLLERS = ("qp-ankle", "qp", "mpc-ankle", "mpc")
 CONTACTS = ("fixed", "foot")
+TABLE = Table(
+    {
+        "model": "<6",
+        "contact": "<6",
+        "controller": "<9",
+        "hold": "<5",
+        "limit": ">6.2f",
+        "CoP>edge": ">9",
+        "least edge": ">10",
+        "fallbacks": ">9",
+    },
+    last="first fall",
+)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], help="packaged models or URDF paths")
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
-    try:
-        check_output(args.json, "--json")
-        for model in args.models:
-            load_robot(model)
-    except (ValueError, ModelError) as error:
-        parser.error(str(error))
+    args = parse_study(parser, lambda args: [load_robot(model) for model in args.models])
     jobs, keys = [], []
     for model in args.models:
         for contact in CONTACTS:
@@ -47,8 +50,7 @@ def main() -> None:
                     jobs.append(SweepJob(model, controller, controller_options=options, config=config))
                     keys.append((model, contact, controller, hold))
     results = run_sweep(jobs, show_progress=False)  # from the estimate: the gains are not in the stored brackets
-    print(f"{'model':<6} {'contact':<6} {'controller':<9} {'hold':<5} {'limit':>6} {'CoP>edge':>9} "
-          f"{'least edge':>10} {'fallbacks':>9}  first fall")  # fmt: skip
+    print(TABLE.header)
     rows = []
     for (model, contact, controller, hold), result in zip(keys, results, strict=True):
         checks = result.checks
@@ -67,13 +69,9 @@ def main() -> None:
         excess = f"{1000 * row['max_cop_excess_recovered_m']:.2f} mm" if contact == "fixed" else "-"
         edge = row["min_edge_force_recovered_N"]
         edge = f"{edge:.2f} N" if contact == "foot" and edge is not None else "-"
-        print(
-            f"{model:<6} {contact:<6} {controller:<9} {str(hold):<5} {result.max_impulse_Ns:>6.2f} {excess:>9} "
-            f"{edge:>10} {row['fallbacks_recovered']:>9}  {result.fall_reason}"
-        )
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+        cells = (model, contact, controller, str(hold), result.max_impulse_Ns, excess, edge, row["fallbacks_recovered"])
+        print(TABLE.line(*cells, last=result.fall_reason))
+    write_json(rows, args.json)
 
 
 if __name__ == "__main__":

@@ -11,14 +11,16 @@ alone, every effect but one, and every effect::
 
 from __future__ import annotations
 
-import argparse
-import json
-
-from tulip_qp.cli import check_output
 from tulip_qp.controllers import CONTROLLERS
 from tulip_qp.experiment import EFFECTS, Effects, job
 from tulip_qp.simulation import ENGINES
+from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.sweep import run_sweep
+
+TABLE = Table(
+    {"engine": "<9", "effects": "<28", "controller": "<13", "limit": ">6.2f", "tipped": ">6", "fallbacks": ">9"},
+    last="first fall",
+)
 
 
 def effect_sets() -> list[Effects]:
@@ -29,15 +31,10 @@ def effect_sets() -> list[Effects]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--controllers", nargs="+", default=["qp", "qp-ankle", "vmc-hip-ankle"], choices=CONTROLLERS)
     parser.add_argument("--engines", nargs="+", default=["mujoco", "pinocchio"], choices=ENGINES)
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
-    try:
-        check_output(args.json, "--json")
-    except ValueError as error:
-        parser.error(str(error))
+    args = parse_study(parser)
     keys, jobs = [], []
     for engine in args.engines:
         for effects in effect_sets():
@@ -46,7 +43,7 @@ def main() -> None:
                 jobs.append(job("tulip", controller, effects, engine))
     results = run_sweep(jobs, show_progress=False)
     rows = []
-    print(f"{'engine':<9} {'effects':<28} {'controller':<13} {'limit':>6} {'tipped':>6} {'fallbacks':>9}  first fall")
+    print(TABLE.header)
     for (engine, effects, controller), result in zip(keys, results, strict=True):
         checks = result.checks
         row = {
@@ -60,13 +57,9 @@ def main() -> None:
             "fall_reason": result.fall_reason,
         }
         rows.append(row)
-        print(
-            f"{engine:<9} {effects.label:<28} {controller:<13} {result.max_impulse_Ns:>6.2f} "
-            f"{row['tipped_recovered_runs']:>6} {row['fallbacks_recovered']:>9}  {result.fall_reason}"
-        )
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+        counts = row["tipped_recovered_runs"], row["fallbacks_recovered"]
+        print(TABLE.line(engine, effects.label, controller, result.max_impulse_Ns, *counts, last=result.fall_reason))
+    write_json(rows, args.json)
 
 
 if __name__ == "__main__":

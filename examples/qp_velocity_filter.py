@@ -18,14 +18,11 @@ engines; ``tulip_qp.experiment.job``) with the hardware settings' process noise 
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 from dataclasses import replace
 
 import numpy as np
 
-from tulip_qp.cli import check_output
 from tulip_qp.controllers import make_controller
 from tulip_qp.experiment import QP_HARDWARE, Effects, job
 from tulip_qp.hardware.sensing import ENCODER_COUNTS
@@ -33,6 +30,7 @@ from tulip_qp.model import load_robot
 from tulip_qp.push import GaussianPush
 from tulip_qp.qp.estimator import kalman_gains
 from tulip_qp.simulation import simulate
+from tulip_qp.study import parse_study, study_parser, write_json
 from tulip_qp.sweep import run_sweep
 
 VARIANTS = {
@@ -83,21 +81,20 @@ def searches(noises: list[float]) -> list[dict]:
     return rows
 
 
+def check(args) -> None:
+    """The push and the process noises, before any run."""
+    GaussianPush.from_impulse(args.impulse)
+    for noise in args.noises:
+        if not (math.isfinite(noise) and 0.0 < noise <= 1e4):
+            raise ValueError(f"--noises must be in (0, 1e4] rad/s^2, got {noise}")
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--impulse", type=float, default=1.0, help="the Gaussian push (N s)")
     parser.add_argument("--searches", action="store_true", help="also the experiment-grade searches")
     parser.add_argument("--noises", nargs="+", type=float, default=[1.0, 10.0], help="process noises (rad/s^2)")
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
-    try:
-        check_output(args.json, "--json")
-        GaussianPush.from_impulse(args.impulse)
-        for noise in args.noises:
-            if not (math.isfinite(noise) and 0.0 < noise <= 1e4):
-                raise ValueError(f"--noises must be in (0, 1e4] rad/s^2, got {noise}")
-    except ValueError as error:
-        parser.error(str(error))
+    args = parse_study(parser, check)
     robot = load_robot("tulip")
     rows = []
     for engine in ("mujoco", "pinocchio"):
@@ -123,9 +120,7 @@ def main() -> None:
         print(f"process noise {noise:g} rad/s^2: filter bandwidth {filter_bandwidth(noise):.0f} Hz")
     if args.searches:
         rows += searches(args.noises)
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+    write_json(rows, args.json)
 
 
 if __name__ == "__main__":

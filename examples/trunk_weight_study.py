@@ -12,12 +12,11 @@ yields as the ICP nears a sole edge (``QpSettings.trunk_yield``)::
 
 from __future__ import annotations
 
-import argparse
-import json
 from dataclasses import asdict, replace
 
 from tulip_qp.qp.settings import QpSettings
 from tulip_qp.simulation import SimulationConfig
+from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.sweep import SweepJob, run_sweep
 
 CASES = (
@@ -28,16 +27,28 @@ CASES = (
     ("dipm", "qp", "foot", "pinocchio"),
     ("dipm", "qp", "foot", "mujoco"),
 )
+TABLE = Table(
+    {
+        "weight, yield": ">13",
+        "model": "<6",
+        "controller": "<9",
+        "contact": "<6",
+        "engine": "<9",
+        "limit": ">6.2f",
+        "fallbacks": ">9",
+        "tipped": ">6",
+    },
+    last="first fall",
+)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser = study_parser(__doc__)
     parser.add_argument("--weights", nargs="+", type=float, default=[0.1, 0.01], help="trunk_weight values")
     parser.add_argument(
         "--yields", nargs="+", type=float, default=[1.0], help="trunk_yield values (1: a constant weight)"
     )
-    parser.add_argument("--json", default=None, help="write the rows as JSON")
-    args = parser.parse_args()
+    args = parse_study(parser)
     jobs, keys = [], []
     for weight in args.weights:
         for share in args.yields:
@@ -48,8 +59,7 @@ def main() -> None:
                 keys.append(((weight, share), model, controller, contact, engine))
     results = run_sweep(jobs, show_progress=False)  # from the estimate: the gains are not in the stored brackets
     rows = []
-    print(f"{'weight, yield':>13} {'model':<6} {'controller':<9} {'contact':<6} {'engine':<9} {'limit':>6} "
-          f"{'fallbacks':>9} {'tipped':>6}  first fall")  # fmt: skip
+    print(TABLE.header)
     for ((weight, share), model, controller, contact, engine), result in zip(keys, results, strict=True):
         checks = result.checks
         row = {
@@ -63,13 +73,10 @@ def main() -> None:
         }
         rows.append(row)
         setting = f"{weight:g}, {share:g}"
-        print(
-            f"{setting:>13} {model:<6} {controller:<9} {contact:<6} {engine:<9} {result.max_impulse_Ns:>6.2f} "
-            f"{row['fallbacks_recovered']:>9} {row['tipped_recovered_runs']:>6}  {result.fall_reason}"
-        )
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+        counts = row["fallbacks_recovered"], row["tipped_recovered_runs"]
+        cells = (setting, model, controller, contact, engine, result.max_impulse_Ns, *counts)
+        print(TABLE.line(*cells, last=result.fall_reason))
+    write_json(rows, args.json)
 
 
 if __name__ == "__main__":
