@@ -31,3 +31,15 @@ def table_7_3_reference(model: str, controller: str, contact: str, frame, direct
 
     same = (model, contact, frame, direction) == ("dipm", "fixed", "push", 1)
     return THESIS_TABLE_7_3.get(controller) if same and sigma == DEFAULT_SIGMA else None
+
+
+#: Table 8-1: median measured rod impulse (N s) by release distance d_2 (m), hip-ankle strategy column.
+TABLE_8_1 = {0.425: 3.3, 0.450: 3.5, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1, 0.550: 4.3, 0.575: 4.5, 0.600: 4.6}
+#: Table 8-1: the same for the ankle strategy column.
+TABLE_8_1_ANKLE = {0.425: 3.3, 0.450: 3.6, 0.475: 3.7, 0.500: 3.9, 0.525: 4.1}
+
+#: Table 9-3: the largest allowable impulse measured on TULip, N s.
+THESIS_TABLE_9_3 = {"vmc-ankle": 3.9, "vmc-hip-ankle": 4.6}
+
+#: Section 10-1-2: the ankle's torque step rise time, "caused by motor velocity saturation", about this (s).
+THESIS_RISE_TIME = 0.1
