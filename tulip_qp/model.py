@@ -333,7 +333,7 @@ def load_robot(model: str | Path = "dipm") -> Robot:
     # inertias[0] is the fixed base's (the foot's) own inertia: the ground carries it, the ankle does not
     mass = float(sum(inertia.mass for inertia in pin_model.inertias[1:]))
     if not math.isfinite(mass) or mass <= 0.0:
-        raise ModelError(f"{path}: total mass {mass} kg is not positive")
+        raise ModelError(f"{path}: the mass above the ankle (every link but the foot) is {mass} kg, not positive")
     floating_model = _floating_model(path)
     return Robot(
         name=pin_model.name,
