@@ -8,7 +8,7 @@ recovered runs: slip and lift-off steps, and the recovered runs in which the foo
 and the MPC are given the floor's friction coefficient (``mu``), as a user who chose the floor
 would give it. Prints a table and writes it as JSON::
 
-    python examples/mpc_floors.py [--models dipm tulip] [--controllers mpc qp] [--json PATH]
+    python examples/mpc_floors.py [--models dipm tulip] [--controllers mpc qp] [--leg-angle] [--json PATH]
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import sys
 from dataclasses import asdict
 
 from tulip_qp.cli import check_output
+from tulip_qp.controllers.mpc import MpcSettings
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob, run_sweep
 
@@ -41,6 +42,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--controllers", nargs="+", default=["mpc", "qp"])
     parser.add_argument("--frictions", nargs="+", type=float, default=list(FRICTIONS))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--leg-angle", action="store_true", help="mpc with MpcSettings(leg_angle=True): the ankle as the leg's angle"
+    )
     parser.add_argument("--json", default=None, help="write the rows here")
     args = parser.parse_args(argv)
     check_output(args.json, "--json")
@@ -52,6 +56,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
                     config = SimulationConfig(friction=friction, **options)
                     # the controller is told the floor's friction, as a user who chose the floor would
                     told = (("mu", friction),) if controller.startswith(("qp", "mpc")) else ()
+                    if args.leg_angle and controller.startswith("mpc"):
+                        told += (("settings", MpcSettings(leg_angle=True)),)
                     jobs.append(SweepJob(model, controller, config=config, controller_options=told))
                     labels.append((model, controller, label, friction))
     results = run_sweep(jobs, workers=args.workers, show_progress=False, cache=None)

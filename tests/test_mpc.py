@@ -180,21 +180,24 @@ def test_holds_still_at_rest(hip_locked):
     assert controller.plan_count == (len(log.t) - 1) // controller.period_steps + 1  # one at every period's step
 
 
-def test_stands_on_a_light_foot_on_a_stiff_floor_with_ideal_torque_sources():
-    """The ankle is tracked as the leg's angle to the ground: measured from a 0.3 kg foot on 2e5 N/m
-    edges, the foot's own pitch rate made the ankle torque alternate between the CoP's ends at every
-    1 kHz step (2.5 rad/s of foot rate) until the robot fell."""
+@pytest.mark.parametrize("leg_angle", [False, True])
+def test_the_ankle_measured_from_a_rocking_foot_chatters_and_the_leg_angle_does_not(leg_angle):
+    """On a 0.3 kg foot on 2e5 N/m edges with torque sources, the ankle tracked from the foot takes
+    the foot's own pitch rate into its damping: the ankle torque alternates between the CoP's ends
+    at every 1 kHz step (about 2.5 rad/s of foot rate); tracked as the leg's angle it stands still."""
     from tulip_qp.simulation import SimulationConfig
 
     robot = ROBOTS["dipm"]
-    controller = MpcController(robot, False)
+    controller = MpcController(robot, False, settings=MpcSettings(leg_angle=leg_angle))
     config = SimulationConfig(contact="foot", contact_model="compliant", contact_stiffness=2e5)
     simulator = Simulator(robot, config)
     q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
     log = simulator.run(controller, GaussianPush(0.0), q0, duration=0.3)
-    assert not log.outcome.fell
-    assert np.abs(log.foot_v[50:, 2]).max() < 0.01  # rad/s: no chatter
-    assert np.abs(np.diff(log.tau_command[50:, robot.ankle])).max() < 0.1  # N m per step
+    rate, steps = np.abs(log.foot_v[50:, 2]).max(), np.abs(np.diff(log.tau_command[50:, robot.ankle])).max()
+    if leg_angle:
+        assert not log.outcome.fell and rate < 0.01 and steps < 0.1  # rad/s, N m per step
+    else:
+        assert rate > 1.0 and steps > 20.0
 
 
 def test_failed_plans_fall_back_without_raising(monkeypatch):

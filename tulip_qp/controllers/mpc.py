@@ -90,6 +90,12 @@ class MpcSettings:
     detection_latency : float
         The time (s) a plan at a detection is given to compute: it starts that long after the
         detection, from the state predicted there (a whole number of control periods).
+    leg_angle : bool
+        Track, and start each plan from, the ankle as the leg's angle to the ground (the foot's
+        measured pitch and pitch rate taken out, :mod:`tulip_qp.qp.tasks.plan_tracking`) instead of
+        its angle to the foot. Off by default: it keeps `mpc` standing on a light foot on a stiff
+        floor with torque sources, and fails with the experiment's actuators and sensing
+        (docs/mpc.md, "The ankle as the leg's angle to the ground").
     """
 
     plan: PlanSettings = field(default_factory=PlanSettings)
@@ -101,9 +107,12 @@ class MpcSettings:
     acceleration_blend: float = 0.005
     detection_force: float = 10.0
     detection_latency: float = 0.01
+    leg_angle: bool = False
 
     def __post_init__(self) -> None:
-        check_fields("MPC setting", self, 0, skip=("plan", "cold_iterations", "warm_iterations"))
+        check_fields("MPC setting", self, 0, skip=("plan", "cold_iterations", "warm_iterations", "leg_angle"))
+        if not isinstance(self.leg_angle, bool):
+            raise ValueError(f"MPC setting leg_angle must be True or False, got {self.leg_angle!r}")
         for name in ("cold_iterations", "warm_iterations"):
             check_integer("MPC setting", name, getattr(self, name), 1)
         if not isinstance(self.plan, PlanSettings):
@@ -172,7 +181,7 @@ class MpcController:
                 settings.tracking_weight,
                 settings.tracking_stiffness,
                 settings.tracking_damping,
-                robot.ankle,
+                robot.ankle if settings.leg_angle else None,
                 robot.pitch_sign(robot.ankle),
             )
             return [self.tracking]
@@ -288,12 +297,10 @@ class MpcController:
             acceleration = self.reference(step)[2]
         q += h * v + 0.5 * h * h * acceleration
         v += h * acceleration
-        # the foot where it will be at the plan's start, at its present rates; the plan holds it still
-        # there, so the ankle starts at the leg's rate to the ground, not at its rate to a foot that
-        # rocks on a stiff floor (q is already the ankle angle to the foot at that pitch;
-        # tulip_qp.qp.tasks.plan_tracking)
+        # the foot where it will be at the plan's start, at its present rates (the plan holds it still)
         foot = state.foot_q + h * state.foot_v
-        v[self.robot.ankle] -= self.robot.pitch_sign(self.robot.ankle) * state.foot_v[2]
+        if self.settings.leg_angle:  # the ankle at the leg's rate to the ground, not to a rocking foot
+            v[self.robot.ankle] -= self.robot.pitch_sign(self.robot.ankle) * state.foot_v[2]
         observer = self.qp.observer
         external = np.zeros(self.robot.floating_model.nv) if observer is None else observer.estimate
         settings = self.settings

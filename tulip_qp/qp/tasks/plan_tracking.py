@@ -10,17 +10,20 @@ Weighted above the QP's ICP task, it sets the motion while a plan is active; the
 (CoP, friction, torque, joint range) still decide what is done. Without a plan its rows are zero
 (:meth:`PlanTrackingTask.clear`) and the QP's own tasks act alone.
 
-The ankle is tracked as the leg's angle to the ground. The plan holds the foot still at the pitch
-it had at the plan's start, and measures the ankle from that foot; a foot that pitches by ``p``
-(about +y, rate ``p'``) turns the leg as the ankle angle ``q - s p`` on a flat foot would (``s``
-the ankle's :meth:`tulip_qp.model.Robot.pitch_sign`). So the ankle's errors are
+With ``ankle`` given (``MpcSettings.leg_angle``) the ankle is tracked as the leg's angle to the
+ground. The plan holds the foot still at the pitch it had at the plan's start, and measures the
+ankle from that foot; a foot that pitches by ``p`` (about +y, rate ``p'``) turns the leg as the
+ankle angle ``q - s p`` on a flat foot would (``s`` the ankle's
+:meth:`tulip_qp.model.Robot.pitch_sign`). The ankle's errors are then
 
     (q_r - s p_r) - (q - s p),   v_r - (v - s p'),
 
-with ``p_r`` the plan's foot pitch. Measured from the foot alone, a light foot on a stiff floor
-put its own pitch rate into the ankle's damping term with the whole leg's inertia behind it, and
-the ankle torque alternated between the CoP's two ends from one 1 kHz step to the next
-(``python examples/compliant_floor_chatter.py``). On the fixed foot ``p = p_r = 0``.
+with ``p_r`` the plan's foot pitch. Measured from the foot (the default), a light foot on a stiff
+floor puts its own pitch rate into the ankle's damping term with the whole leg's inertia behind
+it, and with torque sources the ankle torque alternates between the CoP's two ends from one 1 kHz
+step to the next (``python examples/compliant_floor_chatter.py``); with the leg's angle the raw
+foot rate is in the damping term instead, which the experiment's series-elastic actuators and
+sensing do not survive (docs/mpc.md). On the fixed foot ``p = p_r = 0`` and both are the same.
 """
 
 from __future__ import annotations
@@ -45,7 +48,8 @@ class PlanTrackingTask:
     stiffness, damping
         K_p (1/s^2) and K_d (1/s).
     ankle, pitch_sign
-        Index of the ankle in q and its pitch sign ``s`` (module docstring).
+        Index of the ankle in q, tracked as the leg's angle (None: from the foot), and its pitch
+        sign ``s`` (module docstring).
     """
 
     name = "plan_tracking"
@@ -57,7 +61,7 @@ class PlanTrackingTask:
         weight: float,
         stiffness: float,
         damping: float,
-        ankle: int = 0,
+        ankle: int | None = None,
         pitch_sign: float = 1.0,
     ) -> None:
         self.joints = list(joints)
