@@ -152,3 +152,7 @@ def test_an_option_no_chosen_controller_takes_is_named_as_ignored(capsys):
     )
     assert warnings("--controller", "qp", "--solver", "proxqp") == ""
     assert warnings("--controller", "vmc-hip-ankle", "--body-point", "0.2") == ""
+    # given with its default value, an option that does not apply is still named
+    assert "--gains applies to the VMC controllers only" in warnings("--controller", "qp", "--gains", "table-7-2")
+    assert "--solver applies to the QP and MPC" in warnings("--controller", "vmc-ankle", "--solver=daqp")
+    assert warnings("--controller", "qp") == ""

@@ -59,6 +59,14 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
+    def parse_known_args(self, args=None, namespace=None):
+        """Parse as argparse does; ``given_options`` of the result names the options the command line
+        gave, so that an option given with its default value can still be told it does not apply."""
+        tokens = sys.argv[1:] if args is None else list(args)
+        namespace, extras = super().parse_known_args(args, namespace)
+        namespace.given_options = {str(token).split("=", 1)[0] for token in tokens if str(token).startswith("--")}
+        return namespace, extras
+
 
 def check_output(path: str | None, option: str, directory: bool = False) -> None:
     """Raise ``ValueError`` naming ``option`` if ``path`` cannot be written, before any work is done.
@@ -148,12 +156,13 @@ def _controller_options(args: argparse.Namespace, controller: str) -> dict:
 def warn_unused_options(args: argparse.Namespace, controllers: list[str], command: str) -> None:
     """Say on standard error which given controller options no chosen controller takes (they are ignored)."""
     vmc = [name.startswith("vmc") for name in controllers]
+    named = getattr(args, "given_options", set())
     unused = []
     if not any(vmc):
         given = [("--gains", args.gains != "table-7-2"), ("--body-point", args.body_point is not None)]
         given.append(("--transition-time", args.transition_time is not None))
-        unused += [name for name, set_ in given if set_]
-    if all(vmc) and args.solver != "daqp":
+        unused += [name for name, set_ in given if set_ or name in named]
+    if all(vmc) and (args.solver != "daqp" or "--solver" in named):
         unused.append("--solver")
     for name in unused:
         kind = "VMC" if name != "--solver" else "QP and MPC"
