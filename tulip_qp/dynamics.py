@@ -48,7 +48,7 @@ def set_push_force(
     """Write :func:`push_forces`' one non-zero entry into ``fext`` (a vector reused step after step).
 
     ``joint`` and ``placement`` are the push frame's parent joint and its placement there. Each
-    access to a Pinocchio object from Python costs about 2 us, so the caller keeps them; and
+    read of a Pinocchio object from Python builds one (0.6-2 us), so the caller keeps them; and
     Pinocchio takes a ``StdVec_Force`` as it is, where a Python list is converted on every call.
     """
     joint_placement = data.oMi[joint]
