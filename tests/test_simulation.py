@@ -10,7 +10,7 @@ import pytest
 from tulip_qp.capture import cop_from_wrench
 from tulip_qp.controllers import make_controller
 from tulip_qp.controllers.base import ControllerStatus
-from tulip_qp.dynamics import foot_weight_wrench, ground_wrench
+from tulip_qp.dynamics import ground_wrench
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture, nominal_posture
 from tulip_qp.push import GaussianPush, PushApplicator
@@ -77,7 +77,7 @@ def test_ground_wrench_sign_convention_by_centroidal_dynamics(name):
     point = applicator.point_world(data)
     a = pin.aba(model, data, q, v, tau, fext).copy()
     # the fixed foot's own weight rests on the ground as well
-    wrench = ground_wrench(robot, data, q, v, a, fext) - foot_weight_wrench(robot)
+    wrench = ground_wrench(robot, data, q, v, a, fext) - robot.foot_weight_wrench
     # momentum about the foot-frame origin: dh/dt = sum of external wrenches
     pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
     com = data.com[0].copy()

@@ -93,7 +93,7 @@ def ground_wrench(
     The foot does not move, so the ground's wrench on it is the wrench the
     ankle joint transmits into the leg, ``data.f`` of the ankle after RNEA with
     the realised accelerations ``a`` and the external forces ``fext``, plus
-    the foot's own weight at its CoM (:func:`foot_weight_wrench`).
+    the foot's own weight at its CoM (:attr:`tulip_qp.model.Robot.foot_weight_wrench`).
 
     RNEA does not update the placements ``data.oMi``: this function runs the
     forward kinematics of ``q`` itself first.
@@ -118,11 +118,6 @@ def ground_wrench(
     linear, angular = world.linear, world.angular
     weight = robot.foot_weight_wrench
     return np.array([linear[0] + weight[0], linear[2] + weight[1], angular[1] + weight[2]])
-
-
-def foot_weight_wrench(robot: Robot) -> np.ndarray:
-    """Ground wrench ``[0, m_f g, -m_f g x_f]`` that holds the resting foot's weight (foot CoM at x_f)."""
-    return robot.foot_weight_wrench.copy()
 
 
 def _joint_axis(robot: Robot, index: int) -> np.ndarray:

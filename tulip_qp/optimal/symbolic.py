@@ -26,7 +26,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from tulip_qp.dynamics import foot_weight_wrench
 from tulip_qp.model import ModelError, Robot
 from tulip_qp.optimal.backend import require_casadi
 
@@ -71,7 +70,7 @@ class SymbolicChain:
             self.inertias.append((float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia)))
         self.push_joint = push_joint
         self.push_point = np.asarray(push_point, dtype=float)
-        self.foot_weight = foot_weight_wrench(robot)
+        self.foot_weight = robot.foot_weight_wrench
 
     def _rotation(self, index: int, angle):
         skew = _skew(self.axes[index])

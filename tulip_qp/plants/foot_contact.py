@@ -109,6 +109,7 @@ class PinocchioFootContact:
         self.q = np.zeros(self.model.nq)
         self.v = np.zeros(self.model.nv)
         self.applicator: PushApplicator | None = None
+        self._push_on_foot = False  # the push acts on the foot's own body (set at each reset)
         self._jacobian = np.zeros((4, self.model.nv))  # rows x, z of heel then toe
         self._points = np.zeros((2, 2))
         self._lower = np.tril_indices(self.model.nv, -1)
@@ -118,6 +119,7 @@ class PinocchioFootContact:
         if push.model != "force":
             raise ValueError(f"contact mode 'foot' supports only push model 'force', got '{push.model}'")
         self.applicator = PushApplicator(self.robot, push)
+        self._push_on_foot = self.applicator.floating_parent[0] == self.foot_joint
         joints = np.array(q, dtype=float)
         self.contact_work = 0.0
         if self.rigid:  # a hard floor: the foot rests flat at its nominal pose
@@ -190,7 +192,7 @@ class PinocchioFootContact:
             fext = self.applicator.floating_external_forces(data, force_x, self._push_forces)
         # the foot's entry: the push's (just written, if it acts on the foot's body) and the ground's;
         # the vectors are reused, so an entry not written here is set
-        pushed_foot = fext is self._push_forces and self.applicator.floating_parent[0] == self.foot_joint
+        pushed_foot = fext is self._push_forces and self._push_on_foot
         if contact:
             # the ground's forces on heel and toe as one wrench in the foot joint's frame
             local = np.empty(6)

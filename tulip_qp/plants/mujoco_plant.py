@@ -42,7 +42,7 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from tulip_qp.dynamics import cross, foot_weight_wrench
+from tulip_qp.dynamics import cross
 from tulip_qp.model import Robot
 from tulip_qp.plants.base import StepReport, cop_limited, fixed_foot_step
 from tulip_qp.plants.mjcf import FOOT_BODY, FOOT_JOINTS, body_name, mjcf_from_robot
@@ -198,7 +198,7 @@ class MujocoFixedFoot(_MujocoPlant):
         body = self._ankle_body
         torque, force = data.cfrc_int[body, :3], data.cfrc_int[body, 3:]
         moment = torque + cross(data.subtree_com[model.body_rootid[body]], force)
-        return np.array([force[0], force[2], moment[1]]) + foot_weight_wrench(self.robot)
+        return np.array([force[0], force[2], moment[1]]) + self.robot.foot_weight_wrench
 
     def step(self, tau: np.ndarray, t: float) -> StepReport:
         """``substeps`` MuJoCo steps, each with the CoP limit of its start state; reports the first."""

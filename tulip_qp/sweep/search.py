@@ -84,6 +84,8 @@ class Search:
             delivered[impulse] = point_checks.pop("delivered_impulse_Ns", impulse)
             activity[impulse] = point_checks.pop("active_intervals", {}), point_checks.pop("active_until_s", 0.0)
             add_up(checks, point_checks)
+        where = (job.model, job.controller, job.config.contact, job.push_frame, job.direction, job.sigma)
+        thesis = table_7_3_reference(*where)
         return SweepResult(
             model=job.model,
             controller=job.controller,
@@ -95,14 +97,7 @@ class Search:
             first_fall_Ns=round(delivered[high], 4) if math.isfinite(high) else math.inf,
             runs=len(path),
             fall_reason=reason or f"never fell up to the largest impulse tried, {job.maximum:g} N s",
-            thesis_Ns=table_7_3_reference(
-                job.model,
-                job.controller,
-                job.config.contact,
-                job.push_frame,
-                job.direction,
-                job.sigma,
-            ),
+            thesis_Ns=thesis,
             contact=job.config.contact,
             engine=job.config.engine,
             options={key: str(value) for key, value in job.controller_options},
