@@ -43,6 +43,7 @@ overlay) is not keyed: three.js holds a track's value between its keys.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -381,7 +382,9 @@ def _draw_run(
     if np.isfinite(np.asarray(log.plan_q)).any():  # a planning controller: its plan 0.2 s ahead, faint
         ghost = MeshcatVisualizer(model, None, geom_model)
         ghost.initViewer(viewer=root["ghost"])
-        ghost.loadViewerModel(rootNodeName="robot", color=list(GHOST_COLOUR))
+        # Pinocchio 4 tints the visual model by `visual_color` and deprecates the older `color`
+        tint = "visual_color" if "visual_color" in inspect.signature(ghost.loadViewerModel).parameters else "color"
+        ghost.loadViewerModel(rootNodeName="robot", **{tint: list(GHOST_COLOUR)})
         root["ghost"].set_property("visible", False)
 
     modes = sorted({MODES[int(m)] for m in np.unique(log.mode)} - {"ankle"} if len(log.mode) else set())
