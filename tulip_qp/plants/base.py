@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.capture import cop_from_wrench, cop_moment
 from tulip_qp.model import Robot
@@ -97,6 +98,30 @@ def two_point_split(wrench: np.ndarray, heel_x: float, toe_x: float, sole_z: flo
     return np.array([share * force_x, heel_z, (1.0 - share) * force_x, toe_z])
 
 
+@njit(cache=True)
+def rk4_stage(q: np.ndarray, v: np.ndarray, rate: np.ndarray, acceleration: np.ndarray, c: float):
+    """One RK4 stage's state and q-derivative: ``(q + c rate, v + c acceleration)``.
+
+    ``rate`` and ``acceleration`` are the previous stage's derivatives of q and v. Compiled: the
+    operations of the numpy expressions it replaces, in their order (the same bits)."""
+    stage_q, stage_v = np.empty_like(q), np.empty_like(v)
+    for i in range(len(q)):
+        stage_q[i] = q[i] + c * rate[i]
+        stage_v[i] = v[i] + c * acceleration[i]
+    return stage_q, stage_v
+
+
+@njit(cache=True)
+def rk4_combine(q, v, k1q, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h: float):
+    """The RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` of q and v, in the numpy expression's order."""
+    new_q, new_v = np.empty_like(q), np.empty_like(v)
+    sixth = h / 6.0
+    for i in range(len(q)):
+        new_q[i] = q[i] + sixth * (((k1q[i] + 2.0 * k2q[i]) + 2.0 * k3q[i]) + k4q[i])
+        new_v[i] = v[i] + sixth * (((k1v[i] + 2.0 * k2v[i]) + 2.0 * k3v[i]) + k4v[i])
+    return new_q, new_v
+
+
 def rk4_step(
     acceleration: Callable[[np.ndarray, np.ndarray, np.ndarray, float], np.ndarray],
     q: np.ndarray,
@@ -109,16 +134,19 @@ def rk4_step(
     """One classical Runge-Kutta step of length h of ``qdot = v, vdot = acceleration(q, v, tau, t)``.
 
     ``tau`` is held over the step (zero-order hold); q must be Euclidean (true of every planar chain
-    here). ``first``: ``acceleration(q, v, tau, t)`` if the caller has it already.
+    here). ``first``: ``acceleration(q, v, tau, t)`` if the caller has it already. The stages'
+    arithmetic is compiled (:func:`rk4_stage`, :func:`rk4_combine`): in numpy it cost twice the
+    three ABA passes between them.
     """
-    k1q, k1v = v, acceleration(q, v, tau, t) if first is None else first
-    k2q = v + 0.5 * h * k1v
-    k2v = acceleration(q + 0.5 * h * k1q, k2q, tau, t + 0.5 * h)
-    k3q = v + 0.5 * h * k2v
-    k3v = acceleration(q + 0.5 * h * k2q, k3q, tau, t + 0.5 * h)
-    k4q = v + h * k3v
-    k4v = acceleration(q + h * k3q, k4q, tau, t + h)
-    return q + h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q), v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    half = 0.5 * h
+    k1v = acceleration(q, v, tau, t) if first is None else first
+    q2, k2q = rk4_stage(q, v, v, k1v, half)
+    k2v = acceleration(q2, k2q, tau, t + half)
+    q3, k3q = rk4_stage(q, v, k2q, k2v, half)
+    k3v = acceleration(q3, k3q, tau, t + half)
+    q4, k4q = rk4_stage(q, v, k3q, k3v, h)
+    k4v = acceleration(q4, k4q, tau, t + h)
+    return rk4_combine(q, v, v, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h)
 
 
 def cop_limited(
