@@ -80,3 +80,37 @@ def test_estimates_stay_finite_and_near_a_steady_speed(noise, speeds):
     # each estimate carries quantisation noise (more with more process noise); their mean has no bias
     assert np.all(np.isfinite(estimates))
     assert np.all(np.abs(np.mean(estimates[-500:], axis=0) - speeds) < 0.01)
+
+
+def test_a_rocking_foot_is_not_read_as_a_leg_motion():
+    """The leg stands still while the foot rocks (3 mrad at 30 Hz, as on MuJoCo's soft floor): the
+    ankle angle to the foot moves by s p. Filtered from the foot, a 10 Hz filter returns the rocking
+    late, as a leg motion; filtered as the leg's angle, the ankle's rate is the foot's, put back
+    unfiltered, and the leg's is zero."""
+    t = np.arange(0.0, 1.0, DT)
+    omega = 2.0 * math.pi * 30.0
+    pitch, rate = 3e-3 * np.sin(omega * t), 3e-3 * omega * np.cos(omega * t)
+    sign = -1.0
+    # the leg's angle to the ground q_a - s p stays 0: the ankle angle to the foot is s p; a hip at rest
+    ankle = np.stack([sign * pitch, np.zeros_like(t)], axis=1)
+    rates = np.stack([sign * rate, np.zeros_like(t)], axis=1)
+    from_foot = JointVelocityEstimator(2, DT, acceleration_noise=1.0)
+    as_leg = JointVelocityEstimator(2, DT, acceleration_noise=1.0)
+    leg_error, foot_error = [], []
+    for k in range(len(t)):
+        angles = _quantise(ankle[k])
+        joint_frame = from_foot.update(angles, rates[k], np.zeros(2))
+        leg_frame = as_leg.update_on_foot(angles, rates[k], np.zeros(2), 0, sign, pitch[k], rate[k])
+        # the ankle's true rate is s p' (the leg's, v_a - s p', is 0: what the ICP feedback sees)
+        foot_error.append(joint_frame[0] - sign * rate[k])
+        leg_error.append(leg_frame[0] - sign * rate[k])
+    assert np.abs(foot_error[200:]).max() > 0.3  # the rocking's 0.57 rad/s, filtered late
+    assert np.abs(leg_error[200:]).max() < 0.02  # the leg's quantisation noise only
+
+
+def test_a_still_foot_filters_exactly_as_the_joint_frame():
+    first, second = JointVelocityEstimator(3, DT, 1.0), JointVelocityEstimator(3, DT, 1.0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        q, v, a = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_array_equal(first.update(q, v, a), second.update_on_foot(q, v, a, 0, -1.0, 0.0, 0.0))

@@ -174,3 +174,22 @@ def test_the_experiment_lists_each_search_once_and_prints_three_tables():
     assert {table for table, _, _ in only_qp} == {"qp"} and len(only_qp) == 5
     text = format_tables([row for row in fake if row["table"] == "qp"])
     assert "Table 3" in text and "Table 1" not in text and "Table 4" not in text
+
+
+def test_the_hardware_settings_stand_on_mujocos_soft_floor():
+    """Issue 21's mechanism: the hardware settings' 10 Hz Kalman filter, whose process model holds the
+    foot still, read MuJoCo's foot rocking as a leg motion and tipped the foot at 0.24 s after a 1 N s
+    push (torque sources, true states; examples/qp_velocity_filter.py). Filtering the leg's angle to
+    the ground, the same QP stands with the foot within a few mrad."""
+    pytest.importorskip("mujoco")
+    from tulip_qp.experiment import QP_HARDWARE
+    from tulip_qp.model import load_robot
+    from tulip_qp.posture import equilibrium_posture
+
+    robot = load_robot("tulip")
+    simulator = Simulator(robot, SimulationConfig(contact="foot", engine="mujoco"))
+    controller = make_controller("qp", robot, **QP_HARDWARE)
+    q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
+    log = simulator.run(controller, GaussianPush.from_impulse(1.0), q0, duration=1.0)
+    assert not log.meta["outcome"]["fell"]
+    assert np.abs(np.asarray(log.foot_q)[:, 2]).max() < 0.01

@@ -319,8 +319,13 @@ class QpController:
         """Estimate, build and solve this step's QP; the relaxed problem if it has no solution.
 
         A state that is not finite is not solved (a failed step)."""
-        if self.velocity_estimator is not None:
+        if self.velocity_estimator is not None and foot_q is None:
             v = self.velocity_estimator.update(q, v, self.planned_acceleration)
+        elif self.velocity_estimator is not None:  # on a free foot, the leg's angle (tulip_qp.qp.estimator)
+            ankle = self.robot.ankle
+            sign = self.robot.pitch_sign(ankle)
+            pitch, rate = float(foot_q[2]), float(foot_v[2])
+            v = self.velocity_estimator.update_on_foot(q, v, self.planned_acceleration, ankle, sign, pitch, rate)
         state = self.state
         state.update(q, v, foot_q, foot_v)
         if not math.isfinite(float(state.configuration.sum() + state.velocity.sum())):

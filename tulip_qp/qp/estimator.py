@@ -15,6 +15,16 @@ what the plan does not know (pushes, actuator lag, model error), a white acceler
 standard deviation ``acceleration_noise`` (rad/s^2). The gains ``K = [K_q, K_v]`` solve the
 discrete algebraic Riccati equation once (:func:`scipy.linalg.solve_discrete_are`); each step is a
 few multiplications.
+
+On a free foot the planned accelerations are the QP's, whose model holds the foot still: its
+ankle acceleration is the *leg's* acceleration relative to the ground, not the ankle's relative to
+a foot that rocks. Filtered from the foot, the ankle's angle mixes the two, and the rocking (a
+few mrad at tens of Hz on MuJoCo's soft floor) comes out of a 10 Hz filter late, as a leg motion
+that is not there, which the QP's ICP feedback then drives (docs/experiment.md, "The velocity
+filter, on a foot that rocks"). :meth:`JointVelocityEstimator.update_on_foot` therefore filters
+the leg's angle ``q_a - s p`` (``p`` the foot's measured pitch, ``s`` the ankle's pitch sign),
+the quantity the process model describes, and adds the foot's measured rate back unfiltered:
+``v_a = v_leg + s p'``.
 """
 
 from __future__ import annotations
@@ -92,3 +102,26 @@ class JointVelocityEstimator:
         self.q = q_predicted + self.gains[0] * innovation
         self.v = v_predicted + self.gains[1] * innovation
         return self.v.copy()
+
+    def update_on_foot(
+        self,
+        q_measured: np.ndarray,
+        v_initial: np.ndarray,
+        acceleration: np.ndarray,
+        ankle: int,
+        sign: float,
+        foot_pitch: float,
+        foot_rate: float,
+    ) -> np.ndarray:
+        """:meth:`update` with the ankle filtered as the leg's angle to the ground (module docstring).
+
+        ``foot_pitch`` (rad about +y) and ``foot_rate`` (rad/s) are the foot's measured pitch and
+        rate, ``sign`` the ankle's :meth:`tulip_qp.model.Robot.pitch_sign`. With a still foot
+        (both 0) this is :meth:`update`, to the bit."""
+        leg_q = np.array(q_measured, dtype=float)
+        leg_v = np.array(v_initial, dtype=float)
+        leg_q[ankle] -= sign * foot_pitch
+        leg_v[ankle] -= sign * foot_rate
+        estimate = self.update(leg_q, leg_v, acceleration)
+        estimate[ankle] += sign * foot_rate
+        return estimate
