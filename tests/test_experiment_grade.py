@@ -193,3 +193,20 @@ def test_the_hardware_settings_stand_on_mujocos_soft_floor():
     log = simulator.run(controller, GaussianPush.from_impulse(1.0), q0, duration=1.0)
     assert not log.meta["outcome"]["fell"]
     assert np.abs(np.asarray(log.foot_q)[:, 2]).max() < 0.01
+
+
+def test_the_hardware_settings_do_not_rock_heel_to_toe_on_mujocos_floor():
+    """Issue 21's second mechanism: with the series-elastic actuators, TULip's sensing and MuJoCo's
+    soft floor together (no two of them), a 1 N s push left the hardware settings' QP in a 3.2 Hz
+    heel-to-toe limit cycle: the ankle torque between -8.5 and 24 N m, standard deviation 13 N m, the
+    foot rocking by 25 mrad. The torque-rate rows of the declared actuator (the experiment's job)
+    plan only torques the springs can reach, and the robot comes to rest."""
+    pytest.importorskip("mujoco")
+    search = job("tulip", "qp", Effects(foot=True, sea=True, sensing=True), "mujoco")
+    assert dict(search.controller_options)["torque_rate"] == (150.0, 1.67, 0.01)
+    evaluator = Evaluator(search)
+    log = evaluator.simulator.run(evaluator.controller, GaussianPush.from_impulse(1.0), evaluator.q0, duration=3.0)
+    late = log.t >= 1.5
+    assert not log.meta["outcome"]["fell"]
+    assert np.std(np.asarray(log.tau_command)[late, 0]) < 5.0
+    assert np.ptp(np.asarray(log.foot_q)[late, 2]) < 0.005

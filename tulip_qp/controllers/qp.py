@@ -39,7 +39,12 @@ own (``QpController(..., tasks=builder)``, ``builder(controller)`` returning the
 
 Failure handling, inside the loop nothing raises: if the backend reports
 anything but success, the step is re-solved with the other exact backends
-(counted in ``solver.retries``, not a failure). If that fails too, the problem
+(counted in ``solver.retries``, not a failure). With series-elastic actuators
+(``QpSettings.torque_rate``) the step is then solved without the band of torques
+the springs can reach soon: that band predicts the actuators, it does not limit
+the command, and where it leaves no torque that keeps the CoP, friction and
+range rows the command that keeps them is the one to send (counted in
+``torque_band_released``, not a failure). If that fails too, the problem
 really has no solution and the relaxed problem (slack on the joint-range
 bounds, heavily penalised) is solved; if that fails as well, or the state
 given is not finite, the previous torques (or, on the first step, gravity
@@ -264,6 +269,7 @@ class QpController:
             self.observer.reset()
         self.last_solution: np.ndarray | None = None
         self.contact_forces.forget()
+        self.torque_band_released = 0  # steps solved once the torque-rate band was set aside
 
     def __call__(
         self, q: np.ndarray, v: np.ndarray, foot: FootState = None, torque: np.ndarray | None = None
@@ -342,6 +348,13 @@ class QpController:
             state.set_external(external, self.observer.force_x)
         self.problem.assemble(state)
         solution = self.solver.solve(self.problem)
+        if not solution.ok and self.torque_rate is not None and self.torque_rate.torque is not None:
+            # what the springs can reach soon is a prediction, not a limit of the command: where no
+            # reachable torque keeps the CoP, friction and range rows, ask for what keeps them
+            self.torque_rate.set_measurement(None, state.v)
+            self.problem.assemble(state)
+            solution = self.solver.solve(self.problem)
+            self.torque_band_released += int(solution.ok)
         if not solution.ok:
             relaxed = self.problem.relaxed(self.joint_limits.variables, self.gains.slack_weight)
             rescue = self.solver.solve(relaxed)

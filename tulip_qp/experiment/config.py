@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tulip_qp.hardware.actuators import SeaParameters
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.sweep import SweepJob
 
@@ -57,25 +58,44 @@ class Effects:
 #: the loop). Table 4 of the experiment measures what each costs.
 QP_HARDWARE: dict = {"icp_gain": 10.0, "acceleration_noise": 1.0, "observe_push": False}
 
+#: ``h`` (s) of the torque-rate rows (:mod:`tulip_qp.qp.constraints.torque_rate`): the QP's torques
+#: must be reachable by the series-elastic actuators within 10 ms, about the time constant of the
+#: declared torque loop (1 / (2 pi 12.2 Hz) = 13 ms).
+TORQUE_RATE_HORIZON = 0.01
 
-def controller_options(controller: str, hardware: bool = True) -> tuple:
-    """Constructor options: the experiment's VMC gains; the QP's settings for measured states."""
+
+def torque_rate_rows(sea: SeaParameters) -> tuple[float, float, float]:
+    """The QP's torque-rate rows ``(k_s, w_max, h)`` from the declared actuator: its spring stiffness
+    (N m/rad), its motor's speed limit at the joint (rad/s) and :data:`TORQUE_RATE_HORIZON`."""
+    return (float(sea.spring_stiffness), float(sea.motor_speed_limit), TORQUE_RATE_HORIZON)
+
+
+def controller_options(controller: str, hardware: bool = True, sea: SeaParameters | None = None) -> tuple:
+    """Constructor options: the experiment's VMC gains; the QP's settings for measured states, with the
+    torque-rate rows of the declared series-elastic actuators ``sea`` (None: torque sources, none)."""
     if controller in EXPERIMENT_GAINS:
         return (("gains", EXPERIMENT_GAINS[controller]),)
-    return tuple(sorted(QP_HARDWARE.items())) if hardware else ()
+    if not hardware:
+        return ()
+    options = dict(QP_HARDWARE)
+    if sea is not None:
+        options["torque_rate"] = torque_rate_rows(sea)
+    return tuple(sorted(options.items()))
 
 
 def job(
     model: str, controller: str, effects: Effects, engine: str = "pinocchio", seed: int = 0, hardware: bool = True
 ) -> SweepJob:
     """One largest-push search of the experiment (``hardware``: the QP with :data:`QP_HARDWARE`)."""
+    config = effects.config(engine, seed)
+    sea = (config.sea or SeaParameters()) if effects.sea else None
     return SweepJob(
         model=model,
         controller=controller,
-        controller_options=controller_options(controller, hardware),
+        controller_options=controller_options(controller, hardware, sea),
         step=0.16,
         maximum=10.0,
         tolerance=0.01,
-        config=effects.config(engine, seed),
+        config=config,
         disturbance="rod" if effects.rod else "gaussian",
     )

@@ -57,6 +57,10 @@ def run_checks(log: RunLog, push: GaussianPush | DisturbanceRod, controller, fre
     checks["min_edge_force_recovered_N"] = checks["min_edge_force_N"] if recovered else math.inf
     if "plan_failures" in checks:
         checks["plan_failures_recovered"] = checks["plan_failures"] if recovered else 0
+    qp = getattr(controller, "qp", controller)  # a planning controller's 1 kHz QP
+    if getattr(qp, "torque_rate", None) is not None:  # steps solved once the torque-rate band was set aside
+        checks["torque_band_released"] = int(qp.torque_band_released)
+        checks["torque_band_released_recovered"] = checks["torque_band_released"] if recovered else 0
     checks["min_normal_force_recovered_N"] = checks["min_normal_force_N"] if recovered else math.inf
     if free_foot:
         checks["edge_at_cone_steps"] = int(edge_at_cone(log.contact_forces, friction).sum())
