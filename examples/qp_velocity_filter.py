@@ -1,4 +1,4 @@
-"""What tips the QP's foot on MuJoCo's floor: its velocity filter, measured one setting at a time.
+"""What tipped the QP's foot on MuJoCo's floor: its velocity filter, measured one setting at a time.
 
 ``tulip-qp experiment --tables qp`` runs ``qp`` with :data:`tulip_qp.experiment.QP_HARDWARE`: ICP
 gain 10, no push observer, and joint velocities from the Kalman filter of ``tulip_qp/qp/estimator.py``
@@ -9,6 +9,8 @@ and the hardware settings with one thing changed: true velocities instead of the
 observer on, ICP gain 20, process noise 10 and 100 rad/s^2. It prints whether each run recovered
 and the largest foot pitch, and each process noise's filter bandwidth: the natural frequency of the
 steady-state filter's poles, eigenvalues of ``(I - K H) F`` for the estimator's own gains ``K``.
+Before the filter ran on the leg's angle to the ground (``JointVelocityEstimator.update_on_foot``)
+the hardware settings tipped the foot here; docs/experiment.md has the table before and after.
 ``--searches`` also runs the experiment's largest-push searches of ``qp`` (every effect on, both
 engines; ``tulip_qp.experiment.job``) with the hardware settings' process noise at each of
 ``--noises`` (about 5 minutes per search on one core)::
