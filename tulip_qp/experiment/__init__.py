@@ -25,7 +25,15 @@ One job per module:
 - :mod:`~tulip_qp.experiment.cli`: the ``experiment`` subcommand.
 """
 
-from tulip_qp.experiment.config import EFFECTS, EXPERIMENT_GAINS, QP_HARDWARE, Effects, controller_options, job
+from tulip_qp.experiment.config import (
+    EFFECTS,
+    EXPERIMENT_GAINS,
+    QP_HARDWARE,
+    Effects,
+    controller_options,
+    job,
+    torque_rate_rows,
+)
 from tulip_qp.experiment.figures import experiment_figures
 from tulip_qp.experiment.tables import QP_TABLE_CONTROLLERS, TABLES, experiment_jobs, format_tables, run_experiment
 
@@ -33,6 +41,7 @@ __all__ = [
     "EFFECTS",
     "EXPERIMENT_GAINS",
     "QP_HARDWARE",
+    "torque_rate_rows",
     "QP_TABLE_CONTROLLERS",
     "TABLES",
     "Effects",
