@@ -14,7 +14,11 @@ QP was solved only to about four digits (its optimum 1e-8 worse in objective), a
 now returns the same torques; the reference was recorded again then (commit 35a62ac). Then the
 joint-range rows started to brake as the motors can (a state-dependent deceleration instead of a
 constant 12 rad/s^2), which moves the torques near the hip's range limits; recorded again (400
-steps a run).
+steps a run). Then, for issue 21, the hardware settings' Kalman filter on a free foot ran on the
+leg's angle to the ground (the foot's pitch and rate taken out), which moves that variant's
+free-foot torques, and a step whose torque-rate band leaves no solution is solved without the band
+instead of by the relaxed problem, which moves the torque-rate variant where that happens; recorded
+again (the other variants moved by at most 2.6e-10 N m: quadprog's rounding on another machine).
 
 Sequences, per model: the first 400 states of a 5 N s ``vmc-hip-ankle`` push run on the fixed foot
 (the benchmark's states) and on the free foot (foot pose and rates included), fed in order so that the
