@@ -38,3 +38,20 @@ def test_the_qp_plans_only_reachable_torques_and_is_free_without_a_measurement(t
 def test_bad_constants_are_named(bad):
     with pytest.raises(ValueError, match="torque-rate"):
         TorqueRateConstraint(*bad)
+
+
+def test_a_band_with_no_feasible_torque_is_set_aside_and_counted(tulip):
+    """A measured ankle spring torque far beyond what the CoP allows (40 N m: the CoP past the toe):
+    no torque the springs reach within 10 ms keeps the CoP rows, so the step is solved without the
+    band, a solution of the physical rows, not a fallback, and counted."""
+    controller = make_controller("qp", tulip, torque_rate=SEA)
+    q = nominal_posture(tulip, controller.icp_desired)
+    v = np.zeros(tulip.nq)
+    free = make_controller("qp", tulip)(q, v)
+    measured = free + np.array([30.0, 0.0, 0.0])
+    tau = controller(q, v, torque=measured)
+    assert controller.torque_band_released == 1
+    assert not controller.status.solver_failed
+    np.testing.assert_allclose(tau, free, atol=1e-6)  # the command that keeps the CoP, as without the band
+    controller(q, v, torque=free)  # a reachable band again: solved with it
+    assert controller.torque_band_released == 1
