@@ -6,7 +6,8 @@ ones (contact time constants 0.04 and 0.08 s), with: the default settings (push 
 the linearisation needs), the experiment's hardware settings (:data:`tulip_qp.experiment.QP_HARDWARE`,
 the Kalman velocity filter of the leg's angle to the ground), the same with the filter fed the
 ankle's angle to the foot (the filter before issue 21's fix), and the hardware settings with the
-true velocities. Every variant is linearised about the same standing state. Printed: the
+true velocities. The two filtered variants are linearised about the same standing state, the
+others about their own (the same posture, without the filter's state). Printed: the
 spectral radius of the one-step map (below 1: stable) and the frequency of its mode::
 
     python examples/closed_loop_eigenvalues.py [--json PATH]
