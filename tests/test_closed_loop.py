@@ -48,12 +48,7 @@ def test_the_leg_angle_filter_is_stable_and_the_foot_relative_one_is_not():
 def test_the_jacobian_predicts_a_small_perturbation():
     loop = _loop()
     standing = loop.stand()
-    columns = []
-    for index in range(len(standing)):
-        step = np.zeros_like(standing)
-        step[index] = 1e-7
-        columns.append((loop.step(standing + step) - loop.step(standing - step)) / 2e-7)
-    jacobian = np.column_stack(columns)
+    jacobian = loop.jacobian()
     delta = 1e-5 * np.random.default_rng(0).standard_normal(len(standing))
     change = loop.step(standing + delta) - loop.step(standing.copy())
     # the step is linear there: the Jacobian gives the change to 1 % (MuJoCo's solver and the

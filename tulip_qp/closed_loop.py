@@ -118,10 +118,10 @@ class ClosedLoop:
         plant.step(tau, 1.0)  # long after the push: the time only enters through it
         return self.state()
 
-    def spectrum(self) -> LoopSpectrum:
-        """The eigenvalues of ``dF/dx`` at the present state, by central differences (module docstring)."""
+    def jacobian(self) -> np.ndarray:
+        """``dF/dx`` at the present state by central differences, one column per state; the loop is
+        left in that state."""
         x = self.state()
-        residual = float(np.abs(self.step(x.copy()) - x).max())
         columns = []
         for index in range(len(x)):
             forward, backward = x.copy(), x.copy()
@@ -129,7 +129,14 @@ class ClosedLoop:
             backward[index] -= STEP
             columns.append((self.step(forward) - self.step(backward)) / (2.0 * STEP))
         self.set_state(x)
-        eigenvalues = np.linalg.eigvals(np.column_stack(columns))
+        return np.column_stack(columns)
+
+    def spectrum(self) -> LoopSpectrum:
+        """The eigenvalues of :meth:`jacobian` at the present state (module docstring)."""
+        x = self.state()
+        residual = float(np.abs(self.step(x.copy()) - x).max())
+        self.set_state(x)
+        eigenvalues = np.linalg.eigvals(self.jacobian())
         eigenvalues = eigenvalues[np.argsort(-np.abs(eigenvalues))]
         dt = self.simulator.config.dt
         frequency = abs(math.atan2(eigenvalues[0].imag, eigenvalues[0].real)) / (2.0 * math.pi * dt)

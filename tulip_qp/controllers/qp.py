@@ -239,6 +239,7 @@ class QpController:
             if gains.observe_push
             else None
         )
+        self._ankle_sign = robot.pitch_sign(robot.ankle)  # the leg's angle is q_ankle - sign * foot pitch
         self.velocity_estimator = (
             None if gains.acceleration_noise is None else JointVelocityEstimator(robot.nq, dt, gains.acceleration_noise)
         )
@@ -328,9 +329,8 @@ class QpController:
         if self.velocity_estimator is not None and foot_q is None:
             v = self.velocity_estimator.update(q, v, self.planned_acceleration)
         elif self.velocity_estimator is not None:  # on a free foot, the leg's angle (tulip_qp.qp.estimator)
-            ankle = self.robot.ankle
-            sign = self.robot.pitch_sign(ankle)
             pitch, rate = float(foot_q[2]), float(foot_v[2])
+            ankle, sign = self.robot.ankle, self._ankle_sign
             v = self.velocity_estimator.update_on_foot(q, v, self.planned_acceleration, ankle, sign, pitch, rate)
         state = self.state
         state.update(q, v, foot_q, foot_v)
