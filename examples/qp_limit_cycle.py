@@ -23,9 +23,10 @@ from tulip_qp.experiment import QP_HARDWARE, Effects, torque_rate_rows
 from tulip_qp.hardware.actuators import SeaParameters
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
-from tulip_qp.push import GaussianPush
+from tulip_qp.push import MAX_IMPULSE, GaussianPush
 from tulip_qp.simulation import Simulator
 from tulip_qp.study import Table, parse_study, study_parser, write_json
+from tulip_qp.validation import check_number
 
 EFFECTS = (Effects(foot=True), Effects(foot=True, sea=True), Effects(foot=True, sensing=True))
 EFFECTS += (Effects(foot=True, sea=True, sensing=True),)
@@ -94,11 +95,20 @@ def figure(path: str) -> None:
     print(f"wrote {path}")
 
 
+def check(args) -> None:
+    """Refuse a push outside the simulator's range and an unwritable figure before any run."""
+    from tulip_qp.cli import check_output
+
+    for impulse in args.impulses:
+        check_number("push", "impulse (--impulses, N s)", impulse, 0.0, MAX_IMPULSE)
+    check_output(args.figure, "--figure")
+
+
 def main() -> None:
     parser = study_parser(__doc__)
     parser.add_argument("--impulses", nargs="+", type=float, default=[0.3, 1.0, 2.0, 3.0], help="pushes (N s)")
     parser.add_argument("--figure", default=None, help="draw the 1 N s MuJoCo run's ankle torque here")
-    args = parse_study(parser)
+    args = parse_study(parser, check)
     print(TABLE.header)
     rows = []
     for engine in ENGINES:
