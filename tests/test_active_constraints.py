@@ -55,21 +55,24 @@ def test_qp_active_rows_sit_at_their_bounds_and_the_rest_hold(model, request):
 
 
 def test_cop_at_toe_means_the_heel_carries_its_minimum(dipm):
-    """The name is the physics: while "cop at toe" is active the heel's force is at its floor."""
+    """The name is the physics: while "cop at toe" is active the heel's force is at its floor (f_min
+    raised by the hold margin's drop that step, which is above f_min on some of them)."""
     controller = make_controller("qp-ankle", dipm)
     simulator = Simulator(dipm)
     q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
-    minimum = controller.gains.min_edge_force
+    unit = controller.layout.force_unit
     heel = controller.layout.force(0, 1)
-    steps = []
+    steps, floors = [], []
 
     def check(controller):
         if "cop at toe" in _active_names(controller):
-            steps.append(controller.last_solution[heel] * controller.layout.force_unit)
+            steps.append(controller.last_solution[heel] * unit)
+            floors.append(controller.contact_forces.lower[0] * unit)
 
     simulator.run(_Checked(controller, check), GaussianPush.from_impulse(5.9), q0, duration=0.6)
     assert len(steps) > 10
-    assert steps == pytest.approx([minimum] * len(steps), abs=1e-6)
+    assert min(floors) > controller.gains.min_edge_force - 1e-9 and max(floors) > controller.gains.min_edge_force + 0.1
+    assert steps == pytest.approx(floors, abs=1e-6)
 
 
 class _Checked(WrappedController):

@@ -27,6 +27,7 @@ from tulip_qp.controllers import make_controller
 from tulip_qp.dynamics import ground_wrench, push_forces
 from tulip_qp.model import load_robot
 from tulip_qp.plants.base import two_point_split
+from tulip_qp.push import GaussianPush, PushApplicator
 from tulip_qp.qp.constraints import acceleration_bounds
 from tulip_qp.qp.state import StepState
 from tulip_qp.simulation import TORQUE_TOLERANCE
@@ -183,7 +184,8 @@ def test_knee_stop_torque_pushes(tulip):
 
 @pytest.mark.parametrize("name", ["dipm", "tulip"])
 def test_held_normal_forces_are_the_torques_held_on_the_next_state(name):
-    """The hold margin's edge forces (the last torques acting on the new state) equal ABA + RNEA's."""
+    """The hold margin's edge forces (the last torques acting on the new state, and with a change of the
+    push as its anticipation adds one) equal ABA + RNEA's."""
     robot = ROBOTS[name]
     controller = make_controller("qp", robot, hold_margin=True)
     constraint = controller.contact_forces
@@ -203,6 +205,23 @@ def test_held_normal_forces_are_the_torques_held_on_the_next_state(name):
         wrench = ground_wrench(robot, data, q, v, a)
         expected = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)[[1, 3]]
         assert constraint.held_normal_forces(controller.state) == pytest.approx(expected, abs=1e-8)
+        # a change of the push, as the anticipation adds it: the same torques against a horizontal
+        # force at the push frame, its generalised force in the floating model J^T f = h(q) - rnea(q, f)
+        pusher = PushApplicator(robot, GaussianPush.from_impulse(1.0))
+        force = rng.uniform(-50.0, 50.0)
+        pin.forwardKinematics(robot.model, data, q)
+        applied = pusher.external_forces(data, force)
+        a = np.array(pin.aba(robot.model, data, q, v, tau, applied))
+        wrench = ground_wrench(robot, data, q, v, a, applied)
+        expected = two_point_split(wrench, robot.heel_x, robot.toe_x, robot.sole_z)[[1, 3]]
+        floating, floating_data = robot.floating_model, robot.floating_model.createData()
+        configuration, zero = np.concatenate([np.zeros(3), q]), np.zeros(floating.nv)
+        pin.forwardKinematics(floating, floating_data, configuration)
+        floating_applied = pusher.floating_external_forces(floating_data, force)
+        change = pin.rnea(floating, floating_data, configuration, zero, zero) - pin.rnea(
+            floating, floating_data, configuration, zero, zero, floating_applied
+        )
+        assert constraint.held_normal_forces(controller.state, change) == pytest.approx(expected, abs=1e-8)
 
 
 def test_the_hold_margin_keeps_the_cop_in_the_sole_to_the_end_of_each_step(dipm):
@@ -218,3 +237,21 @@ def test_the_hold_margin_keeps_the_cop_in_the_sole_to_the_end_of_each_step(dipm)
         excess[hold] = float(log.cop_excess.max())
     assert excess[False] > 5e-4
     assert excess[True] == 0.0
+
+
+def test_the_hold_margin_keeps_each_edge_loaded_at_every_substep_of_a_free_foot_push(dipm):
+    """dipm ``qp`` on the free foot at 6.4 N s: the least heel/toe force over every substep (the plant's
+    own, per point) stays within 0.1 N of the QP's 1 N minimum with the hold margin (the default). Without
+    its push anticipation the rising push unloads the heel to about 0.3 N, without the margin to 0."""
+    from tulip_qp.simulation import SimulationConfig, simulate
+
+    least = {}
+    for variant in ("off", "no anticipation", "default"):
+        controller = make_controller("qp", dipm, hold_margin=variant != "off")
+        if variant == "no anticipation":
+            controller.contact_forces.push_steps = 0.0
+        log = simulate(dipm, controller, GaussianPush.from_impulse(6.4), SimulationConfig(contact="foot"), duration=0.4)
+        assert not log.outcome.fell and not log.solver_failed.any()
+        least[variant] = float(log.edge_force_min.min())
+    assert least["off"] < 0.2 and least["no anticipation"] < 0.6
+    assert least["default"] > controller.gains.min_edge_force - 0.1

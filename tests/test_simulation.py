@@ -259,8 +259,9 @@ def test_settled_rule_settings_are_checked_where_they_enter():
 
 def test_the_cop_past_an_edge_between_updates_is_measured_from_the_state(dipm):
     """The fixed foot limits the CoP at each step's start; ``cop_excess`` is where the CoP went by the
-    step's end with the torques held. Recomputed here from the logged next state by ABA and RNEA."""
-    controller = make_controller("mpc", dipm)
+    step's end with the torques held. Recomputed here from the logged next state by ABA and RNEA,
+    on a run without the QP's hold margin, whose CoP passes the toe between updates."""
+    controller = make_controller("mpc", dipm, hold_margin=False)
     simulator = Simulator(dipm)
     q0 = equilibrium_posture(dipm, controller, controller.icp_desired, simulator.stop_torque)
     log = simulator.run(controller, GaussianPush.from_impulse(6.5), q0)
@@ -282,7 +283,7 @@ def test_the_end_of_substep_check_misses_nothing_where_it_is_skipped(dipm, monke
     import tulip_qp.plants.base as base
 
     def run():
-        controller = make_controller(name, dipm)
+        controller = make_controller(name, dipm, **({"hold_margin": False} if name == "mpc" else {}))
         simulator = Simulator(dipm)
         q0 = equilibrium_posture(dipm, controller, getattr(controller, "icp_desired", None), simulator.stop_torque)
         return simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=1.0).cop_excess

@@ -19,6 +19,9 @@ leg's angle to the ground (the foot's pitch and rate taken out), which moves tha
 free-foot torques, and a step whose torque-rate band leaves no solution is solved without the band
 instead of by the relaxed problem, which moves the torque-rate variant where that happens; recorded
 again (the other variants moved by at most 2.6e-10 N m: quadprog's rounding on another machine).
+Then, for issue 22, the hold margin (each edge's least force raised by its drop over the last step,
+the observed push carried on at its last rate) became the default, which moves every variant's
+torques wherever an edge is near its minimum; recorded again.
 
 Sequences, per model: the first 400 states of a 5 N s ``vmc-hip-ankle`` push run on the fixed foot
 (the benchmark's states) and on the free foot (foot pose and rates included), fed in order so that the

@@ -247,7 +247,11 @@ class QpController:
         self.momentum = next((task for task in all_tasks if isinstance(task, IcpMomentumTask)), None)
         if extra_tasks is not None:
             all_tasks.extend(extra_tasks(layout))
-        self.contact_forces = ContactForceConstraint(layout, gains.min_edge_force, gains.hold_margin, stops)
+        # the observer trails a rising push by 1 / K_O, and the torques are held for dt
+        push_lead = 1.0 / gains.observer_bandwidth + dt if gains.observe_push else 0.0
+        self.contact_forces = ContactForceConstraint(
+            layout, gains.min_edge_force, gains.hold_margin, stops, push_lead=push_lead, dt=dt
+        )
         self.joint_limits = JointLimitConstraint(robot, dt, gains.deceleration, gains.position_margin, stops)
         self.torque_rate = None if gains.torque_rate is None else TorqueRateConstraint(*gains.torque_rate)
         constraints = default_constraints(robot, layout, gains, stops, self.torque_rate)
@@ -309,7 +313,7 @@ class QpController:
         if failed:
             self.contact_forces.forget()
         else:
-            self.contact_forces.remember(solution.x, tau)
+            self.contact_forces.remember(solution.x, tau, self.state.external if self.observer is not None else None)
         if self.observer is not None and self.observer.pending:
             self.observer.commit(tau)
         active = 0 if failed or solution.active is None else active_mask(solution.active, *self._label_bits)

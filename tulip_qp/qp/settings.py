@@ -95,7 +95,7 @@ class QpSettings:
     force_split_weight: float = 1e-3
     min_edge_force: float = 1.0
     min_normal_force: float = 10.0
-    hold_margin: bool = False
+    hold_margin: bool = True
     mu: float = 0.7
     friction_margin: float = 0.95
     deceleration: float = 12.0

@@ -252,6 +252,7 @@ class StepState:
 
         :meth:`update` clears it; ``external`` is then stale until set again."""
         if external is None:
+            self.external[:] = 0.0
             self._bias[:] = self.nonlinear
         else:
             self.external[:] = external

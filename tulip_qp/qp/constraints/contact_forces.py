@@ -30,6 +30,13 @@ one step to the next, and so does the drift, so each edge's minimum is
 raised by the last drop, at most ``hold_cap`` times ``F_z`` over both edges
 together (the CoP keeps at least that share of the sole). With ``hold`` off
 (or before a first solution, or after a failed one) the minimum is ``f_min``.
+
+The push moves on during the step too, and the momentum observer sees it
+late: a first-order observer of bandwidth ``K_O`` trails a ramp by ``1 / K_O``.
+So the drop is also taken with the observed push carried on at its last rate
+for ``push_lead = 1 / K_O + dt`` (the observer's lag and the hold),
+``tau_ext + (push_lead / dt) (tau_ext - tau_ext')``, and the larger of the
+two drops counts: a rising push unloads the heel before the observer shows it.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from __future__ import annotations
 import numpy as np
 
 from tulip_qp.qp.problem import QpLayout
-from tulip_qp.qp.state import StepState
+from tulip_qp.qp.state import FOOT, StepState
 
 
 class ContactForceConstraint:
@@ -55,6 +62,9 @@ class ContactForceConstraint:
         Joint indices of the stop torques ``lambda`` in ``x``.
     hold_cap
         Largest share of ``F_z`` the two raised minima may add up to.
+    push_lead
+        ``1 / K_O + dt`` (s): how far ahead the observed push is carried at its last rate (module
+        docstring); 0 without the observer.
     """
 
     name = "contact_forces"
@@ -66,6 +76,8 @@ class ContactForceConstraint:
         hold: bool = True,
         stop_joints: tuple[int, ...] = (),
         hold_cap: float = 0.25,
+        push_lead: float = 0.0,
+        dt: float = 0.001,
     ) -> None:
         self.layout = layout
         self.minimum = minimum
@@ -79,6 +91,7 @@ class ContactForceConstraint:
         self.lower = np.full(2, minimum / layout.force_unit)
         self.upper = np.full(2, np.inf)
         self.drop = np.zeros(2)  # each edge's drop over the last step (N)
+        self.push_steps = push_lead / dt  # the push's last change, times this, is its change ahead
         # the heel's normal force at its minimum puts the CoP at the toe, and the other way round
         self.labels = [("cop at toe", ""), ("cop at heel", "")]
         self.forget()
@@ -86,12 +99,14 @@ class ContactForceConstraint:
     def forget(self) -> None:
         """No previous solution: the next bounds are ``f_min``."""
         self._torque: np.ndarray | None = None
+        self._external: np.ndarray | None = None
         self._normal = np.zeros(2)
         self._share = 0.5
         self.drop[:] = 0.0
 
-    def remember(self, x: np.ndarray, tau: np.ndarray) -> None:
-        """The step's solution ``x`` and the torques ``tau`` (N m) sent: what the plant holds until the next step.
+    def remember(self, x: np.ndarray, tau: np.ndarray, external: np.ndarray | None = None) -> None:
+        """The step's solution ``x``, the torques ``tau`` (N m) sent, what the plant holds until the next
+        step, and the observed push's generalised force ``external`` the step was solved with (None: none).
 
         Without ``hold`` nothing is kept: the bounds are constant and this runs at every control step."""
         if not self.hold:
@@ -104,11 +119,16 @@ class ContactForceConstraint:
         torque = np.array(tau, dtype=float)
         torque[self.stop_joints] += x[self._stop_columns]
         self._torque = torque
+        self._external = None if external is None or self.push_steps == 0.0 else np.array(external, dtype=float)
 
-    def held_normal_forces(self, state: StepState) -> np.ndarray:
-        """Heel and toe normal forces (N) of the remembered torques acting on ``state`` (module docstring)."""
-        acceleration = np.linalg.solve(state.mass_matrix, self._torque - state.bias)
-        force_x, force_z, moment = state.foot_matrix @ acceleration + state.foot_bias
+    def held_normal_forces(self, state: StepState, push_change: np.ndarray | None = None) -> np.ndarray:
+        """Heel and toe normal forces (N) of the remembered torques acting on ``state`` (module docstring),
+        with the push's generalised force changed by ``push_change`` (floating coordinates; None: as observed)."""
+        bias, foot_bias = state.bias, state.foot_bias
+        if push_change is not None:
+            bias, foot_bias = bias - push_change[FOOT:], foot_bias - push_change[:FOOT]
+        acceleration = np.linalg.solve(state.mass_matrix, self._torque - bias)
+        force_x, force_z, moment = state.foot_matrix @ acceleration + foot_bias
         heel_mx, heel_mz, toe_mx, toe_mz = state.contact_matrix[2].tolist()
         moment -= force_x * (self._share * heel_mx + (1.0 - self._share) * toe_mx)
         toe = (moment - heel_mz * force_z) / (toe_mz - heel_mz)
@@ -119,7 +139,11 @@ class ContactForceConstraint:
         if self._torque is None or not self.hold:
             self.drop[:] = 0.0
         else:
-            np.maximum(self._normal - self.held_normal_forces(state), 0.0, out=self.drop)
+            held = self.held_normal_forces(state)
+            if self._external is not None:
+                ahead = self.held_normal_forces(state, self.push_steps * (state.external - self._external))
+                np.minimum(held, ahead, out=held)
+            np.maximum(self._normal - held, 0.0, out=self.drop)
             room = self.hold_cap * float(self._normal.sum())
             total = float(self.drop.sum())
             if total > room:
