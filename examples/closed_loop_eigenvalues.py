@@ -3,8 +3,9 @@
 Issue 21's first mechanism as a number (:mod:`tulip_qp.closed_loop`). tulip ``qp`` stands on
 MuJoCo's free foot with torque sources and the true state, on the default floor and two softer
 ones (contact time constants 0.04 and 0.08 s), with: the default settings (push observer off, as
-the linearisation needs), the experiment's hardware settings (:data:`tulip_qp.experiment.QP_HARDWARE`,
-the Kalman velocity filter of the leg's angle to the ground), the same with the filter fed the
+the linearisation needs), the settings the QP derives for TULip's actuators and sensing
+(:mod:`tulip_qp.qp.hardware_settings`, without the torque-rate rows, which torque sources do not
+need: the Kalman velocity filter of the leg's angle to the ground), the same with the filter fed the
 ankle's angle to the foot (the filter before issue 21's fix), and the hardware settings with the
 true velocities. The two filtered variants are linearised about the same standing state, the
 others about their own (the same posture, without the filter's state). Printed: the
@@ -17,9 +18,9 @@ from __future__ import annotations
 
 from tulip_qp.closed_loop import ClosedLoop
 from tulip_qp.controllers import make_controller
-from tulip_qp.experiment import QP_HARDWARE
 from tulip_qp.model import load_robot
 from tulip_qp.qp.estimator import JointVelocityEstimator
+from tulip_qp.qp.hardware_settings import DeclaredHardware, derived_options
 from tulip_qp.simulation import SimulationConfig, Simulator
 from tulip_qp.study import Table, parse_study, study_parser, write_json
 
@@ -39,13 +40,15 @@ def closed_loop(variant: str, solref: tuple[float, float] | None) -> ClosedLoop:
     """tulip ``qp`` with the settings ``variant`` on MuJoCo's free foot with contact time constant ``solref``."""
     robot = load_robot("tulip")
     config = SimulationConfig(contact="foot", engine="mujoco", **({"mujoco_solref": solref} if solref else {}))
-    options = {"observe_push": False} if variant == "default" else dict(QP_HARDWARE)
+    hardware = derived_options(robot, DeclaredHardware("sea", "thesis"))
+    hardware.pop("torque_rate")
+    options = {"observe_push": False} if variant == "default" else hardware
     if variant.endswith("true velocities"):
         options.pop("acceleration_noise")
     controller = make_controller("qp", robot, **options)
     if variant.endswith("from the foot"):
         old = controller.velocity_estimator
-        controller.velocity_estimator = FootRelativeFilter(robot.nq, old.dt, QP_HARDWARE["acceleration_noise"])
+        controller.velocity_estimator = FootRelativeFilter(robot.nq, old.dt, hardware["acceleration_noise"])
     return ClosedLoop(Simulator(robot, config), controller)
 
 

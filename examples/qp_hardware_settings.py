@@ -2,8 +2,9 @@
 
 Largest allowable rod impulse of ``qp`` on ``tulip.urdf`` with every experiment effect on (free
 foot, series-elastic actuators, thesis sensing, the rod), for each QP option set tried, and the
-single runs that show why the defaults and the MuJoCo runs fail. The chosen set is
-:data:`tulip_qp.experiment.QP_HARDWARE`. About 40 min on 2 cores.
+single runs that show why the defaults and the MuJoCo runs fail. The set chosen then (ICP gain 10,
+the Kalman filter, no observer) is what the QP now derives from the declared hardware
+(:mod:`tulip_qp.qp.hardware_settings`, the gain 9.8). About 40 min on 2 cores.
 
     python examples/qp_hardware_settings.py [--json results/qp_hardware_settings.json]
 """
@@ -88,7 +89,7 @@ RUNS = [
 
 def _job(engine: str, effects: Effects, options: dict | None):
     """The experiment's search with these QP options (None: the QP's defaults)."""
-    search = job("tulip", "qp", effects, engine, hardware=False)
+    search = job("tulip", "qp", effects, engine, derived=False)
     return search if options is None else replace(search, controller_options=tuple(sorted(options.items())))
 
 

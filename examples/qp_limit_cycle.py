@@ -1,13 +1,13 @@
 """Which effects make the QP rock heel to toe, and what the declared actuator's torque-rate rows do.
 
-Issue 21's second mechanism, measured one effect at a time. tulip ``qp`` with the experiment's
-hardware settings (:data:`tulip_qp.experiment.QP_HARDWARE`) stands on the free foot after a
-Gaussian push, in each engine, with the effects of the experiment-grade robot switched on in turn
-(the free foot always; the series-elastic actuators; TULip's sensing; both), without and with the
-torque-rate rows of the declared actuator (:func:`tulip_qp.experiment.torque_rate_rows`, what the
-experiment's job sets whenever the SEA is declared; with torque sources the rows have nothing to
-bound). Printed per run: the standard deviation of the ankle torque command after 1.5 s (at rest
-with sensing noise about 2 N m; the limit cycle 13 N m), the foot's pitch range there and the
+Issue 21's second mechanism, measured one effect at a time. tulip ``qp`` with the settings it
+derives for TULip's series-elastic actuators and sensing (:mod:`tulip_qp.qp.hardware_settings`)
+stands on the free foot after a Gaussian push, in each engine, with the effects of the
+experiment-grade robot switched on in turn (the free foot always; the series-elastic actuators;
+TULip's sensing; both), without and with the torque-rate rows of the declared actuator (what the
+QP derives whenever the SEA is declared; with torque sources the rows have nothing to bound).
+Printed per run: the standard deviation of the ankle torque command after 1.5 s (at rest with
+sensing noise about 2 N m; the limit cycle 13 N m), the foot's pitch range there and the
 outcome. ``--figure`` draws the ankle torque of the 1 N s MuJoCo run with every effect but the rod,
 without and with the rows::
 
@@ -19,11 +19,11 @@ from __future__ import annotations
 import numpy as np
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.experiment import QP_HARDWARE, Effects, torque_rate_rows
-from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.experiment import Effects
 from tulip_qp.model import load_robot
 from tulip_qp.posture import equilibrium_posture
 from tulip_qp.push import MAX_IMPULSE, GaussianPush
+from tulip_qp.qp.hardware_settings import DeclaredHardware, derived_options
 from tulip_qp.simulation import Simulator
 from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.validation import check_number
@@ -47,12 +47,12 @@ TABLE = Table(
 
 
 def run(engine: str, effects: Effects, rows: bool, impulse: float, duration: float = 3.0):
-    """One 3 s run of tulip ``qp`` with the hardware settings; its log."""
+    """One 3 s run of tulip ``qp`` with the settings derived for the SEA and sensing; its log."""
     robot = load_robot("tulip")
     simulator = Simulator(robot, effects.config(engine))
-    options = dict(QP_HARDWARE)
-    if rows:
-        options["torque_rate"] = torque_rate_rows(SeaParameters())
+    options = derived_options(robot, DeclaredHardware("sea", "thesis"))
+    if not rows:
+        options.pop("torque_rate")
     controller = make_controller("qp", robot, **options)
     q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
     return simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=duration)

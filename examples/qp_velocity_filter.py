@@ -1,7 +1,9 @@
 """What tipped the QP's foot on MuJoCo's floor: its velocity filter, measured one setting at a time.
 
-``tulip-qp experiment --tables qp`` runs ``qp`` with :data:`tulip_qp.experiment.QP_HARDWARE`: ICP
-gain 10, no push observer, and joint velocities from the Kalman filter of ``tulip_qp/qp/estimator.py``
+``tulip-qp experiment --tables qp`` runs ``qp`` with the settings it derives for TULip's actuators and
+sensing (:mod:`tulip_qp.qp.hardware_settings`; the "hardware settings" here, without the torque-rate
+rows, which torque sources do not need): ICP gain 9.8 (10 when this was measured), no push observer,
+and joint velocities from the Kalman filter of ``tulip_qp/qp/estimator.py``
 (process noise 1 rad/s^2 on the QP's own planned accelerations, which hold the foot still). This
 runs tulip ``qp`` on the free foot with *no other effect* (torque sources, the true joint state, a
 Gaussian push of ``--impulse``) in both engines, with the default settings, the hardware settings,
@@ -26,23 +28,26 @@ from dataclasses import replace
 import numpy as np
 
 from tulip_qp.controllers import make_controller
-from tulip_qp.experiment import QP_HARDWARE, Effects, job
+from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.sensing import ENCODER_COUNTS
 from tulip_qp.model import load_robot
 from tulip_qp.push import GaussianPush
 from tulip_qp.qp.estimator import kalman_gains
+from tulip_qp.qp.hardware_settings import DeclaredHardware, derived_options
 from tulip_qp.simulation import simulate
 from tulip_qp.study import parse_study, study_parser, write_json
 from tulip_qp.sweep import run_sweep
 
+HARDWARE = derived_options(load_robot("tulip"), DeclaredHardware("sea", "thesis"))
+HARDWARE.pop("torque_rate")
 VARIANTS = {
     "default settings": {},
-    "hardware settings": dict(QP_HARDWARE),
-    "hardware, true velocities": {k: v for k, v in QP_HARDWARE.items() if k != "acceleration_noise"},
-    "hardware, observer on": {**QP_HARDWARE, "observe_push": True},
-    "hardware, ICP gain 20": {**QP_HARDWARE, "icp_gain": 20.0},
-    "hardware, process noise 10": {**QP_HARDWARE, "acceleration_noise": 10.0},
-    "hardware, process noise 100": {**QP_HARDWARE, "acceleration_noise": 100.0},
+    "hardware settings": dict(HARDWARE),
+    "hardware, true velocities": {k: v for k, v in HARDWARE.items() if k != "acceleration_noise"},
+    "hardware, observer on": {**HARDWARE, "observe_push": True},
+    "hardware, ICP gain 20": {**HARDWARE, "icp_gain": 20.0},
+    "hardware, process noise 10": {**HARDWARE, "acceleration_noise": 10.0},
+    "hardware, process noise 100": {**HARDWARE, "acceleration_noise": 100.0},
 }
 
 
@@ -60,7 +65,7 @@ def searches(noises: list[float]) -> list[dict]:
     for engine in ("mujoco", "pinocchio"):
         for noise in noises:
             base = job("tulip", "qp", Effects.all(), engine)
-            options = tuple(sorted({**QP_HARDWARE, "acceleration_noise": noise}.items()))
+            options = tuple(sorted({**HARDWARE, "acceleration_noise": noise}.items()))
             keys.append((engine, noise))
             jobs.append(replace(base, controller_options=options))
     rows = []

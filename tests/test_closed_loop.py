@@ -5,12 +5,14 @@ import pytest
 
 from tulip_qp.closed_loop import ClosedLoop
 from tulip_qp.controllers import make_controller
-from tulip_qp.experiment import QP_HARDWARE
 from tulip_qp.model import load_robot
 from tulip_qp.qp.estimator import JointVelocityEstimator
+from tulip_qp.qp.hardware_settings import DeclaredHardware
 from tulip_qp.simulation import SimulationConfig, Simulator
 
 pytest.importorskip("mujoco")
+#: The settings the QP derives for TULip's actuators and sensing; the loop itself has torque sources.
+HARDWARE = DeclaredHardware("sea", "thesis")
 
 
 class FootRelativeFilter(JointVelocityEstimator):
@@ -22,9 +24,9 @@ class FootRelativeFilter(JointVelocityEstimator):
 
 def _loop(filter_from_foot=False):
     robot = load_robot("tulip")
-    controller = make_controller("qp", robot, **QP_HARDWARE)
+    controller = make_controller("qp", robot, hardware=HARDWARE)
     if filter_from_foot:
-        controller.velocity_estimator = FootRelativeFilter(robot.nq, 1e-3, QP_HARDWARE["acceleration_noise"])
+        controller.velocity_estimator = FootRelativeFilter(robot.nq, 1e-3, controller.gains.acceleration_noise)
     return ClosedLoop(Simulator(robot, SimulationConfig(contact="foot", engine="mujoco")), controller)
 
 
@@ -58,7 +60,7 @@ def test_the_jacobian_predicts_a_small_perturbation():
 
 def test_the_closed_loop_refuses_what_it_cannot_linearise():
     robot = load_robot("tulip")
-    controller = make_controller("qp", robot, **QP_HARDWARE)
+    controller = make_controller("qp", robot, hardware=HARDWARE)
     with pytest.raises(ValueError, match="MuJoCo's free foot"):
         ClosedLoop(Simulator(robot, SimulationConfig(contact="foot")), controller)
     with pytest.raises(ValueError, match="torque sources"):

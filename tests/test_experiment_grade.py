@@ -147,8 +147,9 @@ def test_a_rod_search_beyond_the_cables_reach_is_refused():
 def test_the_experiment_lists_each_search_once_and_prints_three_tables():
     rows = experiment_jobs("tulip", ("pinocchio", "mujoco"))
     searches = {search for _, _, search in rows}
-    # vmc-hip-ankle with every effect in Pinocchio belongs to tables 1 and 3: one search
-    assert len(rows) == 2 + 10 + 10 + 4 and len(searches) == len(rows) - 2
+    # vmc-hip-ankle with every effect in Pinocchio belongs to tables 1 and 3, and qp with its derived
+    # settings to tables 3 and 4: one search each
+    assert len(rows) == 2 + 10 + 10 + 3 and len(searches) == len(rows) - 2
     assert {search.controller for table, _, search in rows if table == "qp"} >= {"mpc", "mpc-ankle"}
     fake = []
     for table, effects, search in rows:
@@ -182,13 +183,13 @@ def test_the_hardware_settings_stand_on_mujocos_soft_floor():
     push (torque sources, true states; examples/qp_velocity_filter.py). Filtering the leg's angle to
     the ground, the same QP stands with the foot within a few mrad."""
     pytest.importorskip("mujoco")
-    from tulip_qp.experiment import QP_HARDWARE
     from tulip_qp.model import load_robot
     from tulip_qp.posture import equilibrium_posture
+    from tulip_qp.qp.hardware_settings import DeclaredHardware
 
     robot = load_robot("tulip")
     simulator = Simulator(robot, SimulationConfig(contact="foot", engine="mujoco"))
-    controller = make_controller("qp", robot, **QP_HARDWARE)
+    controller = make_controller("qp", robot, hardware=DeclaredHardware("sea", "thesis"))
     q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
     log = simulator.run(controller, GaussianPush.from_impulse(1.0), q0, duration=1.0)
     assert not log.meta["outcome"]["fell"]
@@ -203,8 +204,8 @@ def test_the_hardware_settings_do_not_rock_heel_to_toe_on_mujocos_floor():
     plan only torques the springs can reach, and the robot comes to rest."""
     pytest.importorskip("mujoco")
     search = job("tulip", "qp", Effects(foot=True, sea=True, sensing=True), "mujoco")
-    assert dict(search.controller_options)["torque_rate"] == (150.0, 1.67, 0.01)
     evaluator = Evaluator(search)
+    assert evaluator.controller.gains.torque_rate == (150.0, 1.67, 0.01)  # derived from the declared SEA
     log = evaluator.simulator.run(evaluator.controller, GaussianPush.from_impulse(1.0), evaluator.q0, duration=3.0)
     late = log.t >= 1.5
     assert not log.meta["outcome"]["fell"]

@@ -22,6 +22,8 @@ from tulip_qp.controllers import CONTROLLERS, make_controller
 from tulip_qp.controllers.gains import preset
 from tulip_qp.model import ModelError, load_robot
 from tulip_qp.push import MAX_IMPULSE, GaussianPush
+from tulip_qp.qp.hardware_settings import DeclaredHardware, derive_settings
+from tulip_qp.qp.settings import QpSettings
 from tulip_qp.simulation import (
     ACTUATORS,
     CONTACT_MODELS,
@@ -150,7 +152,8 @@ def _controller_options(args: argparse.Namespace, controller: str) -> dict:
         if body_point is not None:
             options["body_point"] = (0.0, 0.0, body_point)
         return options
-    return {"solver": args.solver}
+    hardware = _declared(args) if hasattr(args, "actuator") else None
+    return {"solver": args.solver} if hardware is None else {"solver": args.solver, "hardware": hardware}
 
 
 def warn_unused_options(args: argparse.Namespace, controllers: list[str], command: str) -> None:
@@ -193,6 +196,20 @@ def _choice(parser: argparse.ArgumentParser, name: str, choices: tuple, default:
     parser.add_argument(name, default=default, choices=choices, help=f"{meaning} (default {default})")
 
 
+def _hardware_options(parser: argparse.ArgumentParser) -> None:
+    """``--actuator`` and ``--sensing``: what the simulated robot has, declared to the QP-based controllers."""
+    _choice(parser, "--actuator", ACTUATORS, "ideal", "ideal: torque sources; sea: TULip's series-elastic actuators")
+    _choice(
+        parser, "--sensing", SENSINGS, "ideal", "ideal: the true state; thesis: encoders, filtered velocity, CoM drift"
+    )
+
+
+def _declared(args: argparse.Namespace) -> DeclaredHardware | None:
+    """The hardware the options simulate, for the QP to derive its settings from (None: nothing declared)."""
+    hardware = DeclaredHardware(args.actuator, args.sensing)
+    return None if hardware == DeclaredHardware() else hardware
+
+
 def _add_common(parser: argparse.ArgumentParser, command: str) -> None:
     add(parser, command, "--push-frame", "--push-model", "--sigma", "--direction", "--gains")
     parser.add_argument(
@@ -224,10 +241,7 @@ def _add_common(parser: argparse.ArgumentParser, command: str) -> None:
         "Pinocchio free foot: rigid (time-stepping impulses) or compliant (spring-dampers)",
     )
     parser.add_argument("--friction", type=float, default=0.7, help="Coulomb friction coefficient (default 0.7)")
-    _choice(parser, "--actuator", ACTUATORS, "ideal", "ideal: torque sources; sea: TULip's series-elastic actuators")
-    _choice(
-        parser, "--sensing", SENSINGS, "ideal", "ideal: the true state; thesis: encoders, filtered velocity, CoM drift"
-    )
+    _hardware_options(parser)
     add(parser, command, "--sensing-seed")
     _choice(
         parser,
@@ -379,8 +393,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     }
     # can each joint hold the robot at its range limits within its effort (tulip_qp.holding)?
     holding = holding_sides(robot)
+    hardware = _declared(args) or DeclaredHardware()
+    _, derived = derive_settings(robot, QpSettings(), hardware)
+    qp = [{"setting": d.name, "value": d.value, "reason": d.reason} for d in derived]
     if args.json:
-        text = json.dumps({**info, "holding": [side.to_dict() for side in holding]}, indent=2)
+        text = json.dumps({**info, "holding": [side.to_dict() for side in holding], "qp_derived": qp}, indent=2)
         if args.json == "-":
             print(text)
         else:
@@ -391,6 +408,11 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(f"{'holding':>16}: gravity at the range limits against the effort (tulip_qp.holding)")
         for side in holding:
             print(f"{'':>18}{side.describe()}")
+        declared = f"--actuator {hardware.actuator} --sensing {hardware.sensing}"
+        print(f"{'qp settings':>16}: derived from {declared} (tulip_qp.qp.hardware_settings)")
+        for item in qp or [{"setting": "none", "value": "-", "reason": "the defaults hold"}]:
+            value = f"{item['value']:.3g}" if isinstance(item["value"], float) else item["value"]
+            print(f"{'':>18}{item['setting']} = {value}: {item['reason']}")
     return 0
 
 
@@ -421,8 +443,11 @@ def build_parser() -> argparse.ArgumentParser:
     add(sweep_parser, "sweep", "--quiet")
     sweep_parser.set_defaults(func=cmd_sweep)
 
-    info_parser = subparsers.add_parser("info", help="what the URDF gives (masses, limits, foot)")
+    info_parser = subparsers.add_parser(
+        "info", help="what the URDF gives (masses, limits, foot), and the QP's settings for the declared hardware"
+    )
     add(info_parser, "info", "--model", "--json")
+    _hardware_options(info_parser)
     info_parser.set_defaults(func=cmd_info)
 
     for name in PLUGINS:

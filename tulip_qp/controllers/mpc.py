@@ -59,6 +59,7 @@ from tulip_qp.controllers.qp import QpController
 from tulip_qp.model import Robot
 from tulip_qp.mpc.planner import BalancePlanner, Plan, PlanSettings
 from tulip_qp.posture import nominal_posture
+from tulip_qp.qp.hardware_settings import DeclaredHardware
 from tulip_qp.qp.settings import QpSettings
 from tulip_qp.qp.tasks import PlanTrackingTask
 from tulip_qp.validation import check_fields, check_integer
@@ -140,6 +141,9 @@ class MpcController:
         Let exceptions of the QP's solver propagate (debugging).
     record
         Keep every plan with its start step in :attr:`plans` (plots, benchmarks).
+    hardware
+        The declared actuators and sensing, from which the 1 kHz QP derives its settings
+        (:class:`tulip_qp.controllers.qp.QpController`).
     """
 
     def __init__(
@@ -152,6 +156,7 @@ class MpcController:
         dt: float = 1e-3,
         strict: bool = False,
         record: bool = False,
+        hardware: DeclaredHardware | None = None,
     ) -> None:
         self.settings = settings = MpcSettings() if settings is None else settings
         self.robot = robot
@@ -186,7 +191,9 @@ class MpcController:
             )
             return [self.tracking]
 
-        self.qp = QpController(robot, hip_locked, gains, solver, dt, strict, extra_tasks=tracking_task)
+        self.qp = QpController(
+            robot, hip_locked, gains, solver, dt, strict, extra_tasks=tracking_task, hardware=hardware
+        )
         self.constraint_names = self.qp.constraint_names  # the 1 kHz QP's rows carry the status
         self.icp_desired = self.qp.icp_desired
         nominal = nominal_posture(robot, self.icp_desired)

@@ -83,6 +83,7 @@ from tulip_qp.qp.constraints import (
     TorqueRateConstraint,
 )
 from tulip_qp.qp.estimator import JointVelocityEstimator
+from tulip_qp.qp.hardware_settings import DeclaredHardware, Derivation, derive_settings
 from tulip_qp.qp.observer import MomentumObserver
 from tulip_qp.qp.problem import QpLayout, QpProblem
 from tulip_qp.qp.settings import QpSettings
@@ -208,6 +209,10 @@ class QpController:
     tasks
         The QP's own tasks, composed by the caller (:data:`TaskBuilder`); None: :func:`default_tasks`.
         The first :class:`IcpMomentumTask` among them, if any, gives ``status.icp`` (else NaN).
+    hardware
+        The actuators and sensing the QP is declared to run on (:class:`DeclaredHardware`); the
+        settings they imply are derived from it (:mod:`tulip_qp.qp.hardware_settings`) and their
+        reasons kept in :attr:`derivations`. None: the settings as given.
     """
 
     def __init__(
@@ -220,8 +225,12 @@ class QpController:
         strict: bool = False,
         extra_tasks: Callable[[QpLayout], list] | None = None,
         tasks: TaskBuilder | None = None,
+        hardware: DeclaredHardware | None = None,
     ) -> None:
         gains = QpSettings() if gains is None else gains
+        self.derivations: list[Derivation] = []
+        if hardware is not None:
+            gains, self.derivations = derive_settings(robot, gains, hardware)
         self.robot = robot
         self.gains = gains
         self.hip_locked = hip_locked

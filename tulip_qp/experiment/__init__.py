@@ -13,12 +13,13 @@ each of those effects as a switch:
 
 Four tables, each a set of largest-push searches (:mod:`tulip_qp.sweep`) with the experiment's
 gains (Tables 9-1 and 9-2) on ``tulip.urdf``: every effect on beside Table 9-3, one effect at a
-time, the QP and the MPC with every effect on, and the QP's hardware settings (:mod:`~tulip_qp.experiment.tables`).
+time, the QP and the MPC with every effect on, and the QP's settings derived from the hardware against its defaults
+(:mod:`~tulip_qp.experiment.tables`).
 
 One job per module:
 
-- :mod:`~tulip_qp.experiment.config`: the effects (:class:`Effects`), the controllers' settings (:data:`QP_HARDWARE`),
-  one search (:func:`job`);
+- :mod:`~tulip_qp.experiment.config`: the effects (:class:`Effects`), the controllers' settings
+  (:func:`controller_options`), one search (:func:`job`);
 - :mod:`~tulip_qp.experiment.tables`: the tables' searches (:func:`experiment_jobs`, :func:`run_experiment`) and the
   tables as markdown (:func:`format_tables`);
 - :mod:`~tulip_qp.experiment.figures`: Figs. 9-2, 9-4 and 9-6 (:func:`experiment_figures`);
@@ -28,11 +29,9 @@ One job per module:
 from tulip_qp.experiment.config import (
     EFFECTS,
     EXPERIMENT_GAINS,
-    QP_HARDWARE,
     Effects,
     controller_options,
     job,
-    torque_rate_rows,
 )
 from tulip_qp.experiment.figures import experiment_figures
 from tulip_qp.experiment.tables import QP_TABLE_CONTROLLERS, TABLES, experiment_jobs, format_tables, run_experiment
@@ -40,8 +39,6 @@ from tulip_qp.experiment.tables import QP_TABLE_CONTROLLERS, TABLES, experiment_
 __all__ = [
     "EFFECTS",
     "EXPERIMENT_GAINS",
-    "QP_HARDWARE",
-    "torque_rate_rows",
     "QP_TABLE_CONTROLLERS",
     "TABLES",
     "Effects",

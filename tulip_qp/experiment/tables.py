@@ -5,9 +5,9 @@
    Gaussian push) and each effect alone, to see which explains the drop;
 3. ``qp``: ``qp-ankle``, ``qp``, ``mpc-ankle`` and ``mpc`` with every effect on, in both engines,
    with the constraint counts, beside ``vmc-hip-ankle`` in the same simulation;
-4. ``qp-settings``: ``qp`` with its default settings and with
-   :data:`~tulip_qp.experiment.config.QP_HARDWARE`, in the ideal and in the experiment-grade
-   simulation: what the hardware settings buy and cost.
+4. ``qp-settings``: ``qp`` with its default settings and with the settings it derives from the
+   declared hardware (:mod:`tulip_qp.qp.hardware_settings`), every effect on, beside the ideal
+   simulation, where nothing is declared and the two are the same.
 """
 
 from __future__ import annotations
@@ -42,9 +42,9 @@ def experiment_jobs(
     for engine in engines:
         for controller in QP_TABLE_CONTROLLERS:
             rows.append(("qp", Effects.all(), job(model, controller, Effects.all(), engine, seed)))
-    for effects in (Effects(), Effects.all()):
-        for hardware in (False, True):
-            rows.append(("qp-settings", effects, job(model, "qp", effects, seed=seed, hardware=hardware)))
+    rows.append(("qp-settings", Effects(), job(model, "qp", Effects(), seed=seed, derived=False)))
+    for derived in (False, True):
+        rows.append(("qp-settings", Effects.all(), job(model, "qp", Effects.all(), seed=seed, derived=derived)))
     return [row for row in rows if row[0] in tables]
 
 
@@ -166,11 +166,11 @@ def _qp_table(rows: list[dict]) -> list[str]:
 
 def _qp_settings_table(rows: list[dict]) -> list[str]:
     lines = _head(
-        "Table 4: what the QP's hardware settings cost and buy (Pinocchio)",
+        "Table 4: the QP's settings derived from the declared hardware against its defaults (Pinocchio)",
         *("simulation", "QP settings", "largest impulse [N s]", "tipped recovered runs", "fallbacks", "first fall"),
     )
     for row in rows:
-        settings = "hardware" if row["options"] else "default"
+        settings = "derived" if row["options"] else "default"
         checks = row["checks"]
         lines.append(
             _line(
