@@ -7,7 +7,10 @@ limits (every effect on, tulip, both engines) over five sensing seeds, the sprin
 (a contact time constant of solref / sqrt(factor): MuJoCo's contact stiffness goes as its inverse
 square). Pinocchio's free foot in the experiment is rigid: it has no floor stiffness to vary.
 Prints each limit, and per (engine, controller) the median, the range and the spread
-(max - min) / median::
+(max - min) / median. The seed draws only the CoM-estimate drift (the encoders' quantisation is
+the same for every seed, :mod:`tulip_qp.hardware.sensing`), so the last table gives the drift of
+each seed when the rod's hit begins (:data:`HIT`: the estimated CoM's position and velocity bias)
+and, per (engine, controller), the correlation of the five seeds' limits with each::
 
     python examples/experiment_spread.py [--controllers vmc-hip-ankle qp-ankle qp] [--json PATH]
 """
@@ -18,13 +21,19 @@ import math
 import statistics
 from dataclasses import replace
 
+import numpy as np
+
 from tulip_qp.controllers import CONTROLLERS
 from tulip_qp.experiment import Effects, job
 from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.hardware.sensing import SensingParameters, ThesisSensing
+from tulip_qp.model import load_robot
 from tulip_qp.study import Table, parse_study, study_parser, write_json
 from tulip_qp.sweep import run_sweep
 
 SEEDS = (0, 1, 2, 3, 4)
+#: When the rod's hit begins (s): its contact time, the robot standing (tulip_qp.hardware.rod).
+HIT = 0.1
 FACTORS = (0.8, 1.2)
 ENGINES = ("pinocchio", "mujoco")
 LIMITS = Table(
@@ -91,7 +100,31 @@ def main() -> None:
             spread = 100.0 * (max(limits) - min(limits)) / median if median > 0 else math.inf
             summary.append({"engine": engine, "controller": controller, "median_Ns": median, "spread_pct": spread})
             print(SPREADS.line(engine, controller, median, min(limits), max(limits), f"{spread:.1f}%"))
-    write_json({"rows": rows, "summary": summary}, args.json)
+    drift = seed_drift()
+    print(f"\nCoM-estimate bias at the hit ({HIT} s), seeds {SEEDS}: position {drift['position_mm']} mm, ")
+    print(f"velocity {drift['velocity_mm_s']} mm/s; correlation of each row's seed limits with them:")
+    for item in summary:
+        same = [r for r in rows if (r["engine"], r["controller"]) == (item["engine"], item["controller"])]
+        limits = [r["max_impulse_Ns"] for r in same if r["variant"].startswith("seed")]
+        item["correlation_position"] = float(np.corrcoef(drift["position_mm"], limits)[0, 1])
+        item["correlation_velocity"] = float(np.corrcoef(drift["velocity_mm_s"], limits)[0, 1])
+        print(
+            f"  {item['engine']:<9} {item['controller']:<13} position {item['correlation_position']:+.2f}"
+            f"  velocity {item['correlation_velocity']:+.2f}"
+        )
+    write_json({"rows": rows, "summary": summary, "drift_at_hit": drift}, args.json)
+
+
+def seed_drift() -> dict:
+    """Each seed's CoM-estimate bias at :data:`HIT`: position (mm) and velocity (mm/s)."""
+    robot = load_robot("tulip")
+    position, velocity = [], []
+    for seed in SEEDS:
+        sensing = ThesisSensing(robot, 1e-3, SensingParameters(seed=seed))
+        bias, rate_bias = sensing.drift(HIT)
+        position.append(round(1e3 * bias * sensing.com_height, 2))
+        velocity.append(round(1e3 * rate_bias * sensing.com_height, 2))
+    return {"position_mm": position, "velocity_mm_s": velocity}
 
 
 if __name__ == "__main__":
