@@ -1,0 +1,85 @@
+"""The physical limit for a controller that can only react once it sees the push: the bound, freed later.
+
+``tulip-qp bound`` frees the torques at the push's onset ``c - 3 sigma`` and from there knows the
+whole push (its optimum lunges the hip with its full effort at the onset, when the push is 2 N).
+A causal controller sees the push only as it comes: ``mpc`` plans for it once the momentum
+observer reads ``MpcSettings.detection_force`` (10 N), and uses that plan ``detection_latency``
+(10 ms) later. This re-solves the bound (hip free, fixed foot, the stored bound's 2 ms grid, from
+its optimum) with the torques held static until each of those instants, for a push of the bound's
+impulse (the instant the Gaussian reaches 10 N: ``c - sigma sqrt(2 ln(a / 10))``, ``a`` its peak),
+and prints each with the main job's ``mpc`` and ``qp`` limits against it. A bound freed later
+still knows the push from then on: it is an upper bound for a causal controller, not its limit.
+Needs the ``bound`` extra (CasADi); about 45 s per model::
+
+    python examples/reaction_bound.py [--models dipm tulip] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import math
+
+from tulip_qp.controllers.mpc import MpcSettings
+from tulip_qp.model import load_robot
+from tulip_qp.optimal.cache import load_bound, load_trajectory
+from tulip_qp.optimal.problem import BoundProblem
+from tulip_qp.optimal.settings import BoundSettings
+from tulip_qp.simulation import SimulationConfig
+from tulip_qp.study import Table, parse_study, study_parser, write_json
+
+#: The grid of the re-solves (s): the onset sensitivity's, 2 ms, on which the stored bound converged.
+STEP = 0.002
+#: The main job's fixed-foot Pinocchio limits (N s, results/compare_vmc_qp.txt).
+LIMITS = {"dipm": {"mpc": 6.56, "qp": 6.48}, "tulip": {"mpc": 5.75, "qp": 5.60}}
+TABLE = Table(
+    {"model": "<6", "torques freed": "<38", "at [s]": ">7.4f", "bound": ">6.3f", "mpc %": ">6.1f", "qp %": ">6.1f"}
+)
+
+
+def detection_time(settings: BoundSettings, impulse: float, force: float) -> float:
+    """When a Gaussian push of ``impulse`` (N s) reaches ``force`` (N) on its rising side (s)."""
+    peak = impulse / (settings.sigma * math.sqrt(2.0 * math.pi))
+    return settings.centre - settings.sigma * math.sqrt(2.0 * math.log(peak / force))
+
+
+def main() -> None:
+    parser = study_parser(__doc__)
+    parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], choices=sorted(LIMITS))
+    args = parse_study(parser)
+    mpc = MpcSettings()
+    rows = []
+    print(TABLE.header)
+    for model in args.models:
+        settings = BoundSettings(model=model, hip="free")
+        stored = load_bound(settings)
+        optimum = load_trajectory(settings)
+        robot = load_robot(model)
+        horizon = settings.end + SimulationConfig().settle_time - settings.onset
+        detected = detection_time(settings, stored["bound_Ns"], mpc.detection_force)
+        instants = (
+            ("at the onset c - 3 sigma (the bound)", settings.onset),
+            (f"when the push reaches {mpc.detection_force:g} N", detected),
+            (f"and {mpc.detection_latency * 1e3:g} ms later (mpc's plan)", detected + mpc.detection_latency),
+        )
+        for label, instant in instants:
+            problem = BoundProblem(robot, settings, STEP, horizon, free_time=instant)
+            guess = optimum.resample(problem.times)
+            solution = problem.solve(guess, options={"mu_init": 1e-3})
+            bound = solution.trajectory.impulse
+            shares = {name: 100.0 * limit / bound for name, limit in LIMITS[model].items()}
+            print(TABLE.line(model, label, instant, bound, shares["mpc"], shares["qp"]), flush=True)
+            rows.append(
+                {
+                    "model": model,
+                    "torques_freed": label,
+                    "free_time_s": instant,
+                    "bound_Ns": bound,
+                    "status": solution.status,
+                    "limits_Ns": LIMITS[model],
+                    "percent_of_bound": shares,
+                }
+            )
+    write_json(rows, args.json)
+
+
+if __name__ == "__main__":
+    main()
