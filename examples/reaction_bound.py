@@ -4,14 +4,16 @@
 whole push (its optimum lunges the hip with its full effort at the onset, when the push is 2 N).
 A causal controller sees the push only as it comes: ``mpc`` plans for it once the momentum
 observer reads ``MpcSettings.detection_force`` (10 N), and uses that plan ``detection_latency``
-(10 ms) later. This re-solves the bound (hip free, fixed foot, the stored bound's 2 ms grid, from
-its optimum) with the torques held static until each of those instants, for a push of the bound's
-impulse (the instant the Gaussian reaches 10 N: ``c - sigma sqrt(2 ln(a / 10))``, ``a`` its peak),
-and prints each with the main job's ``mpc`` and ``qp`` limits against it. A bound freed later
+(10 ms) later. This re-solves the bound (fixed foot, the stored bound's 2 ms grid, from its
+optimum; hip free, and with ``--hips free locked`` also the hip-locked one) with the torques held
+static until each of those instants, for a push of the bound's impulse (the instant the Gaussian
+reaches 10 N: ``c - sigma sqrt(2 ln(a / 10))``, ``a`` its peak), and prints each with the main
+job's limits against it (``mpc`` and ``qp``; ``mpc-ankle`` and ``qp-ankle`` against the hip-locked
+bound). A bound freed later
 still knows the push from then on: it is an upper bound for a causal controller, not its limit.
-Needs the ``bound`` extra (CasADi); about 45 s per model::
+Needs the ``bound`` extra (CasADi); about 20 s per (model, hip) on this machine::
 
-    python examples/reaction_bound.py [--models dipm tulip] [--json PATH]
+    python examples/reaction_bound.py [--models dipm tulip] [--hips free locked] [--json PATH]
 """
 
 from __future__ import annotations
@@ -29,9 +31,23 @@ from tulip_qp.study import Table, parse_study, study_parser, write_json
 #: The grid of the re-solves (s): the onset sensitivity's, 2 ms, on which the stored bound converged.
 STEP = 0.002
 #: The main job's fixed-foot Pinocchio limits (N s, results/compare_vmc_qp.txt).
-LIMITS = {"dipm": {"mpc": 6.56, "qp": 6.48}, "tulip": {"mpc": 5.75, "qp": 5.60}}
+LIMITS = {
+    ("dipm", "free"): {"mpc": 6.56, "qp": 6.48},
+    ("tulip", "free"): {"mpc": 5.75, "qp": 5.60},
+    ("dipm", "locked"): {"mpc-ankle": 5.99, "qp-ankle": 5.99},
+    ("tulip", "locked"): {"mpc-ankle": 5.20, "qp-ankle": 5.20},
+}
 TABLE = Table(
-    {"model": "<6", "torques freed": "<38", "at [s]": ">7.4f", "bound": ">6.3f", "mpc %": ">6.1f", "qp %": ">6.1f"}
+    {
+        "model": "<6",
+        "hip": "<7",
+        "torques freed": "<38",
+        "at [s]": ">7.4f",
+        "bound": ">6.3f",
+        "mpc %": ">6.1f",
+        "qp %": ">6.1f",
+    },
+    last="(mpc-ankle, qp-ankle with the hip locked)",
 )
 
 
@@ -43,13 +59,14 @@ def detection_time(settings: BoundSettings, impulse: float, force: float) -> flo
 
 def main() -> None:
     parser = study_parser(__doc__)
-    parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], choices=sorted(LIMITS))
+    parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], choices=["dipm", "tulip"])
+    parser.add_argument("--hips", nargs="+", default=["free"], choices=["free", "locked"])
     args = parse_study(parser)
     mpc = MpcSettings()
     rows = []
     print(TABLE.header)
-    for model in args.models:
-        settings = BoundSettings(model=model, hip="free")
+    for model, hip in ((model, hip) for hip in args.hips for model in args.models):
+        settings = BoundSettings(model=model, hip=hip)
         stored = load_bound(settings)
         optimum = load_trajectory(settings)
         robot = load_robot(model)
@@ -65,16 +82,18 @@ def main() -> None:
             guess = optimum.resample(problem.times)
             solution = problem.solve(guess, options={"mu_init": 1e-3})
             bound = solution.trajectory.impulse
-            shares = {name: 100.0 * limit / bound for name, limit in LIMITS[model].items()}
-            print(TABLE.line(model, label, instant, bound, shares["mpc"], shares["qp"]), flush=True)
+            limits = LIMITS[model, hip]
+            shares = {name: 100.0 * limit / bound for name, limit in limits.items()}
+            print(TABLE.line(model, hip, label, instant, bound, *shares.values()), flush=True)
             rows.append(
                 {
                     "model": model,
+                    "hip": hip,
                     "torques_freed": label,
                     "free_time_s": instant,
                     "bound_Ns": bound,
                     "status": solution.status,
-                    "limits_Ns": LIMITS[model],
+                    "limits_Ns": limits,
                     "percent_of_bound": shares,
                 }
             )
