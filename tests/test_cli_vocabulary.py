@@ -65,7 +65,8 @@ def test_an_option_of_several_subcommands_is_defined_once():
     for command, parser in SUBCOMMANDS.items():
         for name in _options(parser):
             seen.setdefault(name, []).append(command)
-    # the simulation's own options, shared by simulate and sweep through one function (cli._add_common)
+    # the simulation's own options, shared by simulate and sweep through one function (cli._add_common;
+    # --actuator and --sensing also by info, through cli._hardware_options)
     common = {"--body-point", "--transition-time", "--cop-limit", "--substeps", "--contact-model", "--friction"}
     common |= {"--actuator", "--sensing", "--disturbance", "--impulse", "--csv", "--no-playback", "--hip"}
     shared = {name: commands for name, commands in seen.items() if len(commands) > 1}
