@@ -42,8 +42,9 @@ class QpSettings:
     min_normal_force : float
         Least total F_z (N).
     hold_margin : bool
-        Raise each edge's least force by its drop over the last step, so that the CoP stays in the
-        sole while the torques are held between steps (:mod:`tulip_qp.qp.constraints.contact_forces`).
+        Raise each edge's least force by its drop over the last step, under the held torques and
+        under the observed push carried on at its last rate, so that the CoP stays in the sole
+        between steps (:mod:`tulip_qp.qp.constraints.contact_forces`); on by default.
     mu, friction_margin : float
         Friction coefficient and the fraction of it the QP uses.
     deceleration : float
