@@ -9,9 +9,10 @@ QP derives whenever the SEA is declared; with torque sources the rows have nothi
 Printed per run: the standard deviation of the ankle torque command after 1.5 s (at rest with
 sensing noise about 2 N m; the limit cycle 13 N m), the foot's pitch range there and the
 outcome. ``--figure`` draws the ankle torque of the 1 N s MuJoCo run with every effect but the rod,
-without and with the rows::
+without and with the rows. ``--icp-gain`` replaces the derived ICP gain (9.79): the cycle was found
+with the gain of 10 the QP had before it derived its settings::
 
-    python examples/qp_limit_cycle.py [--impulses 0.3 1.0 2.0 3.0] [--figure PATH] [--json PATH]
+    python examples/qp_limit_cycle.py [--impulses 0.3 1.0 2.0 3.0] [--icp-gain K] [--figure PATH] [--json PATH]
 """
 
 from __future__ import annotations
@@ -46,21 +47,24 @@ TABLE = Table(
 )
 
 
-def run(engine: str, effects: Effects, rows: bool, impulse: float, duration: float = 3.0):
-    """One 3 s run of tulip ``qp`` with the settings derived for the SEA and sensing; its log."""
+def run(engine: str, effects: Effects, rows: bool, impulse: float, gain: float | None, duration: float = 3.0):
+    """One 3 s run of tulip ``qp`` with the settings derived for the SEA and sensing (the ICP gain
+    ``gain`` unless None); its log."""
     robot = load_robot("tulip")
     simulator = Simulator(robot, effects.config(engine))
     options = derived_options(robot, DeclaredHardware("sea", "thesis"))
     if not rows:
         options.pop("torque_rate")
+    if gain is not None:
+        options["icp_gain"] = gain
     controller = make_controller("qp", robot, **options)
     q0 = equilibrium_posture(robot, controller, controller.icp_desired, simulator.stop_torque)
     return simulator.run(controller, GaussianPush.from_impulse(impulse), q0, duration=duration)
 
 
-def row(engine: str, effects: Effects, rows: bool, impulse: float) -> dict:
+def row(engine: str, effects: Effects, rows: bool, impulse: float, gain: float | None) -> dict:
     """The printed and stored figures of one run."""
-    log = run(engine, effects, rows, impulse)
+    log = run(engine, effects, rows, impulse, gain)
     late = log.t >= SETTLED_FROM
     return {
         "engine": engine,
@@ -73,7 +77,7 @@ def row(engine: str, effects: Effects, rows: bool, impulse: float) -> dict:
     }
 
 
-def figure(path: str) -> None:
+def figure(path: str, gain: float | None) -> None:
     """The ankle torque of the 1 N s MuJoCo run with the SEA and the sensing, without and with the rows."""
     import matplotlib
 
@@ -82,12 +86,13 @@ def figure(path: str) -> None:
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     for axis, rows in zip(axes, (False, True), strict=True):
-        log = run("mujoco", Effects(foot=True, sea=True, sensing=True), rows, 1.0)
+        log = run("mujoco", Effects(foot=True, sea=True, sensing=True), rows, 1.0, gain)
         axis.plot(log.t, np.asarray(log.tau_command)[:, 0], lw=0.6, label="commanded")
         axis.plot(log.t, np.asarray(log.tau_applied)[:, 0], lw=0.8, label="spring (applied)")
         axis.set_ylabel("ankle torque [N m]")
         state = "on" if rows else "off"
-        axis.set_title(f"qp, hardware settings, MuJoCo, SEA + sensing, 1 N s; torque-rate rows {state}")
+        shown = "derived" if gain is None else f"{gain:g}"
+        axis.set_title(f"qp, ICP gain {shown}, MuJoCo, SEA + sensing, 1 N s; torque-rate rows {state}")
         axis.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
@@ -102,12 +107,15 @@ def check(args) -> None:
     for impulse in args.impulses:
         check_number("push", "impulse (--impulses, N s)", impulse, 0.0, MAX_IMPULSE)
     check_output(args.figure, "--figure")
+    if args.icp_gain is not None:
+        check_number("", "--icp-gain", args.icp_gain, 0.0, 100.0, strict_minimum=True)
 
 
 def main() -> None:
     parser = study_parser(__doc__)
     parser.add_argument("--impulses", nargs="+", type=float, default=[0.3, 1.0, 2.0, 3.0], help="pushes (N s)")
     parser.add_argument("--figure", default=None, help="draw the 1 N s MuJoCo run's ankle torque here")
+    parser.add_argument("--icp-gain", type=float, default=None, help="ICP gain (default: the derived one)")
     args = parse_study(parser, check)
     print(TABLE.header)
     rows = []
@@ -115,13 +123,13 @@ def main() -> None:
         for effects in EFFECTS:
             for with_rows in (False, True) if effects.sea else (False,):
                 for impulse in args.impulses:
-                    result = row(engine, effects, with_rows, impulse)
+                    result = row(engine, effects, with_rows, impulse, args.icp_gain)
                     rows.append(result)
                     cells = (engine, effects.label, "on" if with_rows else "off", impulse)
                     figures = (result["ankle_torque_std_Nm"], result["foot_pitch_range_mrad"])
                     print(TABLE.line(*cells, *figures, last=result["outcome"]), flush=True)
     if args.figure:
-        figure(args.figure)
+        figure(args.figure, args.icp_gain)
     write_json(rows, args.json)
 
 
