@@ -90,3 +90,17 @@ def test_a_bad_declaration_is_named():
         DeclaredHardware(sensing="perfect")
     with pytest.raises(ValueError, match="SeaParameters"):
         DeclaredHardware("sea", sea=150.0)
+
+
+def test_the_command_line_declares_its_actuator_and_sensing():
+    """``simulate`` and ``sweep`` hand ``--actuator``/``--sensing`` to the QP-based controllers; nothing declared
+    adds no option (the stored brackets' keys stay as they were)."""
+    from tulip_qp.cli import _controller_options, build_parser
+
+    parser = build_parser()
+    for command in ("simulate", "sweep"):
+        declared = parser.parse_args([command, "--actuator", "sea", "--sensing", "thesis"])
+        assert _controller_options(declared, "qp")["hardware"] == DeclaredHardware("sea", "thesis")
+        assert _controller_options(declared, "mpc")["hardware"] == DeclaredHardware("sea", "thesis")
+        assert "hardware" not in _controller_options(declared, "vmc-hip-ankle")
+        assert _controller_options(parser.parse_args([command]), "qp") == {"solver": "daqp"}
