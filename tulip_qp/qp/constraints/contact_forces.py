@@ -65,6 +65,8 @@ class ContactForceConstraint:
     push_lead
         ``1 / K_O + dt`` (s): how far ahead the observed push is carried at its last rate (module
         docstring); 0 without the observer.
+    dt
+        The control period (s), over which the remembered push changed.
     """
 
     name = "contact_forces"
