@@ -42,9 +42,67 @@ two drops counts: a rising push unloads the heel before the observer shows it.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from tulip_qp.qp.problem import QpLayout
 from tulip_qp.qp.state import FOOT, StepState
+
+
+@njit(cache=True)
+def held_forces_kernel(
+    mass_matrix: np.ndarray,
+    foot_matrix: np.ndarray,
+    bias: np.ndarray,
+    foot_bias: np.ndarray,
+    moments: np.ndarray,
+    torque: np.ndarray,
+    share: float,
+    change: np.ndarray,
+    forces: np.ndarray,
+) -> None:
+    """Heel and toe normal forces (N) of ``torque`` acting on the state, as observed (``forces[0]``) and
+    with the push's generalised force changed by ``change`` (floating coordinates, ``forces[1]``).
+
+    ``M_jj a = tau - bias + change_j``, ``[F_x, F_z, M_y] = M_fj a + foot_bias - change_f``; the
+    tangential force shared between the edges as ``share``. Compiled (numba): it runs at every
+    control step, and the two cases are one solve with two right-hand sides.
+    """
+    joints = torque.shape[0]
+    right = np.empty((joints, 2))
+    for i in range(joints):
+        right[i, 0] = torque[i] - bias[i]
+        right[i, 1] = change[3 + i]
+    solution = np.linalg.solve(mass_matrix, right)
+    lever = share * moments[0] + (1.0 - share) * moments[2]
+    for case in range(2):
+        wrench = np.zeros(3)
+        for row in range(3):
+            value = foot_bias[row]
+            for i in range(joints):
+                value += foot_matrix[row, i] * solution[i, 0]
+            if case == 1:
+                value -= change[row]
+                for i in range(joints):
+                    value += foot_matrix[row, i] * solution[i, 1]
+            wrench[row] = value
+        toe = (wrench[2] - wrench[0] * lever - moments[1] * wrench[1]) / (moments[3] - moments[1])
+        forces[case, 0] = wrench[1] - toe
+        forces[case, 1] = toe
+
+
+@njit(cache=True)
+def drop_kernel(forces: np.ndarray, normal: np.ndarray, cap: float, drop: np.ndarray) -> None:
+    """Each edge's drop ``max(0, f' - min(held, ahead))`` (N) below the force ``normal`` asked for last
+    step, scaled down so that the two add up to at most ``cap`` times the F_z asked for."""
+    total = 0.0
+    for edge in range(2):
+        drop[edge] = max(normal[edge] - min(forces[0, edge], forces[1, edge]), 0.0)
+        total += drop[edge]
+    room = cap * (normal[0] + normal[1])
+    if total > room:
+        scale = max(room, 0.0) / total
+        drop[0] *= scale
+        drop[1] *= scale
 
 
 class ContactForceConstraint:
@@ -93,6 +151,8 @@ class ContactForceConstraint:
         self.lower = np.full(2, minimum / layout.force_unit)
         self.upper = np.full(2, np.inf)
         self.drop = np.zeros(2)  # each edge's drop over the last step (N)
+        self._forces = np.zeros((2, 2))  # held_forces_kernel's output
+        self._change = np.zeros(layout.nq + FOOT)  # the push's change carried ahead (floating coordinates)
         self.push_steps = push_lead / dt  # the push's last change, times this, is its change ahead
         # the heel's normal force at its minimum puts the CoP at the toe, and the other way round
         self.labels = [("cop at toe", ""), ("cop at heel", "")]
@@ -126,29 +186,34 @@ class ContactForceConstraint:
     def held_normal_forces(self, state: StepState, push_change: np.ndarray | None = None) -> np.ndarray:
         """Heel and toe normal forces (N) of the remembered torques acting on ``state`` (module docstring),
         with the push's generalised force changed by ``push_change`` (floating coordinates; None: as observed)."""
-        bias, foot_bias = state.bias, state.foot_bias
-        if push_change is not None:
-            bias, foot_bias = bias - push_change[FOOT:], foot_bias - push_change[:FOOT]
-        acceleration = np.linalg.solve(state.mass_matrix, self._torque - bias)
-        force_x, force_z, moment = state.foot_matrix @ acceleration + foot_bias
-        heel_mx, heel_mz, toe_mx, toe_mz = state.contact_matrix[2].tolist()
-        moment -= force_x * (self._share * heel_mx + (1.0 - self._share) * toe_mx)
-        toe = (moment - heel_mz * force_z) / (toe_mz - heel_mz)
-        return np.array([force_z - toe, toe])
+        change = np.zeros_like(self._change) if push_change is None else np.asarray(push_change, dtype=float)
+        self._held(state, change)
+        return self._forces[0 if push_change is None else 1].copy()
+
+    def _held(self, state: StepState, change: np.ndarray) -> None:
+        held_forces_kernel(
+            state.mass_matrix,
+            state.foot_matrix,
+            state.bias,
+            state.foot_bias,
+            state.contact_matrix[2],
+            self._torque,
+            self._share,
+            change,
+            self._forces,
+        )
 
     def compute(self, state: StepState) -> tuple[np.ndarray, np.ndarray]:
         """``f_min`` plus each edge's drop over the last step, in units of the layout's force."""
         if self._torque is None or not self.hold:
             self.drop[:] = 0.0
         else:
-            held = self.held_normal_forces(state)
-            if self._external is not None:
-                ahead = self.held_normal_forces(state, self.push_steps * (state.external - self._external))
-                np.minimum(held, ahead, out=held)
-            np.maximum(self._normal - held, 0.0, out=self.drop)
-            room = self.hold_cap * float(self._normal.sum())
-            total = float(self.drop.sum())
-            if total > room:
-                self.drop *= max(room, 0.0) / total
+            if self._external is None:
+                self._change[:] = 0.0
+            else:
+                np.subtract(state.external, self._external, out=self._change)
+                self._change *= self.push_steps
+            self._held(state, self._change)
+            drop_kernel(self._forces, self._normal, self.hold_cap, self.drop)
         np.divide(self.minimum + self.drop, self.layout.force_unit, out=self.lower)
         return self.lower, self.upper
