@@ -19,7 +19,7 @@ from pathlib import Path
 from tulip_qp.atlas.grid import AtlasJob
 
 #: Version of the entries' layout and of what a job computes; bump it to invalidate every entry.
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 
 
 def job_key(job: AtlasJob) -> str:
