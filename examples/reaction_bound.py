@@ -7,10 +7,11 @@ observer reads ``MpcSettings.detection_force`` (10 N), and uses that plan ``dete
 (10 ms) later. This re-solves the bound (fixed foot, the stored bound's 2 ms grid, from its
 optimum; hip free, and with ``--hips free locked`` also the hip-locked one) with the torques held
 static until each of those instants, for a push of the bound's impulse (the instant the Gaussian
-reaches 10 N: ``c - sigma sqrt(2 ln(a / 10))``, ``a`` its peak), and prints each with the main
-job's limits against it (``mpc`` and ``qp``; ``mpc-ankle`` and ``qp-ankle`` against the hip-locked
-bound). A bound freed later
-still knows the push from then on: it is an upper bound for a causal controller, not its limit.
+reaches 10 N: ``c - sigma sqrt(2 ln(a / 10))``, ``a`` its peak), stores the one freed at 10 N
+beside the bound (``reaction`` in its ``results/bounds`` record, which the main job's last table
+reads), and prints each with the main job's limits against it (``mpc`` and ``qp``; ``mpc-ankle``
+and ``qp-ankle`` against the hip-locked bound). A bound freed later still knows the push from then
+on: it is an upper bound for a controller that starts then, not a causal controller's limit.
 Needs the ``bound`` extra (CasADi); about 20 s per (model, hip) on this machine::
 
     python examples/reaction_bound.py [--models dipm tulip] [--hips free locked] [--json PATH]
@@ -22,7 +23,7 @@ import math
 
 from tulip_qp.controllers.mpc import MpcSettings
 from tulip_qp.model import load_robot
-from tulip_qp.optimal.cache import load_bound, load_trajectory
+from tulip_qp.optimal.cache import load_bound, load_trajectory, store_reaction
 from tulip_qp.optimal.problem import BoundProblem
 from tulip_qp.optimal.settings import BoundSettings
 from tulip_qp.simulation import SimulationConfig
@@ -85,6 +86,9 @@ def main() -> None:
             limits = LIMITS[model, hip]
             shares = {name: 100.0 * limit / bound for name, limit in limits.items()}
             print(TABLE.line(model, hip, label, instant, bound, *shares.values()), flush=True)
+            if instant == detected:
+                reaction = {"force_N": mpc.detection_force, "free_time_s": instant, "bound_Ns": bound}
+                store_reaction(settings, {**reaction, "status": solution.status})
             rows.append(
                 {
                     "model": model,

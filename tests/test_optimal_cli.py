@@ -85,3 +85,28 @@ def test_bad_input_is_one_clear_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_the_main_jobs_limit_table_reads_the_bound_freed_later(tmp_path):
+    """A stored bound with its ``reaction`` re-solve (examples/reaction_bound.py) gives the main job's last
+    table a second percentage; one without shows ``-``."""
+    import shutil
+    from types import SimpleNamespace
+
+    from tulip_qp.compare import limit_table
+    from tulip_qp.optimal.cache import cache_path, store_reaction
+
+    for hip in ("free", "locked"):
+        source = cache_path(BoundSettings(model="dipm", hip=hip))
+        shutil.copy(source, tmp_path / source.name)
+    record = json.loads((tmp_path / cache_path(BoundSettings(model="dipm", hip="free")).name).read_text())
+    record.pop("reaction", None)
+    (tmp_path / cache_path(BoundSettings(model="dipm", hip="free")).name).write_text(json.dumps(record))
+    store_reaction(BoundSettings(model="dipm", hip="free"), {"force_N": 10.0, "bound_Ns": 6.0}, tmp_path)
+    bounds = {"dipm": limit_bounds("dipm", directory=tmp_path)}
+    bounds["dipm"]["locked"].pop("reaction", None)
+    row = {"model": "dipm", "contact": "fixed", "engine": "pinocchio", "max_impulse_Ns": 5.4}
+    results = [SimpleNamespace(controller="qp", **row), SimpleNamespace(controller="qp-ankle", **row)]
+    lines = limit_table(results, bounds).splitlines()
+    assert lines[1].split()[-3:] == ["10", "N", "90.0%"]  # 5.4 of the 6.0 N s freed at 10 N
+    assert lines[2].split()[-2:] == ["-", "-"]

@@ -153,19 +153,27 @@ def stored_bounds(models, push_frame: str, sigma: float) -> dict:
 
 
 def limit_table(results, bounds: dict) -> str:
-    """Fixed-foot Pinocchio limits beside the physical limit of the same hip mode, as a percentage."""
+    """Fixed-foot Pinocchio limits beside the physical limit of the same hip mode, as a percentage, and
+    beside that limit re-solved with the torques freed only when the push is seen (``reaction`` in the
+    stored bound, ``examples/reaction_bound.py``; ``-`` where it was not computed)."""
     from tulip_qp.optimal.cache import hip_mode, percent_of_limit
 
     header = f"{'model':<8} {'controller':<15} {'limit':>7} {'hip':>7} {'bound':>7} {'certified':>9} {'% of bound':>10}"
-    lines = [header]
+    lines = [header + f" {'freed at':>9} {'% of it':>8}"]
     for r in results:
         if r.contact != "fixed" or r.engine != "pinocchio" or r.model not in bounds:
             continue
         record = bounds[r.model][hip_mode(r.controller)]
+        reaction = record.get("reaction")
+        later = (
+            f" {reaction['force_N']:>7.0f} N {100.0 * r.max_impulse_Ns / reaction['bound_Ns']:>7.1f}%"
+            if reaction
+            else f" {'-':>9} {'-':>8}"
+        )
         lines.append(
             f"{r.model:<8} {r.controller:<15} {r.max_impulse_Ns:>7.2f} {hip_mode(r.controller):>7}"
             f" {record['bound_Ns']:>7.2f} {record['certified_Ns'] or float('nan'):>9.2f}"
-            f" {percent_of_limit(r.controller, r.max_impulse_Ns, bounds[r.model]):>9.1f}%"
+            f" {percent_of_limit(r.controller, r.max_impulse_Ns, bounds[r.model]):>9.1f}%" + later
         )
     return "\n".join(lines)
 
@@ -340,7 +348,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print(plans)
         checks += "\n\n" + plans
     limits = limit_table(results, bounds)
-    print("\nFixed-foot limits against the physical limit of any controller (tulip-qp bound, results/bounds)")
+    print(
+        "\nFixed-foot limits against the physical limit of any controller (tulip-qp bound, results/bounds),"
+        " and against it with the torques freed only once the push reaches the given force"
+        " (examples/reaction_bound.py)"
+    )
     print(limits)
     write_json(results, out / "largest_impulse.json")
     if args.json:

@@ -73,6 +73,17 @@ def load_bound(settings: BoundSettings, directory: Path | None = None) -> dict:
     return json.loads(path.read_text())
 
 
+def store_reaction(settings: BoundSettings, reaction: dict, directory: Path | None = None) -> Path:
+    """Add to the stored bound of ``settings`` its re-solve with the torques freed later (``reaction``:
+    ``force_N``, the push's force at that instant, ``free_time_s`` and ``bound_Ns``;
+    ``examples/reaction_bound.py``); returns the JSON path."""
+    record = load_bound(settings, directory)
+    record["reaction"] = reaction
+    path = cache_path(settings, directory)
+    path.write_text(json.dumps(record, indent=2) + "\n")
+    return path
+
+
 def load_trajectory(settings: BoundSettings, directory: Path | None = None) -> Trajectory:
     """The stored optimal trajectory of these settings (for overlays on phase portraits and time plots)."""
     load_bound(settings, directory)
