@@ -8,7 +8,8 @@ recovered runs: slip and lift-off steps, and the recovered runs in which the foo
 and the MPC are given the floor's friction coefficient (``mu``), as a user who chose the floor
 would give it. Prints a table and writes it as JSON::
 
-    python examples/mpc_floors.py [--models dipm tulip] [--controllers mpc qp] [--leg-angle] [--json PATH]
+    python examples/mpc_floors.py [--models dipm tulip] [--controllers mpc qp] [--leg-angle] [--no-detection]
+        [--json PATH]
 """
 
 from __future__ import annotations
@@ -45,6 +46,11 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument(
         "--leg-angle", action="store_true", help="mpc with MpcSettings(leg_angle=True): the ankle as the leg's angle"
     )
+    parser.add_argument(
+        "--no-detection",
+        action="store_true",
+        help="mpc with MpcSettings(detection_force=0): no plan at the push's detection, a plan every period only",
+    )
     parser.add_argument("--json", default=None, help="write the rows here")
     args = parser.parse_args(argv)
     check_output(args.json, "--json")
@@ -56,8 +62,10 @@ def main(argv: list[str] | None = None) -> list[dict]:
                     config = SimulationConfig(friction=friction, **options)
                     # the controller is told the floor's friction, as a user who chose the floor would
                     told = (("mu", friction),) if controller.startswith(("qp", "mpc")) else ()
-                    if args.leg_angle and controller.startswith("mpc"):
-                        told += (("settings", MpcSettings(leg_angle=True)),)
+                    changes = {"leg_angle": True} if args.leg_angle else {}
+                    changes.update({"detection_force": 0.0} if args.no_detection else {})
+                    if changes and controller.startswith("mpc"):
+                        told += (("settings", MpcSettings(**changes)),)
                     jobs.append(SweepJob(model, controller, config=config, controller_options=told))
                     labels.append((model, controller, label, friction))
     results = run_sweep(jobs, workers=args.workers, show_progress=False, cache=None)
