@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import pinocchio as pin
 
-from tulip_qp.hardware.actuators import SeaParameters
+from tulip_qp.hardware.actuators import ACTUATORS, SeaParameters
+from tulip_qp.hardware.sensing import SENSINGS
 from tulip_qp.model import Robot
 from tulip_qp.qp.settings import QpSettings
 from tulip_qp.validation import check_choice
@@ -44,10 +45,9 @@ CASCADE_SEPARATION = 2.0
 #: ``h`` (s) of the torque-rate rows: about the time constant of the declared torque loop.
 TORQUE_RATE_HORIZON = 0.01
 #: Process noise (rad/s^2) of the Kalman velocity filter on quantised encoders: what the QP's
-#: planned accelerations do not know (pushes, actuator lag); 1 held best of 1, 3, 10 and 100.
+#: planned accelerations do not know (pushes, actuator lag): a 10 Hz filter (docs/experiment.md:
+#: 3 tipped the foot, 10 and 100 chattered).
 PROCESS_NOISE = 1.0
-ACTUATORS = ("ideal", "sea")
-SENSINGS = ("ideal", "thesis")
 
 
 @dataclass(frozen=True)

@@ -153,6 +153,7 @@ class ContactForceConstraint:
         self.drop = np.zeros(2)  # each edge's drop over the last step (N)
         self._forces = np.zeros((2, 2))  # held_forces_kernel's output
         self._change = np.zeros(layout.nq + FOOT)  # the push's change carried ahead (floating coordinates)
+        self._external = np.zeros(layout.nq + FOOT)  # the observed push the last step was solved with
         self.push_steps = push_lead / dt  # the push's last change, times this, is its change ahead
         # the heel's normal force at its minimum puts the CoP at the toe, and the other way round
         self.labels = [("cop at toe", ""), ("cop at heel", "")]
@@ -161,7 +162,7 @@ class ContactForceConstraint:
     def forget(self) -> None:
         """No previous solution: the next bounds are ``f_min``."""
         self._torque: np.ndarray | None = None
-        self._external: np.ndarray | None = None
+        self._has_external = False
         self._normal = np.zeros(2)
         self._share = 0.5
         self.drop[:] = 0.0
@@ -181,7 +182,9 @@ class ContactForceConstraint:
         torque = np.array(tau, dtype=float)
         torque[self.stop_joints] += x[self._stop_columns]
         self._torque = torque
-        self._external = None if external is None or self.push_steps == 0.0 else np.array(external, dtype=float)
+        self._has_external = external is not None and self.push_steps != 0.0
+        if self._has_external:
+            self._external[:] = external
 
     def held_normal_forces(self, state: StepState, push_change: np.ndarray | None = None) -> np.ndarray:
         """Heel and toe normal forces (N) of the remembered torques acting on ``state`` (module docstring),
@@ -208,7 +211,7 @@ class ContactForceConstraint:
         if self._torque is None or not self.hold:
             self.drop[:] = 0.0
         else:
-            if self._external is None:
+            if not self._has_external:
                 self._change[:] = 0.0
             else:
                 np.subtract(state.external, self._external, out=self._change)
