@@ -24,7 +24,6 @@ import math
 from tulip_qp.controllers.mpc import MpcSettings
 from tulip_qp.model import load_robot
 from tulip_qp.optimal.cache import load_bound, load_trajectory, store_reaction
-from tulip_qp.optimal.problem import BoundProblem
 from tulip_qp.optimal.settings import BoundSettings
 from tulip_qp.simulation import SimulationConfig
 from tulip_qp.study import Table, parse_study, study_parser, write_json
@@ -58,11 +57,23 @@ def detection_time(settings: BoundSettings, impulse: float, force: float) -> flo
     return settings.centre - settings.sigma * math.sqrt(2.0 * math.log(peak / force))
 
 
+def _check(args) -> None:
+    """CasADi with IPOPT, before any work: without it, one line saying how to install it."""
+    from tulip_qp.optimal.backend import require_ipopt
+
+    try:
+        require_ipopt()
+    except ImportError as missing:
+        raise ValueError(str(missing)) from None
+
+
 def main() -> None:
     parser = study_parser(__doc__)
     parser.add_argument("--models", nargs="+", default=["dipm", "tulip"], choices=["dipm", "tulip"])
     parser.add_argument("--hips", nargs="+", default=["free"], choices=["free", "locked"])
-    args = parse_study(parser)
+    args = parse_study(parser, _check)
+    from tulip_qp.optimal.problem import BoundProblem  # needs CasADi, checked above
+
     mpc = MpcSettings()
     rows = []
     print(TABLE.header)
